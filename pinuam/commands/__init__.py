@@ -1,0 +1,1 @@
+"""Subcommands of the ``pinuam`` CLI (one module each, ``register(subparsers)``)."""

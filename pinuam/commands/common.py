@@ -1,0 +1,52 @@
+"""Arguments shared by several subcommands and the helpers that turn them into objects."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..model import UAM
+
+
+def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> None:
+    """``--dof N`` (generated planar UAM), ``--robot NAME`` or ``--urdf FILE --ee FRAME``."""
+    g = p.add_argument_group("robot")
+    g.add_argument("--dof", type=int, default=default_dof,
+                   help=f"arm joints of the generated planar UAM (default {default_dof})")
+    g.add_argument("--robot", help="an example-robot-data aerial manipulator, "
+                   "e.g. hextilt_flying_arm_5, borinot_flying_arm_2")
+    g.add_argument("--urdf", help="any URDF file (root link = UAV); needs --ee")
+    g.add_argument("--ee", help="end-effector frame of --urdf / --robot")
+
+
+def uam_from_args(args) -> UAM:
+    """The UAM selected by :func:`add_robot_arguments`."""
+    if getattr(args, "urdf", None):
+        if not args.ee:
+            raise ValueError("--urdf needs --ee FRAME (the end-effector frame name)")
+        return UAM.from_urdf(args.urdf, args.ee)
+    if getattr(args, "robot", None):
+        return UAM.from_example_robot_data(args.robot, args.ee)
+    return UAM.planar(args.dof)
+
+
+def print_json(obj) -> None:
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False)
+    sys.stdout.write("\n")
+
+
+def parse_list(text: str, cast=float, name: str = "value") -> list:
+    """``"0,500,2000"`` → ``[0.0, 500.0, 2000.0]`` with a one-line error on bad items."""
+    out = []
+    for item in str(text).split(","):
+        item = item.strip()
+        if not item:
+            continue
+        try:
+            out.append(cast(item))
+        except ValueError:
+            raise ValueError(f"bad {name} {item!r} in {text!r}") from None
+    if not out:
+        raise ValueError(f"empty list of {name}s")
+    return out

@@ -1,0 +1,39 @@
+"""``pinuam info``: print a UAM model, with H_b and H_bm at the neutral posture."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..dynamics import partition
+from .common import add_robot_arguments, print_json, uam_from_args
+
+
+def register(sub) -> None:
+    p = sub.add_parser("info", help="print the model: bodies, masses, H_b and H_bm at q = 0")
+    add_robot_arguments(p)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    uam = uam_from_args(args)
+    q = uam.configuration(np.zeros(uam.n_dof))
+    part = partition(uam, q, np.zeros(uam.model.nv))
+    if args.json:
+        print_json({
+            "name": uam.name, "source": uam.source, "n_dof": uam.n_dof, "planar": uam.planar,
+            "nq": uam.model.nq, "nv": uam.model.nv, "ee_frame": uam.ee_frame,
+            "base_link": uam.base_link,
+            "arm_joints": [uam.model.names[j] for j in uam.arm_joint_ids],
+            "m_base_kg": uam.m_base, "m_man_kg": uam.m_man, "m_total_kg": uam.m_total,
+            "H_b": part.H_b.tolist(), "H_bm": part.H_bm.tolist(),
+        })
+        return 0
+    print(uam.summary())
+    with np.printoptions(precision=4, suppress=True, linewidth=120):
+        print("\nAt the neutral posture q_arm = 0 (base twist in the LOCAL frame B):")
+        print("H_b (6x6) [kg | kg·m | kg·m²]:")
+        print(part.H_b)
+        print(f"H_bm (6x{uam.n_dof}):")
+        print(part.H_bm)
+    return 0

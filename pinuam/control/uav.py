@@ -1,0 +1,107 @@
+"""Hover controller of the UAV (eq. 4-5, Table 3).
+
+Sign convention (chosen once, used everywhere): the planar attitude ``phi``
+is the rotation of the body about **+y**. With thrust along the body z axis
+the inertial force is ``U1 (sin phi, 0, cos phi)``, so eq. 1 reads
+``m x'' = +U1 sin(phi)`` in this convention, while eq. 19's ``U2`` and
+``r x F`` are about +y as printed. (Eq. 1 as printed, ``-U1 sin(phi)``,
+corresponds to phi about -y; mixing the two literally is unstable.) An arm CoG
+displaced to +x gives a positive torque about +y, a positive ``phi``, a thrust
+tilted toward +x, and a UAV that drifts to +x — the paper's "tilts to the
+right and moves in that direction".
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..params import HoverGains
+
+
+class HoverController:
+    """PID on altitude and attitude about hover, with the hover thrust as feed-forward.
+
+    .. math::
+
+        U_1 = m_T g - k_{P_z} z - k_{D_z} \\dot z - k_{I_z} \\int_0^t z\\,dt \\qquad (4)
+
+        U_2 = -k_{P_\\phi} \\phi - k_{D_\\phi} \\dot\\phi - k_{I_\\phi} \\int_0^t \\phi\\,dt \\qquad (5)
+
+    ``z`` is the inertial altitude error from the reference (the start), ``phi``
+    the pitch about body y (see module docstring). Eq. 4 alone gives zero thrust at
+    hover; the feed-forward ``m_T g`` makes hover an equilibrium. In ``planar``
+    mode only these two loops act; otherwise roll and yaw loops (same PID form on
+    the ZYX Euler angles, body rates as derivatives) give the 3D attitude torque.
+
+    The integrators are explicit state (:attr:`int_z`, :attr:`int_roll`,
+    :attr:`int_pitch`, :attr:`int_yaw`, in m·s and rad·s) and are advanced by
+    :meth:`update` with the rectangle rule (error at the sample times k-1).
+
+    Args:
+        m_total: Total UAM mass m_T [kg] (for the feed-forward).
+        gravity: g [m/s²].
+        gains: PID gains; defaults to Table 3.
+        planar: Only the z and pitch loops (the paper's planar UAV).
+        z_ref: Altitude reference [m] (inertial).
+        feedforward: Add ``m_T g`` to U1 (default True).
+    """
+
+    def __init__(
+        self,
+        m_total: float,
+        gravity: float,
+        gains: HoverGains | None = None,
+        *,
+        planar: bool = True,
+        z_ref: float = 0.0,
+        feedforward: bool = True,
+    ) -> None:
+        self.gains = gains or HoverGains()
+        self.planar = planar
+        self.z_ref = float(z_ref)
+        self.hover_thrust = m_total * gravity if feedforward else 0.0
+        self.reset()
+
+    def reset(self, z_ref: float | None = None) -> None:
+        """Zero the integrators (and optionally set a new altitude reference)."""
+        if z_ref is not None:
+            self.z_ref = float(z_ref)
+        self.int_z = 0.0
+        self.int_roll = 0.0
+        self.int_pitch = 0.0
+        self.int_yaw = 0.0
+
+    def update(self, W_z: float, W_zdot: float, W_R_B, B_omega, dt: float):
+        """Advance the integrators by ``dt`` and return the control of this sample.
+
+        Args:
+            W_z: Base altitude in W [m].
+            W_zdot: Base vertical speed in W [m/s].
+            W_R_B: Base orientation (3x3, indexable as ``R[i][j]``).
+            B_omega: Base angular velocity in B [rad/s] (indexable, 3).
+            dt: Time step [s].
+
+        Returns:
+            ``(U1, tau_x, tau_y, tau_z)``: thrust along +z_B [N] and body torque [N·m].
+        """
+        g = self.gains
+        ez = W_z - self.z_ref
+        self.int_z += ez * dt
+        U1 = self.hover_thrust - g.z.kP * ez - g.z.kD * W_zdot - g.z.kI * self.int_z
+        if self.planar:
+            # planar pitch about +y: R = Ry(phi) -> phi = atan2(R02, R22)
+            pitch = math.atan2(W_R_B[0][2], W_R_B[2][2])
+            self.int_pitch += pitch * dt
+            tau_y = -g.phi.kP * pitch - g.phi.kD * B_omega[1] - g.phi.kI * self.int_pitch
+            return U1, 0.0, tau_y, 0.0
+        # ZYX Euler angles; for a pure rotation about y, pitch equals the planar phi
+        pitch = math.asin(max(-1.0, min(1.0, -W_R_B[2][0])))
+        roll = math.atan2(W_R_B[2][1], W_R_B[2][2])
+        yaw = math.atan2(W_R_B[1][0], W_R_B[0][0])
+        self.int_roll += roll * dt
+        self.int_pitch += pitch * dt
+        self.int_yaw += yaw * dt
+        tau_x = -g.roll.kP * roll - g.roll.kD * B_omega[0] - g.roll.kI * self.int_roll
+        tau_y = -g.phi.kP * pitch - g.phi.kD * B_omega[1] - g.phi.kI * self.int_pitch
+        tau_z = -g.yaw.kP * yaw - g.yaw.kD * B_omega[2] - g.yaw.kI * self.int_yaw
+        return U1, tau_x, tau_y, tau_z

@@ -1,0 +1,51 @@
+"""Typed exceptions raised at the API boundary.
+
+Every error raised for bad input subclasses :class:`ValueError` (or
+:class:`FileNotFoundError` for a missing file) and carries a one-line message
+that names the offending value and, where it helps, the allowed values.
+"""
+
+from __future__ import annotations
+
+
+class PinuamError(ValueError):
+    """Base class of the input errors raised by pinuam."""
+
+
+class ParameterError(PinuamError):
+    """A physical or numerical parameter is out of its valid range."""
+
+
+class ModelError(PinuamError):
+    """A robot model (URDF, frame, arm chain) cannot be used as an aerial manipulator."""
+
+
+class TrajectoryError(PinuamError):
+    """A trajectory name or definition is invalid."""
+
+
+class ControllerError(PinuamError):
+    """An IK controller, objective or UAV controller is unknown or misconfigured."""
+
+
+def require_positive(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` as float, or raise :class:`ParameterError` if it is not > 0 and finite."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not (v > 0.0) or v == float("inf"):
+        suffix = f" {unit}" if unit else ""
+        raise ParameterError(f"{name} must be positive and finite, got {value!r}{suffix}")
+    return v
+
+
+def require_nonnegative(name: str, value: float) -> float:
+    """Return ``value`` as float, or raise :class:`ParameterError` if it is < 0 or not finite."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not (v >= 0.0) or v == float("inf"):
+        raise ParameterError(f"{name} must be non-negative and finite, got {value!r}")
+    return v

@@ -1,0 +1,329 @@
+"""The aerial manipulator model: a Pinocchio model with a free-flyer root.
+
+Conventions (used everywhere in pinuam):
+
+* ``q`` (size ``nq``) is Pinocchio's configuration: ``[W_p_B (3), quaternion
+  xyzw (4), q_arm (n)]`` — the base position and orientation in the inertial
+  (world) frame W, then the arm joint angles [rad].
+* ``v`` (size ``nv``) is Pinocchio's velocity: ``[B_v_B (3), B_omega_B (3),
+  qd_arm (n)]``. The free-flyer part is the base twist in the LOCAL base
+  frame B (body axes), *not* the paper's inertial ``x_b`` rates.
+* The base frame B has its origin at the base body's origin, which for the
+  generated planar UAM is the UAV CoG (z up, x right, y along the joint axes).
+"""
+
+from __future__ import annotations
+
+import os
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ModelError
+from .params import GRAVITY, PaperParams
+from .robots import package_dirs, robot_spec, robot_urdf_path
+from .urdf import planar_uam_urdf
+
+
+class UAM:
+    """An unmanned aerial manipulator: a floating base (the UAV) carrying a serial arm.
+
+    Build one with :meth:`planar`, :meth:`from_urdf` or
+    :meth:`from_example_robot_data`; the constructor itself takes an already
+    loaded Pinocchio model.
+
+    Attributes:
+        model: Pinocchio model, root joint ``JointModelFreeFlyer`` (joint id 1).
+        data: A Pinocchio data for ``model`` (not thread-safe: one per thread).
+        urdf_text: The URDF XML the model was built from (ships to worker processes).
+        name: Human-readable name.
+        ee_frame: Name of the end-effector frame.
+        ee_frame_id: Its Pinocchio frame id.
+        arm_joint_ids: Pinocchio joint ids of the arm chain, base to tip.
+        arm_root_joint: The first arm joint (its subtree is the arm).
+        n_dof: Number of arm joints.
+        params: The :class:`PaperParams` for a generated planar UAM, else ``None``.
+        planar: True when the model moves in the body xz plane only (generated UAMs).
+    """
+
+    BASE_JOINT_ID = 1
+
+    def __init__(
+        self,
+        model: pin.Model,
+        urdf_text: str,
+        ee_frame: str,
+        *,
+        name: str = "uam",
+        params: PaperParams | None = None,
+        planar: bool = False,
+        package_dirs: list[str] | None = None,
+        source: str = "",
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.urdf_text = urdf_text
+        self.name = name
+        self.params = params
+        self.planar = planar
+        self.package_dirs = list(package_dirs or [])
+        self.source = source
+        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise ModelError(f"{name}: the root joint must be a JointModelFreeFlyer")
+        if not model.existFrame(ee_frame):
+            names = [f.name for f in model.frames if f.type != pin.FrameType.JOINT]
+            raise ModelError(
+                f"{name}: no frame named {ee_frame!r}; frames: {', '.join(names[1:])}"
+            )
+        self.ee_frame = ee_frame
+        self.ee_frame_id = model.getFrameId(ee_frame)
+        chain = []
+        j = model.frames[self.ee_frame_id].parentJoint
+        while j > self.BASE_JOINT_ID:
+            chain.append(j)
+            j = model.parents[j]
+        if j != self.BASE_JOINT_ID:
+            raise ModelError(f"{name}: frame {ee_frame!r} is not attached to the base")
+        chain.reverse()
+        if not chain:
+            raise ModelError(
+                f"{name}: frame {ee_frame!r} is on the base body; the arm has no joint between "
+                "the base and the end effector (arm not attached to the base)"
+            )
+        others = set(range(2, model.njoints)) - set(chain)
+        if others:
+            raise ModelError(
+                f"{name}: joints {sorted(model.names[i] for i in others)} are not on the chain "
+                f"from the base to {ee_frame!r}; pinuam needs a single serial arm"
+            )
+        for jid in chain:
+            jm = model.joints[jid]
+            if jm.nq != 1 or jm.nv != 1:
+                raise ModelError(
+                    f"{name}: arm joint {model.names[jid]!r} ({jm.shortname()}) is not a "
+                    "1-DoF revolute/prismatic joint"
+                )
+        self.arm_joint_ids = tuple(chain)
+        self.arm_root_joint = chain[0]
+        self.n_dof = len(chain)
+        self.arm_q_index = np.array([model.joints[j].idx_q for j in chain])
+        self.arm_v_index = np.array([model.joints[j].idx_v for j in chain])
+        # contiguity lets the hot loop slice instead of fancy-index
+        if not np.array_equal(self.arm_v_index, np.arange(6, 6 + self.n_dof)):
+            raise ModelError(f"{name}: arm joints must be the only joints after the base")
+        for i in range(1, model.njoints):
+            inertia = model.inertias[i]
+            if not np.isfinite(inertia.mass) or inertia.mass < 0:
+                raise ModelError(
+                    f"{name}: body of joint {model.names[i]!r} has mass {inertia.mass} kg"
+                )
+        #: Name of the URDF link that is the base body (the UAV).
+        self.base_link = next(
+            f.name
+            for f in model.frames
+            if f.type == pin.FrameType.BODY and f.parentJoint == self.BASE_JOINT_ID
+        )
+        self.base_frame_id = model.getFrameId(self.base_link)
+        self.m_base = float(model.inertias[self.BASE_JOINT_ID].mass)
+        if self.m_base <= 0:
+            raise ModelError(f"{name}: the base body has no mass ({self.m_base} kg)")
+        self.m_man = float(sum(model.inertias[j].mass for j in chain))
+        if self.m_man <= 0:
+            raise ModelError(f"{name}: the arm has no mass; the CoG objective is undefined")
+        self.m_total = self.m_base + self.m_man
+        #: CoG of the base body (UAV with everything rigidly fixed to it) in B [m].
+        self.B_p_CoGbase = np.array(model.inertias[self.BASE_JOINT_ID].lever, dtype=float)
+        self.gravity = float(np.linalg.norm(model.gravity.linear))
+        lower = model.lowerPositionLimit[self.arm_q_index]
+        upper = model.upperPositionLimit[self.arm_q_index]
+        #: Joint position limits [rad] from the URDF (+-inf where absent).
+        self.q_lower = np.where(np.isfinite(lower) & (lower > -1e10), lower, -np.inf)
+        self.q_upper = np.where(np.isfinite(upper) & (upper < 1e10), upper, np.inf)
+        vmax = model.velocityLimit[self.arm_v_index]
+        #: Joint speed limits [rad/s] from the URDF (inf where absent).
+        self.qd_limit = np.where(np.isfinite(vmax) & (vmax > 0) & (vmax < 1e10), vmax, np.inf)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def planar(cls, n_dof: int = 4, params: PaperParams | None = None) -> UAM:
+        """The generated planar UAM of Table 1 with ``n_dof`` arm joints.
+
+        Args:
+            n_dof: Number of arm joints (>= 2); overrides ``params.n_dof``.
+            params: Parameters; defaults to Table 1.
+        """
+        p = (params or PaperParams()).with_(n_dof=n_dof) if n_dof is not None else params
+        text = planar_uam_urdf(p)
+        model = _build_model(text, f"planar {p.n_dof}-DOF UAM")
+        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        return cls(
+            model,
+            text,
+            "ee",
+            name=f"planar-{p.n_dof}dof",
+            params=p,
+            planar=True,
+            source="generated",
+        )
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike,
+        ee_frame: str,
+        *,
+        package_dirs: list[str] | None = None,
+        name: str | None = None,
+        planar: bool = False,
+    ) -> UAM:
+        """Load any URDF with a free-flyer root; its root link becomes the UAV base.
+
+        Args:
+            path: URDF file.
+            ee_frame: Name of the end-effector frame (a link or joint name).
+            package_dirs: Folders that resolve ``package://`` mesh URIs.
+            name: Display name; defaults to the file stem.
+            planar: Declare that the arm moves in the base xz plane (2D task).
+
+        Raises:
+            FileNotFoundError: ``path`` does not exist.
+            ModelError: the URDF cannot be parsed or is not a UAM (see :class:`UAM`).
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"URDF not found: {path}")
+        text = path.read_text()
+        model = _build_model(text, str(path))
+        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        return cls(
+            model,
+            text,
+            ee_frame,
+            name=name or path.stem,
+            planar=planar,
+            package_dirs=package_dirs or [str(path.parent)],
+            source=str(path),
+        )
+
+    @classmethod
+    def from_example_robot_data(cls, name: str, ee_frame: str | None = None) -> UAM:
+        """One of the aerial manipulators shipped by example-robot-data.
+
+        Args:
+            name: ``"hextilt_flying_arm_5"`` or ``"borinot_flying_arm_2"``.
+            ee_frame: Overrides the robot's default end-effector frame.
+
+        Raises:
+            ModelError: unknown robot name.
+        """
+        spec = robot_spec(name)
+        path = robot_urdf_path(name)
+        text = path.read_text()
+        model = _build_model(text, str(path))
+        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        return cls(
+            model,
+            text,
+            ee_frame or spec.ee_frame,
+            name=name,
+            planar=False,
+            package_dirs=package_dirs(),
+            source=f"example-robot-data:{name}",
+        )
+
+    @classmethod
+    def from_spec(cls, spec: dict) -> UAM:
+        """Rebuild a UAM from :meth:`spec` (used by worker processes)."""
+        if spec.get("params") is not None:
+            return cls.planar(spec["params"]["n_dof"], PaperParams(**spec["params"]))
+        if spec.get("robot"):
+            return cls.from_example_robot_data(spec["robot"], spec["ee_frame"])
+        model = _build_model(spec["urdf_text"], spec["name"])
+        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        return cls(
+            model,
+            spec["urdf_text"],
+            spec["ee_frame"],
+            name=spec["name"],
+            planar=spec["planar"],
+            package_dirs=spec["package_dirs"],
+            source=spec["source"],
+        )
+
+    def spec(self) -> dict:
+        """A picklable description from which :meth:`from_spec` rebuilds this UAM.
+
+        Pinocchio's JointModel objects don't pickle: worker processes receive the
+        URDF text (or the parameters) and rebuild the model.
+        """
+        robot = self.source.split(":", 1)[1] if self.source.startswith("example-robot-data:") else None
+        return {
+            "params": self.params.to_dict() if self.params is not None else None,
+            "robot": robot,
+            "urdf_text": self.urdf_text,
+            "ee_frame": self.ee_frame,
+            "name": self.name,
+            "planar": self.planar,
+            "package_dirs": self.package_dirs,
+            "source": self.source,
+        }
+
+    # ------------------------------------------------------------------ geometry
+    @cached_property
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry (meshes resolved through :attr:`package_dirs`)."""
+        return pin.buildGeomFromUrdfString(
+            self.model, self.urdf_text, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+        )
+
+    # ------------------------------------------------------------------ configurations
+    def configuration(
+        self,
+        q_arm,
+        W_p_B=(0.0, 0.0, 0.0),
+        W_R_B: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Full Pinocchio configuration from the base pose (world) and arm angles [rad]."""
+        q_arm = np.asarray(q_arm, dtype=float).reshape(-1)
+        if q_arm.size != self.n_dof:
+            raise ModelError(f"{self.name}: expected {self.n_dof} joint angles, got {q_arm.size}")
+        q = pin.neutral(self.model)
+        q[:3] = W_p_B
+        if W_R_B is not None:
+            q[3:7] = pin.Quaternion(np.asarray(W_R_B, float)).coeffs()
+        q[7:] = q_arm
+        return q
+
+    def velocity(self, qd_arm, B_v_B=(0.0, 0.0, 0.0), B_omega_B=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Full Pinocchio velocity from the base twist (LOCAL frame B) and joint rates."""
+        v = np.zeros(self.model.nv)
+        v[:3] = B_v_B
+        v[3:6] = B_omega_B
+        v[6:] = np.asarray(qd_arm, dtype=float).reshape(-1)
+        return v
+
+    def summary(self) -> str:
+        """Multi-line description printed by ``pinuam info``."""
+        m = self.model
+        lines = [
+            f"UAM {self.name}  (source: {self.source})",
+            f"  nq = {m.nq}, nv = {m.nv}, arm DOF n = {self.n_dof}, planar = {self.planar}",
+            f"  base body: link {self.base_link!r} on joint {m.names[1]!r} (free flyer)",
+            f"  arm joints: {', '.join(m.names[j] for j in self.arm_joint_ids)}",
+            f"  end effector frame: {self.ee_frame}",
+            f"  m_base = {self.m_base:.4f} kg, m_man = {self.m_man:.4f} kg, "
+            f"m_T = {self.m_total:.4f} kg",
+            f"  base CoG in B: {np.array2string(self.B_p_CoGbase, precision=4)} m",
+        ]
+        return "\n".join(lines)
+
+
+def _build_model(urdf_text: str, label: str) -> pin.Model:
+    """Parse URDF text with a free-flyer root, turning parser errors into ModelError."""
+    try:
+        return pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+    except (RuntimeError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ModelError(f"cannot load URDF {label}: {first}") from None

@@ -1,0 +1,150 @@
+"""Model and controller parameters of the paper (Table 1 and Table 3).
+
+All quantities are SI: kg, m, kg·m², N/m, N·s/m, N/(m·s), N·m/rad, ...
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+from .errors import ParameterError, require_nonnegative, require_positive
+
+#: Standard gravity used throughout [m/s²].
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class PaperParams:
+    """Kinematic and dynamic UAM parameters of Table 1, every field overridable.
+
+    The inertia tensors are not all given in the paper; the choices are
+    documented per field. Links are identical (the paper's assumption).
+
+    Attributes:
+        n_dof: Number of arm joints (>= 2).
+        m_uav: Mass of the UAV base [kg] (Table 1: 4.2).
+        I_uav_yy: UAV moment of inertia about the body y axis [kg·m²] (Table 1: 0.4097).
+        I_uav_xx: UAV moment of inertia about body x [kg·m²]; not in the paper: the
+            octocopter is taken as symmetric, ``I_xx = I_yy``.
+        I_uav_zz: UAV moment of inertia about body z [kg·m²]; not in the paper: a flat
+            frame obeys the perpendicular-axis theorem, ``I_zz = I_xx + I_yy``.
+        m_link: Mass of one link with its actuator [kg] (Table 1: 0.625).
+        I_link_yy: Link moment of inertia about its CoG, joint axis y [kg·m²]
+            (Table 1: 2.99e-4).
+        I_link_xx: Link transverse moment about x through its CoG [kg·m²]; not in the
+            paper: axisymmetric link, equal to ``I_link_yy``.
+        I_link_zz: Link moment about its own axis [kg·m²]; not in the paper: a solid
+            cylinder of radius 20 mm, ``m r² / 2`` = 1.25e-4.
+        l_link: Link length, joint to joint [m] (Table 1: 0.13).
+        a_link_cog: Distance from joint i to the CoG of link i [m] (Table 1: 0.117).
+        x0: Joint 1 position along the UAV body x axis [m] (Table 1: 0).
+        z0: Joint 1 position along the UAV body z axis [m] (Table 1: -0.2).
+        joint_limit: Symmetric joint position limit written into the URDF [rad]. The
+            paper neglects joint limits; the default (pi) is never reached.
+        joint_velocity_limit: Joint speed limit written into the URDF [rad/s].
+    """
+
+    n_dof: int = 4
+    m_uav: float = 4.2
+    I_uav_yy: float = 0.4097
+    I_uav_xx: float = 0.4097
+    I_uav_zz: float = 0.8194
+    m_link: float = 0.625
+    I_link_yy: float = 2.99e-4
+    I_link_xx: float = 2.99e-4
+    I_link_zz: float = 1.25e-4
+    l_link: float = 0.13
+    a_link_cog: float = 0.117
+    x0: float = 0.0
+    z0: float = -0.2
+    joint_limit: float = math.pi
+    joint_velocity_limit: float = 10.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_dof, bool) or not isinstance(self.n_dof, int) or self.n_dof < 2:
+            raise ParameterError(f"n_dof must be an integer >= 2, got {self.n_dof!r}")
+        require_positive("m_uav", self.m_uav, "kg")
+        require_positive("m_link", self.m_link, "kg")
+        for name in ("I_uav_xx", "I_uav_yy", "I_uav_zz", "I_link_xx", "I_link_yy", "I_link_zz"):
+            require_positive(name, getattr(self, name), "kg·m²")
+        require_positive("l_link", self.l_link, "m")
+        require_nonnegative("a_link_cog", self.a_link_cog)
+        if self.a_link_cog > self.l_link:
+            raise ParameterError(
+                f"a_link_cog ({self.a_link_cog} m) must not exceed l_link ({self.l_link} m)"
+            )
+        for name in ("x0", "z0"):
+            v = getattr(self, name)
+            if not math.isfinite(float(v)):
+                raise ParameterError(f"{name} must be finite, got {v!r}")
+        require_positive("joint_limit", self.joint_limit, "rad")
+        require_positive("joint_velocity_limit", self.joint_velocity_limit, "rad/s")
+        # triangle inequality of the principal moments: a physical rigid body
+        for who, (a, b, c) in (
+            ("UAV", (self.I_uav_xx, self.I_uav_yy, self.I_uav_zz)),
+            ("link", (self.I_link_xx, self.I_link_yy, self.I_link_zz)),
+        ):
+            if a + b < c * (1 - 1e-12) or a + c < b * (1 - 1e-12) or b + c < a * (1 - 1e-12):
+                raise ParameterError(
+                    f"{who} principal inertias ({a}, {b}, {c}) violate the triangle inequality"
+                )
+
+    @property
+    def m_man(self) -> float:
+        """Total arm mass ``n_dof * m_link`` [kg]."""
+        return self.n_dof * self.m_link
+
+    @property
+    def m_total(self) -> float:
+        """Total UAM mass ``m_uav + m_man`` [kg] (the paper's m_T)."""
+        return self.m_uav + self.m_man
+
+    @property
+    def reach(self) -> float:
+        """Arm length from joint 1 to the tip when stretched [m]."""
+        return self.n_dof * self.l_link
+
+    def with_(self, **changes) -> PaperParams:
+        """Return a copy with ``changes`` applied (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """Plain dict of the fields (JSON-serialisable)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Gains of one PID loop: ``u = -kP e - kD ė - kI ∫e dt`` (eq. 4-5)."""
+
+    kP: float
+    kD: float
+    kI: float
+
+    def __post_init__(self) -> None:
+        for name in ("kP", "kD", "kI"):
+            require_nonnegative(name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class HoverGains:
+    """UAV hover controller gains (Table 3), plus roll/yaw loops for the 3D UAV.
+
+    Attributes:
+        z: Altitude loop, eq. 4 [N/m, N·s/m, N/(m·s)] (Table 3: 37, 18, 8).
+        phi: Planar attitude (pitch about body y) loop, eq. 5
+            [N·m/rad, N·m·s/rad, N·m/(rad·s)] (Table 3: 40, 3, 35).
+        roll: Rotation about body x, 3D only; not in the paper: same as ``phi``.
+        yaw: Rotation about body z, 3D only; not in the paper: same as ``phi``.
+    """
+
+    z: PIDGains = field(default_factory=lambda: PIDGains(37.0, 18.0, 8.0))
+    phi: PIDGains = field(default_factory=lambda: PIDGains(40.0, 3.0, 35.0))
+    roll: PIDGains = field(default_factory=lambda: PIDGains(40.0, 3.0, 35.0))
+    yaw: PIDGains = field(default_factory=lambda: PIDGains(40.0, 3.0, 35.0))
+
+
+#: Simulation settings of Section 4.1.
+PAPER_DT = 2e-3
+PAPER_K0 = 2e3

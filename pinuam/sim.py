@@ -1,0 +1,372 @@
+"""The simulation loop of Section 3.2 (steps 1-5), on Pinocchio.
+
+At every step ``k`` (``t_k = k dt``), from the state ``k-1``:
+
+1. the secondary objective's gradient at ``q_{k-1}`` gives ``qd0`` (eq. 11);
+2. the desired inertial EE velocity becomes the velocity relative to the base,
+   in body axes (eq. 17):
+   ``B_v_e = R^T (W_v_e,k - W_v_b - W_omega_b x W_r_b,EE)``, computed as
+   ``R^T (W_v_e,k - W_J_EE,base nu_b)`` — the base columns of the EE Jacobian
+   (LOCAL_WORLD_ALIGNED) map the LOCAL base twist to exactly that EE velocity;
+3. the IK (eq. 18) with the body-frame Jacobian ``J_{k-1}`` gives ``qd_k``;
+   ``qdd_k = (qd_k - qd_{k-1}) / dt``; ``q_k = q_{k-1} + qd_k dt``;
+4. the hover PID gives ``U1, U2`` from the state ``k-1`` (eq. 4-5) → control
+   part of ``F_b`` (eq. 19); gravity is inside Pinocchio's RNEA, counted once;
+5. eq. 16/20 at ``(x_b,k-1, q_k)``, ``(nu_b,k-1, qd_k)``:
+   ``a_b = H_b^{-1} (F_ctrl - rnea(q, v, [0, qdd_k])_b)`` — one CRBA, one RNEA —
+   then semi-implicit Euler: ``nu_b,k = nu_b,k-1 + a_b dt`` and the base pose
+   by Pinocchio's ``integrate`` (exact SE(3) exponential of ``nu_b,k dt``).
+
+The base twist is kept in the LOCAL frame (Pinocchio's free flyer); the
+inertial quantities of the paper are recovered in :class:`~pinuam.result.Result`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from . import __version__
+from .control.ik import IKController, make_controller
+from .control.objectives import CogOffset
+from .control.uav import HoverController
+from .errors import ControllerError, ParameterError, require_nonnegative, require_positive
+from .model import UAM
+from .params import PAPER_DT, PAPER_K0, HoverGains
+from .posture import balanced_posture, paper_posture
+from .result import Result
+from .trajectories import Trajectory, get_trajectory
+
+#: Variants of eq. 17 (for the reproduction study; the default is the paper's equation).
+EQ17_VARIANTS = ("full", "no-rotation", "no-omega", "no-base")
+
+
+@dataclass(frozen=True)
+class StopCriteria:
+    """Thresholds that end a run early (Section 5), all in SI units; ``inf`` disables.
+
+    Attributes:
+        max_joint_speed: Any ``|qd_i|`` above it stops with ``"joint_speed"`` [rad/s].
+        max_uav_translation: Horizontal UAV translation from the start above it stops
+            with ``"uav_translation"`` [m].
+        max_ee_error: EE position error above it stops with ``"ee_error"`` [m].
+        max_tilt: Tilt of the UAV above it (or any non-finite state) stops with
+            ``"diverged"`` [rad].
+    """
+
+    max_joint_speed: float = math.inf
+    max_uav_translation: float = math.inf
+    max_ee_error: float = math.inf
+    max_tilt: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("max_joint_speed", "max_uav_translation", "max_ee_error", "max_tilt"):
+            v = float(getattr(self, name))
+            if not v > 0:
+                raise ParameterError(f"{name} must be positive, got {v}")
+
+    @classmethod
+    def workspace(cls, joint_speed=2.0, uav_translation=0.02, ee_error=0.005) -> StopCriteria:
+        """The thresholds of Section 5: 2 rad/s, 0.02 m, 5 mm."""
+        return cls(joint_speed, uav_translation, ee_error)
+
+
+class StepKinematics:
+    """Body-frame kinematics of the state ``k-1`` handed to controllers and objectives.
+
+    Attributes:
+        q_arm: Joint angles (n) [rad].
+        W_R_B: Base orientation (3x3).
+        B_nu_B: Base twist in B (6) [m/s, rad/s].
+        B_J_EE: EE position Jacobian w.r.t. the arm joints, in B (3xn) [m/rad].
+        B_J_task: Its task rows (m x n): (x, z) planar, (x, y, z) 3D.
+        B_r_EE: EE position relative to the base origin, in B (3) [m].
+        B_p_G: Arm CoG relative to the UAV CoG, in B (3) [m]; ``B_p_G[0]`` = x_G,man.
+        B_J_G: Its Jacobian w.r.t. the arm joints, in B (3xn) [m/rad].
+        W_J_EE: Full EE Jacobian, LOCAL_WORLD_ALIGNED (6 x nv).
+        uam: The model (for controllers that need dynamics).
+        q, v: The full Pinocchio state ``k-1``.
+    """
+
+    __slots__ = ("q_arm", "W_R_B", "B_nu_B", "B_J_EE", "B_J_task", "B_r_EE", "B_p_G", "B_J_G",
+                 "W_J_EE", "uam", "q", "v", "dt")
+
+
+def _arm_wrench_series(uam: UAM, R, nu, acc, U) -> np.ndarray:
+    """Vectorised :func:`pinuam.dynamics.arm_wrench_on_base` over all rows (N, 6)."""
+    Y = uam.model.inertias[UAM.BASE_JOINT_ID]
+    m, c, Ic = Y.mass, np.asarray(Y.lever), np.asarray(Y.inertia)
+
+    def times_inertia(x):  # Y * motion
+        f = m * (x[:, :3] - np.cross(c, x[:, 3:]))
+        n = x[:, 3:] @ Ic.T + np.cross(c, f)
+        return f, n
+
+    fa, na = times_inertia(acc)
+    fv, nv_ = times_inertia(nu)
+    w, v = nu[:, 3:], nu[:, :3]
+    f = fa + np.cross(w, fv)
+    n = na + np.cross(w, nv_) + np.cross(v, fv)
+    B_g = np.einsum("nji,j->ni", R, uam.model.gravity.linear)  # R^T g per row
+    fg = m * B_g
+    f_arm = f - fg
+    f_arm[:, 2] -= U[:, 0]
+    n_arm = n - np.cross(c, fg) - U[:, 1:]
+    n_arm -= np.cross(c, f_arm)  # moment about the UAV CoG
+    return np.column_stack([f_arm, n_arm])
+
+
+def simulate(
+    uam: UAM,
+    trajectory: str | Trajectory = "horizontal-line",
+    controller: str | IKController = "nullspace",
+    *,
+    dt: float = PAPER_DT,
+    k0: float = PAPER_K0,
+    q0=None,
+    t_max: float | None = None,
+    stop: StopCriteria | None = None,
+    gains: HoverGains | None = None,
+    objective=None,
+    gradient: str = "analytic",
+    eq17: str = "full",
+    ee_gain: float = 0.0,
+) -> Result:
+    """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
+
+    Args:
+        uam: The aerial manipulator.
+        trajectory: A name (``horizontal-line``, ``tilted-line``, ``circle``) or a
+            :class:`~pinuam.trajectories.Trajectory`; it is placed at the initial EE.
+        controller: ``"pseudoinverse"`` (eq. 9), ``"nullspace"`` (eq. 10-11) or an
+            :class:`~pinuam.control.ik.IKController`.
+        dt: Time step [s] (paper: 2e-3).
+        k0: Null-space weight of eq. 11 (paper: 2e3).
+        q0: Initial joint angles [rad]; default :func:`~pinuam.posture.paper_posture`
+            (generated UAMs) or :func:`~pinuam.posture.balanced_posture`.
+        t_max: Simulated-time cap [s]; required for open-ended trajectories.
+        stop: Early-stop thresholds (:class:`StopCriteria`).
+        gains: Hover PID gains (Table 3 by default).
+        objective: Secondary objective for the null-space controller (CoG, eq. 13).
+        gradient: ``"analytic"`` or ``"finite-difference"`` (eq. 15) CoG gradient.
+        eq17: ``"full"`` (the paper's eq. 17) or a variant for the reproduction
+            study: ``"no-rotation"`` (inertial vector used as body vector),
+            ``"no-omega"`` (drops omega x r), ``"no-base"`` (ignores base motion).
+        ee_gain: Optional EE position feedback [1/s] added to the desired velocity
+            (0 = the paper's pure feed-forward).
+
+    Raises:
+        ParameterError: non-positive ``dt``, negative ``k0``, bad ``t_max``.
+        TrajectoryError, ControllerError: unknown names.
+    """
+    dt = require_positive("dt", dt, "s")
+    k0 = require_nonnegative("k0", k0)
+    ee_gain = require_nonnegative("ee_gain", ee_gain)
+    if eq17 not in EQ17_VARIANTS:
+        raise ParameterError(f"unknown eq17 variant {eq17!r}; choose one of {EQ17_VARIANTS}")
+    traj = get_trajectory(trajectory)
+    T = traj.duration
+    if t_max is not None:
+        t_max = require_positive("t_max", t_max, "s")
+        T = min(T, t_max)
+    if not math.isfinite(T):
+        raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
+    stop = stop or StopCriteria()
+    planar = uam.planar
+    rows = slice(0, 3, 2) if planar else slice(0, 3)
+    m_task = 2 if planar else 3
+    if objective is None and not isinstance(controller, IKController):
+        objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=gradient, uam=uam)
+    ctrl = make_controller(controller, k0=k0, objective=objective)
+    if ctrl.uses_objective and uam.n_dof <= m_task:
+        raise ControllerError(
+            f"{uam.name}: the {ctrl.name} controller needs a redundant arm, but {uam.n_dof} "
+            f"joints are not redundant for a {m_task}-D position task"
+        )
+    if uam.n_dof < m_task:
+        raise ControllerError(
+            f"{uam.name}: {uam.n_dof} joints cannot track a {m_task}-D position task"
+        )
+
+    model, data = uam.model, uam.data
+    n = uam.n_dof
+    if q0 is None:
+        q_arm0 = paper_posture(uam) if uam.params is not None else balanced_posture(uam)
+    else:
+        q_arm0 = np.asarray(q0, dtype=float).reshape(-1)
+        if q_arm0.size != n or not np.all(np.isfinite(q_arm0)):
+            raise ParameterError(f"q0 must hold {n} finite joint angles, got {q0!r}")
+
+    N = int(round(T / dt))
+    t = np.arange(N + 1) * dt
+    q = uam.configuration(q_arm0)
+    v = np.zeros(model.nv)
+    a = np.zeros(model.nv)
+    fid = uam.ee_frame_id
+    root = uam.arm_root_joint
+    pin.framesForwardKinematics(model, data, q)
+    W_p_EE0 = data.oMf[fid].translation.copy()
+    dP, dV = traj.sample(t)
+    P_des = W_p_EE0 + dP
+    V_des = dV
+
+    uav = HoverController(uam.m_total, uam.gravity, gains, planar=planar, z_ref=q[2])
+
+    # preallocated records
+    Q = np.empty((N + 1, model.nq))
+    Vr = np.empty((N + 1, model.nv))
+    Ab = np.zeros((N + 1, 6))
+    Ur = np.zeros((N + 1, 4))
+    EE = np.empty((N + 1, 3))
+    PG = np.empty((N + 1, 3))
+    Q[0] = q
+    Vr[0] = v
+    Ur[0, 0] = uav.hover_thrust
+
+    kin = StepKinematics()
+    kin.uam = uam
+    kin.dt = dt
+    c_base = uam.B_p_CoGbase
+    has_c = bool(np.any(c_base))
+    qd_prev = np.zeros(n)
+    f_ctrl = np.zeros(6)
+    cos_tilt = math.cos(stop.max_tilt)
+    jmax, tmax_x, emax = stop.max_joint_speed, stop.max_uav_translation, stop.max_ee_error
+    check_speed = math.isfinite(jmax)
+    check_trans = math.isfinite(tmax_x)
+    check_err = math.isfinite(emax)
+    x0, y0 = q[0], q[1]
+    LWA = pin.LOCAL_WORLD_ALIGNED
+    frame_jacobian = pin.computeFrameJacobian
+    subtree_jacobian = pin.jacobianSubtreeCenterOfMass
+    crba, rnea, integrate, solve = pin.crba, pin.rnea, pin.integrate, np.linalg.solve
+    oMi, oMf, com = data.oMi, data.oMf, data.com
+    full, no_rot, no_omega, no_base = (eq17 == s for s in EQ17_VARIANTS)
+    reason = "completed" if T == traj.duration else "time_cap"
+    last = N
+    wall0 = time.perf_counter()
+    for k in range(1, N + 1):
+        # ---- kinematics of the state k-1 (body frame B)
+        W_J = frame_jacobian(model, data, q, fid, LWA)
+        R = oMi[1].rotation
+        RT = R.T
+        W_p_EE = oMf[fid].translation
+        EE[k - 1] = W_p_EE
+        J_G = subtree_jacobian(model, data, q, root)
+        W_p_B = q[:3]
+        B_J = RT @ W_J[:3, 6:]
+        kin.q_arm = q[7:]
+        kin.W_R_B = R
+        kin.B_nu_B = v[:6]
+        kin.B_J_EE = B_J
+        kin.B_J_task = B_J[rows]
+        kin.B_p_G = RT @ (com[root] - W_p_B) - c_base if has_c else RT @ (com[root] - W_p_B)
+        PG[k - 1] = kin.B_p_G
+        kin.B_J_G = RT @ J_G[:, 6:]
+        kin.W_J_EE = W_J
+        kin.q = q
+        kin.v = v
+        # ---- stop checks on the state k-1
+        if not R[2, 2] > cos_tilt:
+            reason, last = "diverged", k - 1
+            break
+        if check_err and math.dist(W_p_EE, P_des[k - 1]) > emax:
+            reason, last = "ee_error", k - 1
+            break
+        if check_trans and math.hypot(q[0] - x0, q[1] - y0) > tmax_x:
+            reason, last = "uav_translation", k - 1
+            break
+        # ---- step 2: eq. 17, EE velocity relative to the base, in body axes
+        W_v_des = V_des[k]
+        if ee_gain:
+            W_v_des = W_v_des + ee_gain * (P_des[k - 1] - W_p_EE)
+        if full:
+            B_v_e = RT @ (W_v_des - W_J[:3, :6] @ v[:6])
+        elif no_omega:
+            B_v_e = RT @ W_v_des - v[:3]
+        elif no_rot:
+            B_v_e = W_v_des - W_J[:3, :6] @ v[:6]
+        else:  # no_base
+            B_v_e = RT @ W_v_des
+        # ---- steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
+        qd = ctrl.joint_velocity(kin, B_v_e[rows])
+        if qd is None:
+            reason, last = "singular", k - 1
+            break
+        qdd = (qd - qd_prev) / dt
+        qd_prev = qd
+        # ---- step 4: hover PID from the state k-1 (eq. 4-5) -> control part of eq. 19
+        U1, tx, ty, tz = uav.update(q[2], R[2] @ v[:3], R, v[3:6], dt)
+        f_ctrl[2] = U1
+        f_ctrl[3] = tx
+        f_ctrl[4] = ty
+        f_ctrl[5] = tz
+        # ---- step 5: eq. 16/20 at (x_b,k-1, q_k), (nu_b,k-1, qd_k)
+        v[6:] = qd
+        a[6:] = qdd
+        q_dyn = q.copy()
+        q_dyn[7:] += qd * dt
+        H = crba(model, data, q_dyn)
+        a_b = solve(H[:6, :6], f_ctrl - rnea(model, data, q_dyn, v, a)[:6])
+        v[:6] += a_b * dt
+        q = integrate(model, q, v * dt)
+        Q[k] = q
+        Vr[k] = v
+        Ab[k] = a_b
+        Ur[k, 0] = U1
+        Ur[k, 1] = tx
+        Ur[k, 2] = ty
+        Ur[k, 3] = tz
+        if check_speed and max(abs(qd.max()), abs(qd.min())) > jmax:
+            reason, last = "joint_speed", k
+            break
+    wall = time.perf_counter() - wall0
+    # kinematics of the last recorded state
+    q_last = Q[last]
+    pin.framesForwardKinematics(model, data, q_last)
+    EE[last] = data.oMf[fid].translation
+    pin.jacobianSubtreeCenterOfMass(model, data, q_last, root)
+    PG[last] = data.oMi[1].rotation.T @ (data.com[root] - q_last[:3]) - c_base
+    if reason == "completed" and last == N and not np.all(np.isfinite(Q[last])):
+        reason = "diverged"
+
+    sl = slice(0, last + 1)
+    R_all = np.stack([pin.Quaternion(qq[3:7]).toRotationMatrix() for qq in Q[sl]])
+    nu = Vr[sl, :6]
+    w_arm = _arm_wrench_series(uam, R_all, nu, Ab[sl], Ur[sl])
+    meta = {
+        "n_dof": n,
+        "robot": uam.name,
+        "planar": planar,
+        "controller": ctrl.name,
+        "trajectory": traj.name,
+        "dt": dt,
+        "k0": getattr(ctrl, "k0", 0.0),
+        "gradient": gradient,
+        "eq17": eq17,
+        "ee_gain": ee_gain,
+        "q0": [float(x) for x in q_arm0],
+        "pinuam_version": __version__,
+        "trajectory_spec": traj.describe(),
+    }
+    return Result(
+        t=t[sl],
+        W_p_B=Q[sl, :3].copy(),
+        W_quat_B=Q[sl, 3:7].copy(),
+        B_nu_B=nu.copy(),
+        B_a_B=Ab[sl].copy(),
+        q=Q[sl, 7:].copy(),
+        qd=Vr[sl, 6:].copy(),
+        W_p_EE=EE[sl].copy(),
+        W_p_EE_des=P_des[sl].copy(),
+        U=Ur[sl].copy(),
+        B_w_arm=w_arm,
+        B_p_G=PG[sl].copy(),
+        stop_reason=reason,
+        meta=meta,
+        wall_time_s=wall,
+    )
