@@ -75,6 +75,18 @@ class StopCriteria:
         return cls(joint_speed, uav_translation, ee_error)
 
 
+class StopSimulation(Exception):
+    """Raised by a controller inside the loop to end the run with ``reason``.
+
+    The loop keeps every row computed so far and records ``reason`` (one of
+    :data:`pinuam.result.STOP_REASONS`, e.g. ``"joint_limit"``).
+    """
+
+    def __init__(self, reason: str, message: str = "") -> None:
+        super().__init__(message or reason)
+        self.reason = reason
+
+
 class StepKinematics:
     """Body-frame kinematics of the state ``k-1`` handed to controllers and objectives.
 
@@ -84,16 +96,18 @@ class StepKinematics:
         B_nu_B: Base twist in B (6) [m/s, rad/s].
         B_J_EE: EE position Jacobian w.r.t. the arm joints, in B (3xn) [m/rad].
         B_J_task: Its task rows (m x n): (x, z) planar, (x, y, z) 3D.
-        B_r_EE: EE position relative to the base origin, in B (3) [m].
+        W_p_EE: EE position in W (3) [m] (``R^T (W_p_EE - q[:3])`` is B_r_EE).
         B_p_G: Arm CoG relative to the UAV CoG, in B (3) [m]; ``B_p_G[0]`` = x_G,man.
         B_J_G: Its Jacobian w.r.t. the arm joints, in B (3xn) [m/rad].
         W_J_EE: Full EE Jacobian, LOCAL_WORLD_ALIGNED (6 x nv).
         uam: The model (for controllers that need dynamics).
-        q, v: The full Pinocchio state ``k-1``.
+        q, v: The full Pinocchio state ``k-1`` (v's base part in B). Read-only: the
+            loop reuses these arrays.
+        dt: Time step [s]; k: step index; task_rows: slice/index of the task axes.
     """
 
-    __slots__ = ("q_arm", "W_R_B", "B_nu_B", "B_J_EE", "B_J_task", "B_r_EE", "B_p_G", "B_J_G",
-                 "W_J_EE", "uam", "q", "v", "dt")
+    __slots__ = ("q_arm", "W_R_B", "B_nu_B", "B_J_EE", "B_J_task", "W_p_EE", "B_p_G", "B_J_G",
+                 "W_J_EE", "uam", "q", "v", "dt", "task_rows", "k")
 
 
 def _arm_wrench_series(uam: UAM, R, nu, acc, U) -> np.ndarray:
@@ -135,6 +149,8 @@ def simulate(
     gradient: str = "analytic",
     eq17: str = "full",
     ee_gain: float = 0.0,
+    planar: bool | None = None,
+    task_axes=None,
 ) -> Result:
     """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
 
@@ -158,6 +174,10 @@ def simulate(
             ``"no-omega"`` (drops omega x r), ``"no-base"`` (ignores base motion).
         ee_gain: Optional EE position feedback [1/s] added to the desired velocity
             (0 = the paper's pure feed-forward).
+        planar: Planar UAV (z and pitch PID, CoG objective on x only) or the 3D path
+            (z, roll, pitch, yaw PID, CoG objective on x and y); default ``uam.planar``.
+        task_axes: World/body axes of the EE position task, e.g. ``(0, 2)`` for x, z;
+            default ``(0, 2)`` when planar, ``(0, 1, 2)`` otherwise.
 
     Raises:
         ParameterError: non-positive ``dt``, negative ``k0``, bad ``t_max``.
@@ -176,9 +196,17 @@ def simulate(
     if not math.isfinite(T):
         raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
     stop = stop or StopCriteria()
-    planar = uam.planar
-    rows = slice(0, 3, 2) if planar else slice(0, 3)
-    m_task = 2 if planar else 3
+    planar = uam.planar if planar is None else bool(planar)
+    if task_axes is None:
+        task_axes = (0, 2) if planar else (0, 1, 2)
+    task_axes = tuple(int(i) for i in task_axes)
+    if not task_axes or len(set(task_axes)) != len(task_axes) or any(
+        i not in (0, 1, 2) for i in task_axes
+    ):
+        raise ParameterError(f"task_axes must be distinct axes among 0, 1, 2; got {task_axes}")
+    _slices = {(0, 2): slice(0, 3, 2), (0, 1, 2): slice(0, 3), (0, 1): slice(0, 2)}
+    rows = _slices.get(task_axes, list(task_axes))
+    m_task = len(task_axes)
     if objective is None and not isinstance(controller, IKController):
         objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=gradient, uam=uam)
     ctrl = make_controller(controller, k0=k0, objective=objective)
@@ -230,6 +258,7 @@ def simulate(
     kin = StepKinematics()
     kin.uam = uam
     kin.dt = dt
+    kin.task_rows = rows
     c_base = uam.B_p_CoGbase
     has_c = bool(np.any(c_base))
     qd_prev = np.zeros(n)
@@ -268,8 +297,10 @@ def simulate(
         PG[k - 1] = kin.B_p_G
         kin.B_J_G = RT @ J_G[:, 6:]
         kin.W_J_EE = W_J
+        kin.W_p_EE = W_p_EE
         kin.q = q
         kin.v = v
+        kin.k = k
         # ---- stop checks on the state k-1
         if not R[2, 2] > cos_tilt:
             reason, last = "diverged", k - 1
@@ -293,7 +324,11 @@ def simulate(
         else:  # no_base
             B_v_e = RT @ W_v_des
         # ---- steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
-        qd = ctrl.joint_velocity(kin, B_v_e[rows])
+        try:
+            qd = ctrl.joint_velocity(kin, B_v_e[rows])
+        except StopSimulation as stop_exc:
+            reason, last = stop_exc.reason, k - 1
+            break
         if qd is None:
             reason, last = "singular", k - 1
             break
@@ -342,6 +377,7 @@ def simulate(
         "n_dof": n,
         "robot": uam.name,
         "planar": planar,
+        "task_axes": list(task_axes),
         "controller": ctrl.name,
         "trajectory": traj.name,
         "dt": dt,
