@@ -5,10 +5,13 @@ manipulator CoGs aligned and the manipulator in a non-singular configuration",
 the 3 and 4 DOF arms at different EE heights, but gives no angles. Our choice
 for the generated planar arms (documented in ``docs/reproduction.md``):
 
-* the EE starts on the vertical through joint 1 (``x = x0`` in B), at a depth
-  of :data:`DEPTH_FRACTION` of the stretched reach below joint 1 — 0.234 m for
-  3 DOF, 0.312 m for 4 DOF — so the ±0.1 m lines and the 0.14 m circle stay well
-  inside the reach;
+* the EE starts on the vertical through joint 1 (``x = x0`` in B). The centre of
+  the region the paper's trajectories sweep (the circle's centre,
+  :data:`TASK_CENTRE_ABOVE_START` = 0.07 m above the start; the lines stay within
+  ±0.02 m of the start height) is put at :data:`DEPTH_FRACTION` = 0.6 of the
+  stretched reach below joint 1 — the depth at which the smallest singular value
+  of the 2xn task Jacobian is largest for both arms. The EE therefore starts
+  0.304 m (3 DOF) and 0.382 m (4 DOF) below joint 1;
 * ``x_G,man = 0`` (eq. 14), which makes the start a hover equilibrium;
 * among the solutions, the one a damped Newton iteration reaches from a zig-zag
   seed ``(+s, -2s, +2s, -2s, ...)`` (a bent, non-singular "accordion").
@@ -25,8 +28,10 @@ import pinocchio as pin
 from .errors import ModelError
 from .model import UAM
 
-#: EE depth below joint 1 as a fraction of the stretched reach (generated arms).
+#: Depth of the task centre below joint 1 as a fraction of the stretched reach.
 DEPTH_FRACTION = 0.6
+#: Height of the task centre above the EE start [m] (radius of the paper's circle).
+TASK_CENTRE_ABOVE_START = 0.07
 
 
 def _body_kinematics(uam: UAM, data, q_arm):
@@ -92,7 +97,7 @@ def paper_posture(uam: UAM) -> np.ndarray:
         return balanced_posture(uam)
     p = uam.params
     n = uam.n_dof
-    depth = DEPTH_FRACTION * p.reach
+    depth = DEPTH_FRACTION * p.reach + TASK_CENTRE_ABOVE_START
     target = np.array([p.x0, 0.0, p.z0 - depth])
     s = 0.6 if n == 2 else 0.5
     seed = np.array([s] + [(-2 * s if i % 2 else 2 * s) for i in range(1, n)])

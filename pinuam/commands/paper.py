@@ -1,0 +1,51 @@
+"""``pinuam paper``: the 12 cases of the paper, Tables 4-7 with our value beside the paper's."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from ..paper import CASES, format_tables, report, run_cases
+from .common import print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("paper", help="reproduce Tables 4-7 (12 simulations)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    p.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
+    p.add_argument("--figures", metavar="DIR", help="also write the paper's figures into DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    if args.figures:
+        from pathlib import Path
+
+        if not Path(args.figures).parent.exists():
+            raise FileNotFoundError(f"parent folder of --figures does not exist: {args.figures}")
+    t0 = time.perf_counter()
+
+    def progress(i, n, case, res):
+        if args.quiet:
+            return
+        bar = "#" * i + "." * (n - i)
+        print(
+            f"\r[{bar}] {i:2d}/{n} {case.label():<40s} {res.wall_time_s:5.2f} s",
+            end="" if i < n else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    results = run_cases(CASES, progress=progress)
+    if args.json:
+        print_json(report(results))
+    else:
+        print(format_tables(results, markdown=args.markdown))
+        print(f"\n12 runs of 15 s simulated time in {time.perf_counter() - t0:.1f} s wall time.")
+    if args.figures:
+        from ..viz.plots import write_paper_figures
+
+        paths = write_paper_figures(args.figures, results)
+        print(f"wrote {len(paths)} figures to {args.figures}", file=sys.stderr)
+    return 0

@@ -1,0 +1,293 @@
+"""Running many independent simulations: in-process, on local worker processes, or on Dask.
+
+The workspace scan (:mod:`pinuam.workspace`) and the parameter sweep
+(:mod:`pinuam.sweep`) both reduce to "apply one module-level function to a
+list of small picklable payloads". :func:`run_tasks` does that on one of three
+executors and yields ``(index, result)`` pairs as tasks finish:
+
+* ``"serial"``: in this process, in order;
+* ``"process"`` (the default for more than one task): a
+  :class:`concurrent.futures.ProcessPoolExecutor` over ``workers`` local
+  processes (default: all cores), started with ``forkserver`` where available
+  (``spawn`` elsewhere) so that it is safe next to threads;
+* ``"dask"``: an existing Dask distributed cluster, by scheduler address
+  (``tcp://HOST:PORT``) or by a ``distributed.Client``. Dask is imported only
+  on this path (``pip install "pinuam[dask]"``); pinuam must be importable on
+  the workers.
+
+Pinocchio objects don't pickle, so payloads carry :meth:`pinuam.UAM.spec`
+dictionaries and workers rebuild the model with :func:`cached_uam`, once per
+worker process and thread. Every executor runs the same function on the same
+payloads, so the results are bit-for-bit identical.
+
+:class:`ProgressBar` is the text progress bar the commands draw on stderr.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any, TextIO
+
+from .errors import ParameterError, PinuamError
+
+#: Executor names accepted by :func:`run_tasks` (``"auto"`` picks one).
+EXECUTORS = ("auto", "serial", "process", "dask")
+
+#: Rebuilt UAMs kept per worker process and thread.
+UAM_CACHE_SIZE = 8
+
+_local = threading.local()
+
+
+# ---------------------------------------------------------------------- worker side
+def spec_key(spec: dict) -> str:
+    """A stable digest of a :meth:`pinuam.UAM.spec` dictionary (the cache key)."""
+    text = json.dumps(spec, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def cached_uam(spec: dict):
+    """The :class:`~pinuam.UAM` of ``spec``, rebuilt at most once per process and thread.
+
+    A UAM holds one Pinocchio ``data`` that is not thread-safe; Dask workers run
+    tasks on several threads, so the cache is per thread (a process-pool worker
+    has one thread, hence one cache per process).
+
+    Args:
+        spec: The output of :meth:`pinuam.UAM.spec`.
+    """
+    from .model import UAM  # local: keeps this module import-light for the parent
+
+    cache: OrderedDict | None = getattr(_local, "uams", None)
+    if cache is None:
+        cache = _local.uams = OrderedDict()
+    key = spec_key(spec)
+    uam = cache.get(key)
+    if uam is None:
+        uam = UAM.from_spec(spec)
+        cache[key] = uam
+        while len(cache) > UAM_CACHE_SIZE:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return uam
+
+
+def _init_process_worker() -> None:
+    """Process-pool initializer: Ctrl-C is handled by the parent, which cancels the work."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+# ---------------------------------------------------------------------- parent side
+def resolve_workers(workers: int | None) -> int:
+    """Number of worker processes: ``workers``, or all cores when ``None``.
+
+    Raises:
+        ParameterError: ``workers`` is not a positive integer.
+    """
+    if workers is None:
+        return max(1, os.cpu_count() or 1)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(f"workers must be a positive integer, got {workers!r}")
+    return workers
+
+
+def choose_executor(
+    executor: str = "auto", *, workers: int | None = None, scheduler: Any = None, n_tasks: int = 2
+) -> tuple[str, int]:
+    """Resolve ``executor`` to ``("serial" | "process" | "dask", workers)``.
+
+    ``"auto"``: Dask when a ``scheduler`` is given, else local processes on
+    ``workers`` cores, or in-process when one worker (or one task) suffices.
+
+    Raises:
+        ParameterError: unknown executor, bad ``workers``, ``"dask"`` without a scheduler,
+            or a scheduler given with a local executor.
+    """
+    if executor not in EXECUTORS:
+        raise ParameterError(f"unknown executor {executor!r}; choose one of {EXECUTORS}")
+    n = resolve_workers(workers)
+    if scheduler is not None:
+        if executor not in ("auto", "dask"):
+            raise ParameterError(f"a Dask scheduler was given but executor={executor!r}")
+        if isinstance(scheduler, str):
+            check_scheduler_address(scheduler)
+        return "dask", n
+    if executor == "dask":
+        raise ParameterError("executor='dask' needs a scheduler address (tcp://HOST:PORT)")
+    if executor == "auto":
+        executor = "serial" if n == 1 or n_tasks <= 1 else "process"
+    if executor == "process":
+        n = max(1, min(n, n_tasks))
+    return executor, (1 if executor == "serial" else n)
+
+
+def check_scheduler_address(address: str) -> str:
+    """Validate a Dask scheduler address such as ``tcp://127.0.0.1:8786``.
+
+    Raises:
+        ParameterError: not ``PROTOCOL://HOST:PORT`` (or ``HOST:PORT``).
+    """
+    text = str(address).strip()
+    rest = text.split("://", 1)[1] if "://" in text else text
+    host, _, port = rest.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ParameterError(
+            f"bad Dask scheduler address {address!r}; expected tcp://HOST:PORT"
+        )
+    return text
+
+
+def _start_method() -> str:
+    methods = multiprocessing.get_all_start_methods()
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
+def run_tasks(
+    fn: Callable[[Any], Any],
+    payloads: Sequence[Any],
+    *,
+    executor: str = "auto",
+    workers: int | None = None,
+    scheduler: Any = None,
+    start_method: str | None = None,
+) -> Iterator[tuple[int, Any]]:
+    """Apply ``fn`` to every payload; yield ``(index, result)`` as tasks finish.
+
+    Args:
+        fn: A module-level (picklable) function of one payload. It should catch
+            its own failures and return them as data: an exception it raises ends
+            the run (pending tasks are cancelled) and propagates.
+        payloads: Picklable task inputs.
+        executor: ``"auto"``, ``"serial"``, ``"process"`` or ``"dask"`` (see
+            :func:`choose_executor`).
+        workers: Local worker processes (default: all cores).
+        scheduler: Dask scheduler address ``tcp://HOST:PORT`` or a
+            ``distributed.Client``; selects the Dask executor.
+        start_method: Multiprocessing start method of the process pool (default
+            ``forkserver`` where available, else ``spawn``).
+
+    Raises:
+        ParameterError: bad executor options.
+        PinuamError: Dask not installed or the scheduler unreachable.
+    """
+    payloads = list(payloads)
+    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
+                              n_tasks=len(payloads))
+    if kind == "serial":
+        return _serial(fn, payloads)
+    if kind == "process":
+        return _process(fn, payloads, n, start_method or _start_method())
+    return _dask(fn, payloads, scheduler)
+
+
+def _serial(fn, payloads) -> Iterator[tuple[int, Any]]:
+    for i, p in enumerate(payloads):
+        yield i, fn(p)
+
+
+def _process(fn, payloads, n: int, method: str) -> Iterator[tuple[int, Any]]:
+    ctx = multiprocessing.get_context(method)
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init_process_worker)
+    try:
+        index = {pool.submit(fn, p): i for i, p in enumerate(payloads)}
+        pending = set(index)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in sorted(done, key=index.__getitem__):
+                yield index[fut], fut.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask(fn, payloads, scheduler) -> Iterator[tuple[int, Any]]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise PinuamError(
+            'a Dask scheduler needs Dask: pip install "pinuam[dask]"'
+        ) from None
+    own = isinstance(scheduler, str)
+    if own:
+        try:
+            client = Client(scheduler, timeout="10s", set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise PinuamError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
+    else:
+        client = scheduler
+    futures = []
+    try:
+        futures = client.map(fn, payloads, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        for fut, res in as_completed(futures, with_results=True):
+            yield index[fut.key], res
+    finally:
+        if futures:
+            client.cancel(futures)
+        if own:
+            client.close()
+
+
+# ---------------------------------------------------------------------- progress
+class ProgressBar:
+    """A one-line text progress bar (for stderr): ``label [#####.....] 360/720 12 s``.
+
+    On a terminal it redraws in place; otherwise it prints a line every 10 %.
+
+    Args:
+        total: Number of tasks.
+        label: Text before the bar.
+        stream: Where to draw (default ``sys.stderr``).
+        width: Bar width in characters.
+    """
+
+    def __init__(self, total: int, label: str = "", stream: TextIO | None = None,
+                 width: int = 30) -> None:
+        self.total = max(0, int(total))
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.t0 = time.perf_counter()
+        self.done = 0
+        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last_decile = -1
+
+    def __call__(self, done: int, total: int | None = None) -> None:
+        """Report ``done`` finished tasks (the signature of the ``progress`` callbacks)."""
+        if total is not None:
+            self.total = total
+        self.done = done
+        frac = done / self.total if self.total else 1.0
+        if not self._tty:
+            decile = math.floor(frac * 10)
+            if decile == self._last_decile and done != self.total:
+                return
+            self._last_decile = decile
+        filled = int(round(frac * self.width))
+        bar = "#" * filled + "." * (self.width - filled)
+        elapsed = time.perf_counter() - self.t0
+        eta = elapsed / done * (self.total - done) if done else float("nan")
+        eta_text = f", eta {eta:.0f} s" if done and done < self.total else ""
+        line = f"{self.label} [{bar}] {done}/{self.total} {elapsed:.1f} s{eta_text}"
+        if self._tty:
+            self.stream.write("\r" + line + "\x1b[K")
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the line drawn on a terminal."""
+        if self._tty:
+            self.stream.write("\n")
+            self.stream.flush()

@@ -1,0 +1,203 @@
+"""The paper's 12 cases and Tables 4-7 side by side.
+
+3 trajectories x {3, 4} DOF x {pseudoinverse (non-optimised, eq. 9), nullspace
+(optimised, eq. 10-14)}, each with the paper's settings (dt = 2 ms, k0 = 2e3,
+Table 1 and Table 3). The paper's numbers ship with the package
+(``pinuam/data/paper_reference.json``, a transcription of its tables).
+
+Mean reductions (the paper's headline 56 % and 66 %): per trajectory and DOF,
+the maximum horizontal base displacement is ``max(right, left)``; the reduction
+is ``1 - optimised / non-optimised``; the mean is over the 6 pairs. Applied to
+the paper's own tables this gives 56 % (base) and 66 % (EE error).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+
+from .model import UAM
+from .result import METRIC_KEYS, Result
+from .sim import simulate
+
+TRAJECTORY_NAMES = ("horizontal-line", "tilted-line", "circle")
+DOFS = (3, 4)
+CONTROLLER_NAMES = ("pseudoinverse", "nullspace")
+#: Our controller name -> the reference file's key.
+_REF_KEY = {"pseudoinverse": "non_optimized", "nullspace": "optimized"}
+#: Table number of each trajectory (Table 7 holds the EE errors of all).
+TABLE_OF = {"horizontal-line": 4, "tilted-line": 5, "circle": 6}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One of the 12 paper runs."""
+
+    trajectory: str
+    dof: int
+    controller: str
+
+    @property
+    def key(self) -> tuple[str, int, str]:
+        return (self.trajectory, self.dof, self.controller)
+
+    def label(self) -> str:
+        return f"{self.trajectory} {self.dof}dof {self.controller}"
+
+
+CASES = tuple(Case(t, d, c) for t in TRAJECTORY_NAMES for d in DOFS for c in CONTROLLER_NAMES)
+
+
+def reference() -> dict:
+    """The paper's transcribed numbers (Tables 1, 3-7, timing, workspace)."""
+    text = resources.files("pinuam").joinpath("data/paper_reference.json").read_text()
+    return json.loads(text)
+
+
+def paper_value(case: Case, metric: str) -> float | None:
+    """The paper's value of ``metric`` (a :data:`METRIC_KEYS` name) for ``case``, if it has one."""
+    ref = reference()["results"][case.trajectory.replace("-", "_")][f"{case.dof}dof"]
+    return ref[_REF_KEY[case.controller]].get(metric)
+
+
+def run_cases(
+    cases=CASES,
+    progress: Callable[[int, int, Case, Result], None] | None = None,
+    **sim_kwargs,
+) -> dict[tuple[str, int, str], Result]:
+    """Simulate the cases (serially, in order) and return ``{case.key: Result}``.
+
+    Args:
+        cases: Which cases (default all 12).
+        progress: Called as ``progress(i, total, case, result)`` after each run.
+        **sim_kwargs: Passed to :func:`pinuam.simulate` (e.g. ``eq17=``, ``k0=``).
+    """
+    models: dict[int, UAM] = {}
+    out = {}
+    cases = tuple(cases)
+    for i, case in enumerate(cases, 1):
+        uam = models.setdefault(case.dof, UAM.planar(case.dof))
+        res = simulate(uam, case.trajectory, case.controller, **sim_kwargs)
+        out[case.key] = res
+        if progress:
+            progress(i, len(cases), case, res)
+    return out
+
+
+def mean_reductions(metrics: dict[tuple[str, int, str], dict]) -> dict[str, float]:
+    """Mean relative reductions, optimised vs non-optimised, over the (trajectory, DOF) pairs.
+
+    Args:
+        metrics: ``{(trajectory, dof, controller): metrics dict}`` with at least the
+            translation and EE error keys.
+
+    Returns:
+        ``mean_reduction_base_displacement`` (of ``max(right, left)``) and
+        ``mean_reduction_ee_error``, as fractions (0.56 = 56 %).
+    """
+    base, ee = [], []
+    for t in TRAJECTORY_NAMES:
+        for d in DOFS:
+            try:
+                non = metrics[(t, d, "pseudoinverse")]
+                opt = metrics[(t, d, "nullspace")]
+            except KeyError:
+                continue
+            disp = [max(m["max_translation_right_m"], m["max_translation_left_m"]) for m in (non, opt)]
+            base.append(1.0 - disp[1] / disp[0])
+            ee.append(1.0 - opt["max_ee_error_m"] / non["max_ee_error_m"])
+    mean = lambda xs: float(sum(xs) / len(xs)) if xs else float("nan")  # noqa: E731
+    return {"mean_reduction_base_displacement": mean(base), "mean_reduction_ee_error": mean(ee)}
+
+
+def paper_metrics() -> dict[tuple[str, int, str], dict]:
+    """The paper's tables in the shape of :func:`mean_reductions`' input."""
+    return {
+        c.key: {k: paper_value(c, k) for k in METRIC_KEYS[:5]} for c in CASES
+    }
+
+
+def report(results: dict[tuple[str, int, str], Result]) -> dict:
+    """The ``pinuam paper --json`` object: every case's metrics and the mean reductions."""
+    metrics = {key: r.metrics() for key, r in results.items()}
+    cases = [
+        {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)]}
+        for (t, d, c) in metrics
+    ]
+    out = {"cases": cases, **mean_reductions(metrics)}
+    paper = mean_reductions(paper_metrics())
+    out["paper"] = {
+        "mean_reduction_base_displacement": paper["mean_reduction_base_displacement"],
+        "mean_reduction_ee_error": paper["mean_reduction_ee_error"],
+    }
+    return out
+
+
+_ROWS = (
+    ("max_rotation_rad", "Maximum rotation", "mrad", 1e3),
+    ("max_translation_right_m", "Max translation right", "m", 1.0),
+    ("max_translation_left_m", "Max translation left", "m", 1.0),
+    ("max_torque_Nm", "Max arm torque on UAV", "N·m", 1.0),
+)
+
+
+def _fmt(x: float | None, scale: float) -> str:
+    if x is None:
+        return "—"
+    v = x * scale
+    return f"{v:.3g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
+
+
+def format_tables(results: dict[tuple[str, int, str], Result], markdown: bool = False) -> str:
+    """Tables 4-7 as text: each cell ``ours (paper)``."""
+    metrics = {key: r.metrics() for key, r in results.items()}
+    cols = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
+    head = ["", *(f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in cols)]
+    lines: list[str] = []
+
+    def emit(title: str, rows: list[list[str]]) -> None:
+        lines.append("")
+        lines.append(f"### {title}" if markdown else title)
+        if markdown:
+            lines.append("| " + " | ".join(head) + " |")
+            lines.append("|" + "---|" * len(head))
+            lines.extend("| " + " | ".join(r) + " |" for r in rows)
+        else:
+            widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+            for r in [head, *rows]:
+                lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths)))
+
+    for traj in TRAJECTORY_NAMES:
+        rows = []
+        for key, label, unit, scale in _ROWS:
+            row = [f"{label} [{unit}]"]
+            for d, c in cols:
+                m = metrics.get((traj, d, c))
+                ours = _fmt(m[key], scale) if m else "—"
+                row.append(f"{ours} ({_fmt(paper_value(Case(traj, d, c), key), scale)})")
+            rows.append(row)
+        emit(f"Table {TABLE_OF[traj]} — {traj}: ours (paper)", rows)
+    rows = []
+    for traj in TRAJECTORY_NAMES:
+        row = [f"{traj} [mm]"]
+        for d, c in cols:
+            m = metrics.get((traj, d, c))
+            ours = _fmt(m["max_ee_error_m"], 1e3) if m else "—"
+            row.append(f"{ours} ({_fmt(paper_value(Case(traj, d, c), 'max_ee_error_m'), 1e3)})")
+        rows.append(row)
+    emit("Table 7 — maximum EE position error: ours (paper)", rows)
+    ours = mean_reductions(metrics)
+    paper = mean_reductions(paper_metrics())
+    lines.append("")
+    lines.append(
+        "Mean reduction of max horizontal base displacement: "
+        f"{ours['mean_reduction_base_displacement']:.0%} "
+        f"(paper {paper['mean_reduction_base_displacement']:.0%})"
+    )
+    lines.append(
+        "Mean reduction of max EE position error:            "
+        f"{ours['mean_reduction_ee_error']:.0%} (paper {paper['mean_reduction_ee_error']:.0%})"
+    )
+    return "\n".join(lines).lstrip("\n")
