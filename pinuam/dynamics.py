@@ -54,13 +54,11 @@ def partition(uam: UAM, q: np.ndarray, v: np.ndarray) -> BasePartition:
     M = np.triu(M) + np.triu(M, 1).T  # guard: older Pinocchio fills the upper triangle only
     nle = pin.nonLinearEffects(model, data, q, v).copy()
     g = pin.computeGeneralizedGravity(model, data, q).copy()
-    return BasePartition(
-        H_b=M[:6, :6], H_bm=M[:6, 6:], H_m=M[6:, 6:], c_b=(nle - g)[:6], g_b=g[:6]
-    )
+    return BasePartition(H_b=M[:6, :6], H_bm=M[:6, 6:], H_m=M[6:, 6:], c_b=(nle - g)[:6], g_b=g[:6])
 
 
 def thrust_wrench(U1: float, B_tau: np.ndarray) -> np.ndarray:
-    """Control wrench of the rotors on the base in B: thrust ``U1`` [N] along +z_B, torque ``B_tau``.
+    """Rotor control wrench on the base in B: thrust ``U1`` [N] along +z_B, torque ``B_tau``.
 
     This is the control part of eq. 19 (rows 1-3: ``U1`` along the body z axis;
     rows 4-6: ``U2`` about body y for the planar UAV), in body coordinates.
@@ -117,7 +115,7 @@ def inertial_base_acceleration(q: np.ndarray, v: np.ndarray, B_a: np.ndarray) ->
 
 
 def base_gravity_wrench(uam: UAM, q: np.ndarray) -> np.ndarray:
-    """Gravity wrench on the base body alone (UAV and what is fixed to it), at the base origin, in B."""
+    """Gravity wrench on the base body alone (UAV and its fixed parts), at the base origin, in B."""
     R = pin.Quaternion(np.asarray(q[3:7], float)).toRotationMatrix()
     B_f = uam.m_base * (R.T @ uam.model.gravity.linear)
     return np.concatenate([B_f, np.cross(uam.B_p_CoGbase, B_f)])

@@ -74,9 +74,7 @@ class UAM:
             raise ModelError(f"{name}: the root joint must be a JointModelFreeFlyer")
         if not model.existFrame(ee_frame):
             names = [f.name for f in model.frames if f.type != pin.FrameType.JOINT]
-            raise ModelError(
-                f"{name}: no frame named {ee_frame!r}; frames: {', '.join(names[1:])}"
-            )
+            raise ModelError(f"{name}: no frame named {ee_frame!r}; frames: {', '.join(names[1:])}")
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
         chain = []
@@ -258,7 +256,9 @@ class UAM:
         Pinocchio's JointModel objects don't pickle: worker processes receive the
         URDF text (or the parameters) and rebuild the model.
         """
-        robot = self.source.split(":", 1)[1] if self.source.startswith("example-robot-data:") else None
+        robot = (
+            self.source.split(":", 1)[1] if self.source.startswith("example-robot-data:") else None
+        )
         return {
             "params": self.params.to_dict() if self.params is not None else None,
             "robot": robot,

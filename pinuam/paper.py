@@ -105,7 +105,9 @@ def mean_reductions(metrics: dict[tuple[str, int, str], dict]) -> dict[str, floa
                 opt = metrics[(t, d, "nullspace")]
             except KeyError:
                 continue
-            disp = [max(m["max_translation_right_m"], m["max_translation_left_m"]) for m in (non, opt)]
+            disp = [
+                max(m["max_translation_right_m"], m["max_translation_left_m"]) for m in (non, opt)
+            ]
             base.append(1.0 - disp[1] / disp[0])
             ee.append(1.0 - opt["max_ee_error_m"] / non["max_ee_error_m"])
     mean = lambda xs: float(sum(xs) / len(xs)) if xs else float("nan")  # noqa: E731
@@ -114,17 +116,14 @@ def mean_reductions(metrics: dict[tuple[str, int, str], dict]) -> dict[str, floa
 
 def paper_metrics() -> dict[tuple[str, int, str], dict]:
     """The paper's tables in the shape of :func:`mean_reductions`' input."""
-    return {
-        c.key: {k: paper_value(c, k) for k in METRIC_KEYS[:5]} for c in CASES
-    }
+    return {c.key: {k: paper_value(c, k) for k in METRIC_KEYS[:5]} for c in CASES}
 
 
 def report(results: dict[tuple[str, int, str], Result]) -> dict:
     """The ``pinuam paper --json`` object: every case's metrics and the mean reductions."""
     metrics = {key: r.metrics() for key, r in results.items()}
     cases = [
-        {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)]}
-        for (t, d, c) in metrics
+        {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)]} for (t, d, c) in metrics
     ]
     out = {"cases": cases, **mean_reductions(metrics)}
     paper = mean_reductions(paper_metrics())
@@ -167,7 +166,7 @@ def format_tables(results: dict[tuple[str, int, str], Result], markdown: bool = 
         else:
             widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
             for r in [head, *rows]:
-                lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths)))
+                lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)))
 
     for traj in TRAJECTORY_NAMES:
         rows = []

@@ -201,7 +201,9 @@ class Result:
         """
         path = Path(path)
         if path.suffix != ".npz":
-            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+            path = (
+                path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+            )
         folder = path.parent if str(path.parent) else Path(".")
         if not folder.is_dir():
             raise FileNotFoundError(f"output folder does not exist: {folder}")
@@ -232,9 +234,23 @@ class Result:
         try:
             z = np.load(path, allow_pickle=False)
             meta = json.loads(str(z["meta"]))
-            fields = {k: z[k] for k in (
-                "t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE",
-                "W_p_EE_des", "U", "B_w_arm", "B_p_G")}
+            fields = {
+                k: z[k]
+                for k in (
+                    "t",
+                    "W_p_B",
+                    "W_quat_B",
+                    "B_nu_B",
+                    "B_a_B",
+                    "q",
+                    "qd",
+                    "W_p_EE",
+                    "W_p_EE_des",
+                    "U",
+                    "B_w_arm",
+                    "B_p_G",
+                )
+            }
         except (KeyError, ValueError, OSError) as exc:
             raise ValueError(f"{path} is not a pinuam result file ({exc})") from None
         return cls(

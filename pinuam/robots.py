@@ -64,7 +64,9 @@ def share_dir() -> Path:
     try:
         dist = md.distribution("example-robot-data")
     except md.PackageNotFoundError:
-        raise ModelError("example-robot-data is not installed: pip install example-robot-data") from None
+        raise ModelError(
+            "example-robot-data is not installed: pip install example-robot-data"
+        ) from None
     for f in dist.files or ():
         parts = Path(str(f)).parts
         if "example-robot-data" in parts and "robots" in parts:

@@ -106,8 +106,23 @@ class StepKinematics:
         dt: Time step [s]; k: step index; task_rows: slice/index of the task axes.
     """
 
-    __slots__ = ("q_arm", "W_R_B", "B_nu_B", "B_J_EE", "B_J_task", "W_p_EE", "B_p_G", "B_J_G",
-                 "W_J_EE", "uam", "q", "v", "dt", "task_rows", "k")
+    __slots__ = (
+        "q_arm",
+        "W_R_B",
+        "B_nu_B",
+        "B_J_EE",
+        "B_J_task",
+        "W_p_EE",
+        "B_p_G",
+        "B_J_G",
+        "W_J_EE",
+        "uam",
+        "q",
+        "v",
+        "dt",
+        "task_rows",
+        "k",
+    )
 
 
 def _arm_wrench_series(uam: UAM, R, nu, acc, U) -> np.ndarray:
@@ -200,8 +215,10 @@ def simulate(
     if task_axes is None:
         task_axes = (0, 2) if planar else (0, 1, 2)
     task_axes = tuple(int(i) for i in task_axes)
-    if not task_axes or len(set(task_axes)) != len(task_axes) or any(
-        i not in (0, 1, 2) for i in task_axes
+    if (
+        not task_axes
+        or len(set(task_axes)) != len(task_axes)
+        or any(i not in (0, 1, 2) for i in task_axes)
     ):
         raise ParameterError(f"task_axes must be distinct axes among 0, 1, 2; got {task_axes}")
     _slices = {(0, 2): slice(0, 3, 2), (0, 1, 2): slice(0, 3), (0, 1): slice(0, 2)}
@@ -254,6 +271,12 @@ def simulate(
     Q[0] = q
     Vr[0] = v
     Ur[0, 0] = uav.hover_thrust
+    # row 0: the base acceleration of the initial state at rest under the hover thrust
+    f0 = np.zeros(6)
+    f0[2] = uav.hover_thrust
+    Ab[0] = np.linalg.solve(
+        pin.crba(model, data, q)[:6, :6], f0 - pin.rnea(model, data, q, v, a)[:6]
+    )
 
     kin = StepKinematics()
     kin.uam = uam

@@ -66,9 +66,7 @@ def trapezoid(t: np.ndarray, distance: float, duration: float, ta: float):
             distance - 0.5 * acc * (duration - tc) ** 2,
         ),
     )
-    v = np.where(
-        tc < ta, acc * tc, np.where(tc < duration - ta, vmax, acc * (duration - tc))
-    )
+    v = np.where(tc < ta, acc * tc, np.where(tc < duration - ta, vmax, acc * (duration - tc)))
     v = np.where((t < 0) | (t > duration), 0.0, v)
     return s, v
 
@@ -263,8 +261,12 @@ class Ray(Trajectory):
         return s[:, None] * self.unit, sd[:, None] * self.unit
 
     def describe(self):
-        return {"trajectory": self.name, "direction": self.unit.tolist(), "ta_s": self.ta,
-                "speed_mps": self.speed}
+        return {
+            "trajectory": self.name,
+            "direction": self.unit.tolist(),
+            "ta_s": self.ta,
+            "speed_mps": self.speed,
+        }
 
 
 def horizontal_line(amplitude: float = 0.1, stages=PAPER_STAGES, ta: float = PAPER_TA) -> Waypoints:
@@ -282,8 +284,9 @@ def tilted_line(
     return Waypoints(np.array(pts, float), tuple(stages), ta, name="tilted-line")
 
 
-def circle(diameter: float = 0.14, duration: float = 15.0, stages: int = 2,
-           ta: float = PAPER_TA) -> Circle:
+def circle(
+    diameter: float = 0.14, duration: float = 15.0, stages: int = 2, ta: float = PAPER_TA
+) -> Circle:
     """Trajectory 3: circle of ``diameter`` from its bottom point (see :class:`Circle`)."""
     return Circle(diameter=diameter, duration=duration, stages=stages, ta=ta)
 

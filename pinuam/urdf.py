@@ -220,8 +220,9 @@ def committed_urdf_name(n_dof: int) -> str:
     return f"uam_planar_{n_dof}dof.urdf"
 
 
-def write_planar_uam_urdf(path: str | Path, params: PaperParams | None = None,
-                          n_dof: int | None = None) -> Path:
+def write_planar_uam_urdf(
+    path: str | Path, params: PaperParams | None = None, n_dof: int | None = None
+) -> Path:
     """Write the planar UAM URDF to ``path`` atomically and return the path."""
     path = Path(path)
     if path.parent and not path.parent.exists():

@@ -12,10 +12,17 @@ from ..model import UAM
 def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> None:
     """``--dof N`` (generated planar UAM), ``--robot NAME`` or ``--urdf FILE --ee FRAME``."""
     g = p.add_argument_group("robot")
-    g.add_argument("--dof", type=int, default=default_dof,
-                   help=f"arm joints of the generated planar UAM (default {default_dof})")
-    g.add_argument("--robot", help="an example-robot-data aerial manipulator, "
-                   "e.g. hextilt_flying_arm_5, borinot_flying_arm_2")
+    g.add_argument(
+        "--dof",
+        type=int,
+        default=default_dof,
+        help=f"arm joints of the generated planar UAM (default {default_dof})",
+    )
+    g.add_argument(
+        "--robot",
+        help="an example-robot-data aerial manipulator, "
+        "e.g. hextilt_flying_arm_5, borinot_flying_arm_2",
+    )
     g.add_argument("--urdf", help="any URDF file (root link = UAV); needs --ee")
     g.add_argument("--ee", help="end-effector frame of --urdf / --robot")
 

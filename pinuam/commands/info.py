@@ -20,14 +20,24 @@ def run(args) -> int:
     q = uam.configuration(np.zeros(uam.n_dof))
     part = partition(uam, q, np.zeros(uam.model.nv))
     if args.json:
-        print_json({
-            "name": uam.name, "source": uam.source, "n_dof": uam.n_dof, "planar": uam.planar,
-            "nq": uam.model.nq, "nv": uam.model.nv, "ee_frame": uam.ee_frame,
-            "base_link": uam.base_link,
-            "arm_joints": [uam.model.names[j] for j in uam.arm_joint_ids],
-            "m_base_kg": uam.m_base, "m_man_kg": uam.m_man, "m_total_kg": uam.m_total,
-            "H_b": part.H_b.tolist(), "H_bm": part.H_bm.tolist(),
-        })
+        print_json(
+            {
+                "name": uam.name,
+                "source": uam.source,
+                "n_dof": uam.n_dof,
+                "planar": uam.planar,
+                "nq": uam.model.nq,
+                "nv": uam.model.nv,
+                "ee_frame": uam.ee_frame,
+                "base_link": uam.base_link,
+                "arm_joints": [uam.model.names[j] for j in uam.arm_joint_ids],
+                "m_base_kg": uam.m_base,
+                "m_man_kg": uam.m_man,
+                "m_total_kg": uam.m_total,
+                "H_b": part.H_b.tolist(),
+                "H_bm": part.H_bm.tolist(),
+            }
+        )
         return 0
     print(uam.summary())
     with np.printoptions(precision=4, suppress=True, linewidth=120):

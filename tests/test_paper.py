@@ -1,0 +1,99 @@
+"""The paper's findings as assertions, on the 12 runs of ``pinuam paper``."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pinuam.cli import main
+from pinuam.paper import (
+    CASES,
+    DOFS,
+    TRAJECTORY_NAMES,
+    format_tables,
+    mean_reductions,
+    paper_metrics,
+    paper_value,
+    reference,
+    report,
+)
+
+
+def displacement(m):
+    return max(m["max_translation_right_m"], m["max_translation_left_m"])
+
+
+@pytest.fixture(scope="module")
+def metrics(paper_results):
+    return {k: r.metrics() for k, r in paper_results.items()}
+
+
+def test_all_cases_complete(metrics):
+    assert len(metrics) == 12
+    assert all(m["stop_reason"] == "completed" for m in metrics.values())
+
+
+@pytest.mark.parametrize("traj", TRAJECTORY_NAMES)
+@pytest.mark.parametrize("dof", DOFS)
+def test_nullspace_lowers_base_displacement_and_torque(metrics, traj, dof):
+    non, opt = metrics[(traj, dof, "pseudoinverse")], metrics[(traj, dof, "nullspace")]
+    assert displacement(opt) < displacement(non)
+    assert opt["max_torque_Nm"] < non["max_torque_Nm"]
+    assert opt["max_rotation_rad"] < non["max_rotation_rad"]
+
+
+@pytest.mark.parametrize("traj", ["horizontal-line", "tilted-line"])
+def test_four_dof_gains_more_than_three_on_the_lines(metrics, traj):
+    gain = {
+        d: 1
+        - displacement(metrics[(traj, d, "nullspace")])
+        / displacement(metrics[(traj, d, "pseudoinverse")])
+        for d in DOFS
+    }
+    assert gain[4] > gain[3]
+
+
+def test_headline_reduction_and_line_translations(metrics):
+    red = mean_reductions(metrics)
+    assert red["mean_reduction_base_displacement"] >= 0.45  # paper: about 56 %
+    for traj in ("horizontal-line", "tilted-line"):
+        for d in DOFS:
+            m = metrics[(traj, d, "pseudoinverse")]
+            for side in ("max_translation_right_m", "max_translation_left_m"):
+                ref = paper_value(
+                    next(c for c in CASES if c.key == (traj, d, "pseudoinverse")), side
+                )
+                assert ref / 1.5 <= m[side] <= ref * 1.5
+
+
+def test_papers_own_tables_give_its_headline():
+    red = mean_reductions(paper_metrics())
+    assert red["mean_reduction_base_displacement"] == pytest.approx(0.56, abs=0.015)
+    assert red["mean_reduction_ee_error"] == pytest.approx(0.66, abs=0.015)
+
+
+def test_packaged_reference_is_the_transcription():
+    from pathlib import Path
+
+    shared = Path(__file__).resolve().parents[2] / "shared" / "paper" / "reference-values.json"
+    if not shared.is_file():
+        pytest.skip("shared/ not beside the checkout")
+    assert json.loads(shared.read_text()) == reference()
+
+
+def test_tables_and_report(paper_results):
+    text = format_tables(paper_results)
+    for n in (4, 5, 6, 7):
+        assert f"Table {n}" in text
+    assert "(0.11)" in text and "Mean reduction" in text
+    rep = report(paper_results)
+    assert len(rep["cases"]) == 12
+    assert {"trajectory", "dof", "controller", "max_rotation_rad"} <= set(rep["cases"][0])
+
+
+def test_paper_cli_json(capsys):
+    assert main(["paper", "--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"cases", "mean_reduction_base_displacement", "mean_reduction_ee_error"}
+    assert len(out["cases"]) == 12

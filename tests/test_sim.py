@@ -1,0 +1,210 @@
+"""The Section 3.2 loop: physics signs, equilibrium, stops, determinism, persistence, CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import pinuam
+from pinuam import ControllerError, HoverGains, ParameterError, PIDGains, Result, StopCriteria
+from pinuam.cli import main
+from pinuam.result import METRIC_KEYS
+from pinuam.trajectories import Waypoints
+
+STILL = Waypoints(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), (2.0,), ta=0.5)
+
+
+def test_hover_is_an_equilibrium(uam4):
+    r = pinuam.simulate(uam4, STILL, "nullspace")
+    assert r.stop_reason == "completed" and r.n_steps == 1000
+    assert np.abs(r.W_p_B).max() < 1e-12
+    assert np.abs(r.qd).max() < 1e-12
+    assert np.abs(r.torque).max() < 1e-9
+
+
+def test_arm_cog_to_plus_x_tilts_and_moves_the_uav_to_plus_x(uam3):
+    """Convention check (eq. 1 vs eq. 19): CoG at +x -> phi > 0, thrust toward +x, UAV to +x."""
+    q0 = np.array([-0.25, 0.3, 0.2])  # q < 0 swings the arm to +x (joints about +y)
+    from pinuam.dynamics import arm_cog
+
+    x_G = arm_cog(uam3, uam3.configuration(q0))[0][0]
+    assert x_G > 0.01
+    r = pinuam.simulate(uam3, STILL, "pseudoinverse", q0=q0, t_max=0.5)
+    assert r.phi[50] > 0, "the +x side goes down: rotation about +y is positive"
+    assert r.W_p_B[-1, 0] > 0, "the tilted thrust pushes the UAV to +x"
+    # the arm's weight at +x torques the UAV about +y (eq. 12); less than the static value
+    # m_man g x_G because the arm swings down with the tilting UAV
+    static = uam3.m_man * 9.81 * x_G
+    assert 0.3 * static < r.torque[0] < static
+
+
+def test_same_inputs_give_bit_identical_results(uam4):
+    a = pinuam.simulate(uam4, "circle", "nullspace", t_max=2.0)
+    b = pinuam.simulate(uam4, "circle", "nullspace", t_max=2.0)
+    for key, arr in a.arrays().items():
+        assert np.array_equal(arr, b.arrays()[key]), key
+
+
+def test_analytic_and_finite_difference_gradients_agree(uam4):
+    a = pinuam.simulate(uam4, "horizontal-line", "nullspace").metrics()
+    b = pinuam.simulate(
+        uam4, "horizontal-line", "nullspace", gradient="finite-difference"
+    ).metrics()
+    for key in METRIC_KEYS[:6]:
+        assert b[key] == pytest.approx(a[key], rel=1e-3), key
+
+
+def test_k0_zero_is_the_pseudoinverse(uam3):
+    a = pinuam.simulate(uam3, "tilted-line", "nullspace", k0=0.0, t_max=3.0)
+    b = pinuam.simulate(uam3, "tilted-line", "pseudoinverse", t_max=3.0)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-12)
+
+
+def test_nullspace_keeps_the_task(uam4):
+    r = pinuam.simulate(uam4, "circle", "nullspace")
+    assert r.metrics()["max_ee_error_m"] < 1e-3
+    assert abs(r.B_p_G[:, 0]).max() < 0.01  # the arm CoG stays near the UAV's vertical
+
+
+def test_open_ended_trajectory_needs_t_max(uam3):
+    from pinuam.trajectories import Ray
+
+    with pytest.raises(ParameterError, match="t_max"):
+        pinuam.simulate(uam3, Ray(0.0))
+    r = pinuam.simulate(uam3, Ray(0.0), t_max=1.0)
+    assert r.stop_reason == "time_cap" and r.t[-1] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, word",
+    [
+        ({"trajectory": "zigzag"}, ValueError, "unknown trajectory"),
+        ({"controller": "psi"}, ControllerError, "unknown controller"),
+        ({"dt": 0.0}, ParameterError, "dt"),
+        ({"dt": -1e-3}, ParameterError, "dt"),
+        ({"k0": -1.0}, ParameterError, "k0"),
+        ({"q0": [0.1, 0.2]}, ParameterError, "q0"),
+        ({"eq17": "wrong"}, ParameterError, "eq17"),
+        ({"task_axes": (0, 0)}, ParameterError, "task_axes"),
+    ],
+)
+def test_bad_input_is_refused_in_one_line(uam3, kwargs, exc, word):
+    with pytest.raises(exc, match=word) as info:
+        pinuam.simulate(uam3, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+def test_nullspace_needs_redundancy():
+    u = pinuam.UAM.planar(2)
+    with pytest.raises(ControllerError, match="redundant"):
+        pinuam.simulate(u, "horizontal-line", "nullspace")
+    assert pinuam.simulate(u, "horizontal-line", "pseudoinverse", t_max=1).stop_reason == "time_cap"
+
+
+def test_divergence_stops_with_a_reason_and_keeps_the_data(uam4):
+    no_attitude = HoverGains(phi=PIDGains(0.0, 0.0, 0.0))
+    r = pinuam.simulate(uam4, "horizontal-line", "pseudoinverse", gains=no_attitude)
+    assert r.stop_reason == "diverged"
+    assert 10 < r.n_steps < 7500
+    assert np.all(np.isfinite(r.W_p_B)) and len(r.q) == len(r.t) == len(r.W_p_EE)
+    assert r.tilt[-1] > 1.0 - 1e-3  # stopped at the divergence limit
+
+
+def test_singularity_stops_with_a_reason(uam3):
+    # straight down past the stretched arm: joint speeds blow up, then J J^T is singular
+    far = Waypoints(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.5]]), (6.0,), ta=0.5)
+    r = pinuam.simulate(uam3, far, "pseudoinverse")
+    assert r.stop_reason in ("singular", "diverged")
+    assert r.t[-1] < 6.0 and len(r.t) == len(r.qd)
+    r2 = pinuam.simulate(uam3, far, "pseudoinverse", stop=StopCriteria(max_joint_speed=2.0))
+    assert r2.stop_reason == "joint_speed" and np.abs(r2.qd[-1]).max() > 2.0
+    assert np.abs(r2.qd[:-1]).max() <= 2.0
+
+
+def test_stop_criteria_thresholds(uam3):
+    r = pinuam.simulate(
+        uam3, "horizontal-line", "pseudoinverse", stop=StopCriteria(max_uav_translation=0.02)
+    )
+    assert r.stop_reason == "uav_translation"
+    assert abs(r.translation[-1]) > 0.02 >= abs(r.translation[:-1]).max()
+    r = pinuam.simulate(
+        uam3, "horizontal-line", "pseudoinverse", stop=StopCriteria(max_ee_error=5e-5)
+    )
+    assert r.stop_reason == "ee_error" and r.ee_error[-1] > 5e-5
+    with pytest.raises(ParameterError):
+        StopCriteria(max_ee_error=0)
+
+
+def test_save_and_load_roundtrip(tmp_path, uam3):
+    r = pinuam.simulate(uam3, "circle", "nullspace", t_max=1.0)
+    path = r.save(tmp_path / "run.npz")
+    z = np.load(path)
+    n = len(r.t)
+    for key, shape in {
+        "t": (n,),
+        "base": (n, 3),
+        "q": (n, 3),
+        "qd": (n, 3),
+        "ee": (n, 2),
+        "ee_des": (n, 2),
+        "torque": (n,),
+    }.items():
+        assert z[key].shape == shape, key
+    meta = json.loads(str(z["meta"]))
+    for key in ("n_dof", "controller", "trajectory", "dt", "k0", "pinuam_version"):
+        assert key in meta
+    assert meta["n_dof"] == 3 and meta["controller"] == "nullspace" and meta["k0"] == 2e3
+    back = Result.load(path)
+    assert back.metrics()["max_torque_Nm"] == r.metrics()["max_torque_Nm"]
+    assert back.stop_reason == r.stop_reason
+    assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]  # no temporary left behind
+    with pytest.raises(FileNotFoundError):
+        r.save(tmp_path / "missing" / "run.npz")
+    with pytest.raises(FileNotFoundError):
+        Result.load(tmp_path / "nope.npz")
+
+
+def test_base_series_match_the_state(uam4):
+    r = pinuam.simulate(uam4, "tilted-line", "pseudoinverse", t_max=2.0)
+    np.testing.assert_allclose(r.base[:, 0], r.W_p_B[:, 0])
+    np.testing.assert_allclose(r.base[:, 2], r.phi)
+    np.testing.assert_allclose(np.abs(r.phi), r.tilt, atol=1e-15)
+    # the EE records the real forward kinematics of each row
+    import pinocchio as pin
+
+    k = len(r.t) // 2
+    q = np.concatenate([r.W_p_B[k], r.W_quat_B[k], r.q[k]])
+    pin.framesForwardKinematics(uam4.model, uam4.data, q)
+    np.testing.assert_allclose(r.W_p_EE[k], uam4.data.oMf[uam4.ee_frame_id].translation)
+
+
+def test_simulate_cli_json(capsys, tmp_path):
+    out = tmp_path / "run.npz"
+    assert (
+        main(
+            [
+                "simulate",
+                "--dof",
+                "4",
+                "--trajectory",
+                "circle",
+                "--controller",
+                "nullspace",
+                "--json",
+                "--output",
+                str(out),
+                "--t-max",
+                "1",
+            ]
+        )
+        == 0
+    )
+    m = json.loads(capsys.readouterr().out)
+    assert list(m) == list(METRIC_KEYS)
+    assert m["stop_reason"] == "time_cap" and math.isfinite(m["wall_time_s"])
+    assert out.is_file()
+    assert main(["simulate", "--trajectory", "nope"]) == 2
+    assert "unknown trajectory" in capsys.readouterr().err
