@@ -38,7 +38,7 @@ from .errors import ControllerError, ParameterError, require_nonnegative, requir
 from .model import UAM
 from .params import PAPER_DT, PAPER_K0, HoverGains
 from .posture import balanced_posture, paper_posture
-from .result import Result
+from .result import Result, quat_to_matrix
 from .trajectories import Trajectory, get_trajectory
 
 #: Variants of eq. 17 (for the reproduction study; the default is the paper's equation).
@@ -90,39 +90,41 @@ class StopSimulation(Exception):
 class StepKinematics:
     """Body-frame kinematics of the state ``k-1`` handed to controllers and objectives.
 
+    Body-frame quantities depend on the joint angles only, so the loop evaluates
+    them with Pinocchio at a configuration whose base is at the identity
+    (then "world" = B); the base pose enters only through :attr:`W_R_B`.
+
     Attributes:
         q_arm: Joint angles (n) [rad].
         W_R_B: Base orientation (3x3).
         B_nu_B: Base twist in B (6) [m/s, rad/s].
+        B_J_full: EE Jacobian in B (6 x nv): columns 0-5 map the LOCAL base twist,
+            columns 6.. the joint rates, to the EE velocity (linear, angular) in B.
         B_J_EE: EE position Jacobian w.r.t. the arm joints, in B (3xn) [m/rad].
         B_J_task: Its task rows (m x n): (x, z) planar, (x, y, z) 3D.
-        W_p_EE: EE position in W (3) [m] (``R^T (W_p_EE - q[:3])`` is B_r_EE).
+        B_r_EE: EE position relative to the base origin, in B (3) [m].
         B_p_G: Arm CoG relative to the UAV CoG, in B (3) [m]; ``B_p_G[0]`` = x_G,man.
         B_J_G: Its Jacobian w.r.t. the arm joints, in B (3xn) [m/rad].
-        W_J_EE: Full EE Jacobian, LOCAL_WORLD_ALIGNED (6 x nv).
         uam: The model (for controllers that need dynamics).
         q, v: The full Pinocchio state ``k-1`` (v's base part in B). Read-only: the
             loop reuses these arrays.
         dt: Time step [s]; k: step index; task_rows: slice/index of the task axes.
     """
 
-    __slots__ = (
-        "q_arm",
-        "W_R_B",
-        "B_nu_B",
-        "B_J_EE",
-        "B_J_task",
-        "W_p_EE",
-        "B_p_G",
-        "B_J_G",
-        "W_J_EE",
-        "uam",
-        "q",
-        "v",
-        "dt",
-        "task_rows",
-        "k",
-    )
+    __slots__ = ("q_arm", "W_R_B", "B_nu_B", "B_J_full", "B_J_EE", "B_J_task", "B_r_EE",
+                 "B_p_G", "B_J_G", "uam", "q", "v", "dt", "task_rows", "k")
+
+    @property
+    def W_J_EE(self) -> np.ndarray:
+        """EE Jacobian LOCAL_WORLD_ALIGNED (6 x nv): base columns take the LOCAL base twist."""
+        R = self.W_R_B
+        J = self.B_J_full
+        return np.vstack([R @ J[:3], R @ J[3:]])
+
+    @property
+    def W_p_EE(self) -> np.ndarray:
+        """EE position in W (3) [m]."""
+        return self.q[:3] + self.W_R_B @ self.B_r_EE
 
 
 def _arm_wrench_series(uam: UAM, R, nu, acc, U) -> np.ndarray:
@@ -254,7 +256,7 @@ def simulate(
     fid = uam.ee_frame_id
     root = uam.arm_root_joint
     pin.framesForwardKinematics(model, data, q)
-    W_p_EE0 = data.oMf[fid].translation.copy()
+    W_p_EE0 = data.oMf[fid].translation.copy()  # base at the origin: B_r_EE = W_p_EE
     dP, dV = traj.sample(t)
     P_des = W_p_EE0 + dP
     V_des = dV
@@ -283,7 +285,6 @@ def simulate(
     kin.dt = dt
     kin.task_rows = rows
     c_base = uam.B_p_CoGbase
-    has_c = bool(np.any(c_base))
     qd_prev = np.zeros(n)
     f_ctrl = np.zeros(6)
     cos_tilt = math.cos(stop.max_tilt)
@@ -295,55 +296,60 @@ def simulate(
     LWA = pin.LOCAL_WORLD_ALIGNED
     frame_jacobian = pin.computeFrameJacobian
     subtree_jacobian = pin.jacobianSubtreeCenterOfMass
-    crba, rnea, integrate, solve = pin.crba, pin.rnea, pin.integrate, np.linalg.solve
-    oMi, oMf, com = data.oMi, data.oMf, data.com
+    crba, rnea, integrate = pin.crba, pin.rnea, pin.integrate
+    oMf, com, Ycrb = data.oMf, data.com, data.Ycrb
+    se3_of = pin.XYZQUATToSE3
+    q_body = pin.neutral(model)  # base at the identity: Pinocchio's world = B
     full, no_rot, no_omega, no_base = (eq17 == s for s in EQ17_VARIANTS)
     reason = "completed" if T == traj.duration else "time_cap"
     last = N
     wall0 = time.perf_counter()
     for k in range(1, N + 1):
-        # ---- kinematics of the state k-1 (body frame B)
-        W_J = frame_jacobian(model, data, q, fid, LWA)
-        R = oMi[1].rotation
+        # ---- kinematics of the state k-1, in the body frame B (base at the identity)
+        q_body[7:] = q[7:]
+        B_J_full = frame_jacobian(model, data, q_body, fid, LWA)
+        B_r_EE = oMf[fid].translation
+        J_G = subtree_jacobian(model, data, q_body, root)
+        R = se3_of(q[:7]).rotation
         RT = R.T
-        W_p_EE = oMf[fid].translation
-        EE[k - 1] = W_p_EE
-        J_G = subtree_jacobian(model, data, q, root)
-        W_p_B = q[:3]
-        B_J = RT @ W_J[:3, 6:]
+        B_J = B_J_full[:3, 6:]
+        B_p_G = com[root] - c_base
+        EE[k - 1] = B_r_EE
+        PG[k - 1] = B_p_G
         kin.q_arm = q[7:]
         kin.W_R_B = R
         kin.B_nu_B = v[:6]
+        kin.B_J_full = B_J_full
         kin.B_J_EE = B_J
         kin.B_J_task = B_J[rows]
-        kin.B_p_G = RT @ (com[root] - W_p_B) - c_base if has_c else RT @ (com[root] - W_p_B)
-        PG[k - 1] = kin.B_p_G
-        kin.B_J_G = RT @ J_G[:, 6:]
-        kin.W_J_EE = W_J
-        kin.W_p_EE = W_p_EE
+        kin.B_r_EE = B_r_EE
+        kin.B_p_G = B_p_G
+        kin.B_J_G = J_G[:, 6:]
         kin.q = q
         kin.v = v
         kin.k = k
         # ---- stop checks on the state k-1
+        q_l_z = q[2]
         if not R[2, 2] > cos_tilt:
             reason, last = "diverged", k - 1
             break
-        if check_err and math.dist(W_p_EE, P_des[k - 1]) > emax:
+        if check_err and math.dist(q[:3] + R @ B_r_EE, P_des[k - 1]) > emax:
             reason, last = "ee_error", k - 1
             break
         if check_trans and math.hypot(q[0] - x0, q[1] - y0) > tmax_x:
             reason, last = "uav_translation", k - 1
             break
-        # ---- step 2: eq. 17, EE velocity relative to the base, in body axes
+        # ---- step 2: eq. 17, EE velocity relative to the base, in body axes; the base
+        # columns of the body-frame EE Jacobian give v_b + omega_b x r_b,EE in B
         W_v_des = V_des[k]
         if ee_gain:
-            W_v_des = W_v_des + ee_gain * (P_des[k - 1] - W_p_EE)
+            W_v_des = W_v_des + ee_gain * (P_des[k - 1] - q[:3] - R @ B_r_EE)
         if full:
-            B_v_e = RT @ (W_v_des - W_J[:3, :6] @ v[:6])
+            B_v_e = RT @ W_v_des - B_J_full[:3, :6] @ v[:6]
         elif no_omega:
             B_v_e = RT @ W_v_des - v[:3]
         elif no_rot:
-            B_v_e = W_v_des - W_J[:3, :6] @ v[:6]
+            B_v_e = W_v_des - R @ (B_J_full[:3, :6] @ v[:6])
         else:  # no_base
             B_v_e = RT @ W_v_des
         # ---- steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
@@ -358,7 +364,10 @@ def simulate(
         qdd = (qd - qd_prev) / dt
         qd_prev = qd
         # ---- step 4: hover PID from the state k-1 (eq. 4-5) -> control part of eq. 19
-        U1, tx, ty, tz = uav.update(q[2], R[2] @ v[:3], R, v[3:6], dt)
+        R_l = R.tolist()
+        v_l = v.tolist()
+        W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
+        U1, tx, ty, tz = uav.update(q_l_z, W_zdot, R_l, v_l[3:6], dt)
         f_ctrl[2] = U1
         f_ctrl[3] = tx
         f_ctrl[4] = ty
@@ -368,8 +377,10 @@ def simulate(
         a[6:] = qdd
         q_dyn = q.copy()
         q_dyn[7:] += qd * dt
-        H = crba(model, data, q_dyn)
-        a_b = solve(H[:6, :6], f_ctrl - rnea(model, data, q_dyn, v, a)[:6])
+        # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
+        # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 us vs 4 us)
+        crba(model, data, q_dyn)
+        a_b = Ycrb[1].inverse() @ (f_ctrl - rnea(model, data, q_dyn, v, a)[:6])
         v[:6] += a_b * dt
         q = integrate(model, q, v * dt)
         Q[k] = q
@@ -384,16 +395,17 @@ def simulate(
             break
     wall = time.perf_counter() - wall0
     # kinematics of the last recorded state
-    q_last = Q[last]
-    pin.framesForwardKinematics(model, data, q_last)
+    q_body[7:] = Q[last, 7:]
+    pin.framesForwardKinematics(model, data, q_body)
     EE[last] = data.oMf[fid].translation
-    pin.jacobianSubtreeCenterOfMass(model, data, q_last, root)
-    PG[last] = data.oMi[1].rotation.T @ (data.com[root] - q_last[:3]) - c_base
+    pin.jacobianSubtreeCenterOfMass(model, data, q_body, root)
+    PG[last] = data.com[root] - c_base
     if reason == "completed" and last == N and not np.all(np.isfinite(Q[last])):
         reason = "diverged"
 
     sl = slice(0, last + 1)
-    R_all = np.stack([pin.Quaternion(qq[3:7]).toRotationMatrix() for qq in Q[sl]])
+    R_all = quat_to_matrix(Q[sl, 3:7])
+    W_p_EE = Q[sl, :3] + np.einsum("nij,nj->ni", R_all, EE[sl])  # B_r_EE -> W
     nu = Vr[sl, :6]
     w_arm = _arm_wrench_series(uam, R_all, nu, Ab[sl], Ur[sl])
     meta = {
@@ -420,7 +432,7 @@ def simulate(
         B_a_B=Ab[sl].copy(),
         q=Q[sl, 7:].copy(),
         qd=Vr[sl, 6:].copy(),
-        W_p_EE=EE[sl].copy(),
+        W_p_EE=W_p_EE,
         W_p_EE_des=P_des[sl].copy(),
         U=Ur[sl].copy(),
         B_w_arm=w_arm,

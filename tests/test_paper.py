@@ -97,3 +97,23 @@ def test_paper_cli_json(capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= {"cases", "mean_reduction_base_displacement", "mean_reduction_ee_error"}
     assert len(out["cases"]) == 12
+
+
+def test_numbers_are_stable_against_the_golden_file(metrics):
+    """The optimised loop gives the same numbers as the first, plain one (1e-9 relative).
+
+    ``tests/data/paper_metrics_golden.json`` was written by the unoptimised loop; a
+    deliberate physics change regenerates it (see its test for the one-liner).
+    """
+    from pathlib import Path
+
+    golden = json.loads((Path(__file__).parent / "data" / "paper_metrics_golden.json").read_text())
+    assert len(golden) == 12
+    for key, ref in golden.items():
+        t, d, c = key.split("|")
+        ours = metrics[(t, int(d), c)]
+        for name, value in ref.items():
+            if isinstance(value, float):
+                assert ours[name] == pytest.approx(value, rel=1e-9, abs=1e-15), (key, name)
+            else:
+                assert ours[name] == value, (key, name)

@@ -114,11 +114,11 @@ def test_divergence_stops_with_a_reason_and_keeps_the_data(uam4):
 
 
 def test_singularity_stops_with_a_reason(uam3):
-    # straight down past the stretched arm: joint speeds blow up, then J J^T is singular
+    # the stretched arm hanging straight down: the z row of J is zero, J J^T singular
+    r = pinuam.simulate(uam3, "horizontal-line", "pseudoinverse", q0=[0.0, 0.0, 0.0])
+    assert r.stop_reason == "singular" and len(r.t) == len(r.qd) == 1
+    # straight down past the reach: the joint-speed threshold stops it first
     far = Waypoints(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.5]]), (6.0,), ta=0.5)
-    r = pinuam.simulate(uam3, far, "pseudoinverse")
-    assert r.stop_reason in ("singular", "diverged")
-    assert r.t[-1] < 6.0 and len(r.t) == len(r.qd)
     r2 = pinuam.simulate(uam3, far, "pseudoinverse", stop=StopCriteria(max_joint_speed=2.0))
     assert r2.stop_reason == "joint_speed" and np.abs(r2.qd[-1]).max() > 2.0
     assert np.abs(r2.qd[:-1]).max() <= 2.0

@@ -26,14 +26,13 @@ SINGULAR_TOL = 1e-10
 def solve_gram(J: np.ndarray, b: np.ndarray):
     """``y = (J J^T)^{-1} b`` for a wide Jacobian, or ``None`` when ``J J^T`` is singular."""
     A = J @ J.T
-    if A.shape[0] == 2:
-        a00, a01 = A[0]
-        a11 = A[1, 1]
+    if A.shape[0] == 2:  # closed form in Python floats: ~1 us instead of ~4 us for LAPACK
+        (a00, a01), (_, a11) = A.tolist()
         det = a00 * a11 - a01 * a01
         tr = 0.5 * (a00 + a11)
         if not det > SINGULAR_TOL * tr * tr:
             return None
-        b0, b1 = b
+        b0, b1 = b.tolist()
         inv = 1.0 / det
         return np.array(((a11 * b0 - a01 * b1) * inv, (a00 * b1 - a01 * b0) * inv))
     m = A.shape[0]
