@@ -111,8 +111,33 @@ class StepKinematics:
         dt: Time step [s]; k: step index; task_rows: slice/index of the task axes.
     """
 
-    __slots__ = ("q_arm", "W_R_B", "B_nu_B", "B_J_full", "B_J_EE", "B_J_task", "B_r_EE",
-                 "B_p_G", "B_J_G", "uam", "q", "v", "dt", "task_rows", "k")
+    __slots__ = (
+        "W_R_B",
+        "B_J_full",
+        "B_J_task",
+        "B_r_EE",
+        "B_p_G",
+        "B_J_G",
+        "uam",
+        "q",
+        "v",
+        "dt",
+        "task_rows",
+        "k",
+    )
+
+    # views made on demand: the default controllers don't read them (hot loop)
+    @property
+    def q_arm(self) -> np.ndarray:
+        return self.q[7:]
+
+    @property
+    def B_nu_B(self) -> np.ndarray:
+        return self.v[:6]
+
+    @property
+    def B_J_EE(self) -> np.ndarray:
+        return self.B_J_full[:3, 6:]
 
     @property
     def W_J_EE(self) -> np.ndarray:
@@ -294,10 +319,12 @@ def simulate(
     check_err = math.isfinite(emax)
     x0, y0 = q[0], q[1]
     LWA = pin.LOCAL_WORLD_ALIGNED
-    frame_jacobian = pin.computeFrameJacobian
+    joint_jacobians = pin.computeJointJacobians
+    frame_jacobian = pin.getFrameJacobian
+    frame_placement = pin.updateFramePlacement
     subtree_jacobian = pin.jacobianSubtreeCenterOfMass
     crba, rnea, integrate = pin.crba, pin.rnea, pin.integrate
-    oMf, com, Ycrb = data.oMf, data.com, data.Ycrb
+    com, Ycrb = data.com, data.Ycrb
     se3_of = pin.XYZQUATToSE3
     q_body = pin.neutral(model)  # base at the identity: Pinocchio's world = B
     full, no_rot, no_omega, no_base = (eq17 == s for s in EQ17_VARIANTS)
@@ -307,20 +334,19 @@ def simulate(
     for k in range(1, N + 1):
         # ---- kinematics of the state k-1, in the body frame B (base at the identity)
         q_body[7:] = q[7:]
-        B_J_full = frame_jacobian(model, data, q_body, fid, LWA)
-        B_r_EE = oMf[fid].translation
-        J_G = subtree_jacobian(model, data, q_body, root)
+        joint_jacobians(model, data, q_body)  # one FK pass for both Jacobians below
+        B_J_full = frame_jacobian(model, data, fid, LWA)
+        B_r_EE = frame_placement(model, data, fid).translation
+        J_G = subtree_jacobian(model, data, root)  # data.com[root] is in WORLD (= B) here
         R = se3_of(q[:7]).rotation
         RT = R.T
+        R_l = R.tolist()
         B_J = B_J_full[:3, 6:]
         B_p_G = com[root] - c_base
         EE[k - 1] = B_r_EE
         PG[k - 1] = B_p_G
-        kin.q_arm = q[7:]
         kin.W_R_B = R
-        kin.B_nu_B = v[:6]
         kin.B_J_full = B_J_full
-        kin.B_J_EE = B_J
         kin.B_J_task = B_J[rows]
         kin.B_r_EE = B_r_EE
         kin.B_p_G = B_p_G
@@ -330,7 +356,7 @@ def simulate(
         kin.k = k
         # ---- stop checks on the state k-1
         q_l_z = q[2]
-        if not R[2, 2] > cos_tilt:
+        if not R_l[2][2] > cos_tilt:
             reason, last = "diverged", k - 1
             break
         if check_err and math.dist(q[:3] + R @ B_r_EE, P_des[k - 1]) > emax:
@@ -364,14 +390,10 @@ def simulate(
         qdd = (qd - qd_prev) / dt
         qd_prev = qd
         # ---- step 4: hover PID from the state k-1 (eq. 4-5) -> control part of eq. 19
-        R_l = R.tolist()
         v_l = v.tolist()
         W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
         U1, tx, ty, tz = uav.update(q_l_z, W_zdot, R_l, v_l[3:6], dt)
-        f_ctrl[2] = U1
-        f_ctrl[3] = tx
-        f_ctrl[4] = ty
-        f_ctrl[5] = tz
+        f_ctrl[2:] = U1, tx, ty, tz
         # ---- step 5: eq. 16/20 at (x_b,k-1, q_k), (nu_b,k-1, qd_k)
         v[6:] = qd
         a[6:] = qdd
@@ -386,10 +408,7 @@ def simulate(
         Q[k] = q
         Vr[k] = v
         Ab[k] = a_b
-        Ur[k, 0] = U1
-        Ur[k, 1] = tx
-        Ur[k, 2] = ty
-        Ur[k, 3] = tz
+        Ur[k] = f_ctrl[2:]
         if check_speed and max(abs(qd.max()), abs(qd.min())) > jmax:
             reason, last = "joint_speed", k
             break

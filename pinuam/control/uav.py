@@ -58,6 +58,12 @@ class HoverController:
         feedforward: bool = True,
     ) -> None:
         self.gains = gains or HoverGains()
+        g = self.gains
+        # plain floats: this runs every step of the hot loop
+        self._z = (g.z.kP, g.z.kD, g.z.kI)
+        self._pitch = (g.phi.kP, g.phi.kD, g.phi.kI)
+        self._roll = (g.roll.kP, g.roll.kD, g.roll.kI)
+        self._yaw = (g.yaw.kP, g.yaw.kD, g.yaw.kI)
         self.planar = planar
         self.z_ref = float(z_ref)
         self.hover_thrust = m_total * gravity if feedforward else 0.0
@@ -85,15 +91,16 @@ class HoverController:
         Returns:
             ``(U1, tau_x, tau_y, tau_z)``: thrust along +z_B [N] and body torque [N·m].
         """
-        g = self.gains
+        kP, kD, kI = self._z
         ez = W_z - self.z_ref
         self.int_z += ez * dt
-        U1 = self.hover_thrust - g.z.kP * ez - g.z.kD * W_zdot - g.z.kI * self.int_z
+        U1 = self.hover_thrust - kP * ez - kD * W_zdot - kI * self.int_z
+        kP, kD, kI = self._pitch
         if self.planar:
             # planar pitch about +y: R = Ry(phi) -> phi = atan2(R02, R22)
             pitch = math.atan2(W_R_B[0][2], W_R_B[2][2])
             self.int_pitch += pitch * dt
-            tau_y = -g.phi.kP * pitch - g.phi.kD * B_omega[1] - g.phi.kI * self.int_pitch
+            tau_y = -kP * pitch - kD * B_omega[1] - kI * self.int_pitch
             return U1, 0.0, tau_y, 0.0
         # ZYX Euler angles; for a pure rotation about y, pitch equals the planar phi
         pitch = math.asin(max(-1.0, min(1.0, -W_R_B[2][0])))
@@ -102,7 +109,9 @@ class HoverController:
         self.int_roll += roll * dt
         self.int_pitch += pitch * dt
         self.int_yaw += yaw * dt
-        tau_x = -g.roll.kP * roll - g.roll.kD * B_omega[0] - g.roll.kI * self.int_roll
-        tau_y = -g.phi.kP * pitch - g.phi.kD * B_omega[1] - g.phi.kI * self.int_pitch
-        tau_z = -g.yaw.kP * yaw - g.yaw.kD * B_omega[2] - g.yaw.kI * self.int_yaw
+        tau_y = -kP * pitch - kD * B_omega[1] - kI * self.int_pitch
+        kP, kD, kI = self._roll
+        tau_x = -kP * roll - kD * B_omega[0] - kI * self.int_roll
+        kP, kD, kI = self._yaw
+        tau_z = -kP * yaw - kD * B_omega[2] - kI * self.int_yaw
         return U1, tau_x, tau_y, tau_z
