@@ -199,6 +199,9 @@ def _serial(fn, payloads) -> Iterator[tuple[int, Any]]:
 
 def _process(fn, payloads, n: int, method: str) -> Iterator[tuple[int, Any]]:
     ctx = multiprocessing.get_context(method)
+    if method == "forkserver":
+        # the server imports pinuam (and Pinocchio) once; forked workers start warm
+        ctx.set_forkserver_preload(["__main__", "pinuam.sim"])
     pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init_process_worker)
     try:
         index = {pool.submit(fn, p): i for i, p in enumerate(payloads)}
@@ -223,14 +226,16 @@ def _dask(fn, payloads, scheduler) -> Iterator[tuple[int, Any]]:
         try:
             client = Client(scheduler, timeout="10s", set_as_default=False)
         except (OSError, TimeoutError) as exc:
-            raise PinuamError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
+            raise PinuamError(
+                f"cannot connect to the Dask scheduler at {scheduler}: {exc}"
+            ) from None
     else:
         client = scheduler
     futures = []
     try:
         futures = client.map(fn, payloads, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        for fut, res in as_completed(futures, with_results=True):
+        for fut, res in as_completed(futures, loop=client.loop, with_results=True):
             yield index[fut.key], res
     finally:
         if futures:
