@@ -310,6 +310,8 @@ def simulate(
     kin.dt = dt
     kin.task_rows = rows
     c_base = uam.B_p_CoGbase
+    has_c = bool(np.any(c_base))
+    v_base, v_arm, a_arm = v[:6], v[6:], a[6:]  # views: v and a are updated in place
     qd_prev = np.zeros(n)
     f_ctrl = np.zeros(6)
     cos_tilt = math.cos(stop.max_tilt)
@@ -342,7 +344,7 @@ def simulate(
         RT = R.T
         R_l = R.tolist()
         B_J = B_J_full[:3, 6:]
-        B_p_G = com[root] - c_base
+        B_p_G = com[root] - c_base if has_c else com[root]
         EE[k - 1] = B_r_EE
         PG[k - 1] = B_p_G
         kin.W_R_B = R
@@ -371,11 +373,11 @@ def simulate(
         if ee_gain:
             W_v_des = W_v_des + ee_gain * (P_des[k - 1] - q[:3] - R @ B_r_EE)
         if full:
-            B_v_e = RT @ W_v_des - B_J_full[:3, :6] @ v[:6]
+            B_v_e = RT @ W_v_des - B_J_full[:3, :6] @ v_base
         elif no_omega:
             B_v_e = RT @ W_v_des - v[:3]
         elif no_rot:
-            B_v_e = W_v_des - R @ (B_J_full[:3, :6] @ v[:6])
+            B_v_e = W_v_des - R @ (B_J_full[:3, :6] @ v_base)
         else:  # no_base
             B_v_e = RT @ W_v_des
         # ---- steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
@@ -395,15 +397,15 @@ def simulate(
         U1, tx, ty, tz = uav.update(q_l_z, W_zdot, R_l, v_l[3:6], dt)
         f_ctrl[2:] = U1, tx, ty, tz
         # ---- step 5: eq. 16/20 at (x_b,k-1, q_k), (nu_b,k-1, qd_k)
-        v[6:] = qd
-        a[6:] = qdd
+        v_arm[:] = qd
+        a_arm[:] = qdd
         q_dyn = q.copy()
         q_dyn[7:] += qd * dt
         # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
         # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 us vs 4 us)
         crba(model, data, q_dyn)
         a_b = Ycrb[1].inverse() @ (f_ctrl - rnea(model, data, q_dyn, v, a)[:6])
-        v[:6] += a_b * dt
+        v_base += a_b * dt
         q = integrate(model, q, v * dt)
         Q[k] = q
         Vr[k] = v
