@@ -32,11 +32,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .fileio import atomic_output
 
 #: Stop reasons a run can end with.
 STOP_REASONS = (
@@ -204,20 +205,10 @@ class Result:
             path = (
                 path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
             )
-        folder = path.parent if str(path.parent) else Path(".")
-        if not folder.is_dir():
-            raise FileNotFoundError(f"output folder does not exist: {folder}")
         meta = dict(self.meta)
         meta.update(stop_reason=self.stop_reason, wall_time_s=self.wall_time_s)
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=path.name, suffix=".tmp.npz")
-        os.close(fd)
-        try:
+        with atomic_output(path, suffix=".tmp.npz") as tmp:
             np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **self.arrays())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
         return path
 
     @classmethod

@@ -22,6 +22,7 @@ import numpy as np
 import yourdfpy
 from lxml import etree
 
+from .fileio import write_text_atomic
 from .params import PaperParams
 
 #: Folder of the committed URDFs, relative to the repository root.
@@ -224,11 +225,4 @@ def write_planar_uam_urdf(
     path: str | Path, params: PaperParams | None = None, n_dof: int | None = None
 ) -> Path:
     """Write the planar UAM URDF to ``path`` atomically and return the path."""
-    path = Path(path)
-    if path.parent and not path.parent.exists():
-        raise FileNotFoundError(f"output folder does not exist: {path.parent}")
-    text = planar_uam_urdf(params, n_dof)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-    return path
+    return write_text_atomic(path, planar_uam_urdf(params, n_dof))

@@ -161,6 +161,9 @@ def test_save_and_load_roundtrip(tmp_path, uam3):
     assert back.metrics()["max_torque_Nm"] == r.metrics()["max_torque_Nm"]
     assert back.stop_reason == r.stop_reason
     assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]  # no temporary left behind
+    from pinuam.fileio import output_mode
+
+    assert path.stat().st_mode & 0o777 == output_mode(tmp_path / "new")  # not mkstemp's 0600
     with pytest.raises(FileNotFoundError):
         r.save(tmp_path / "missing" / "run.npz")
     with pytest.raises(FileNotFoundError):

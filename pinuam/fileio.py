@@ -1,0 +1,60 @@
+"""Atomic output files: written whole or not at all.
+
+Every file pinuam writes (results, CSVs, figures, URDFs, HTML) goes through
+:func:`atomic_output`: the content is written to a temporary file in the
+target folder, given the permissions an ordinary new file would have
+(``tempfile.mkstemp`` creates 0o600 files), then renamed over the target with
+``os.replace``. An exception removes the temporary and leaves the target as it was.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+
+def output_mode(path: str | os.PathLike) -> int:
+    """Permission bits for a new output file: those of the file it replaces, else 0o666 - umask."""
+    try:
+        return os.stat(path).st_mode & 0o777
+    except OSError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
+@contextmanager
+def atomic_output(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]:
+    """Yield a temporary path to write; on success it replaces ``path`` atomically.
+
+    Args:
+        path: The final file.
+        suffix: Suffix of the temporary (e.g. ``".tmp.npz"`` for numpy, ``".tmp.png"``).
+
+    Raises:
+        FileNotFoundError: the output folder does not exist.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"output folder does not exist: {folder}")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, output_mode(path))
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_output`) and return the path."""
+    with atomic_output(path) as tmp, open(tmp, "w", newline="") as f:
+        f.write(text)
+    return Path(path)

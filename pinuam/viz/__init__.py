@@ -1,0 +1,2 @@
+"""Figures and viewers. Import the submodules explicitly (``pinuam.viz.workspace_plot``);
+this package imports nothing heavy (no matplotlib, no meshcat) on its own."""

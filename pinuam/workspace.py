@@ -1,0 +1,493 @@
+"""Workspace scan of Section 5: straight EE rays in every direction until a stop criterion.
+
+From the initial hover posture, the EE is driven along a straight
+:class:`~pinuam.trajectories.Ray` (constant acceleration for ``ta``, then
+constant speed without end) in each of ``rays`` equally spaced directions of
+the inertial xz plane (angle measured from +x toward +z), with the Section 3.2
+loop (:func:`pinuam.simulate`). A ray ends when a joint speed exceeds
+2 rad/s (``joint_speed``), the UAV's horizontal translation exceeds 0.02 m
+(``uav_translation``), the EE position error exceeds 5 mm (``ee_error``) or
+the simulated time reaches the cap (``time_cap``, default 10 s); the
+simulation's own ``singular`` / ``diverged`` stops are kept as such. The stop
+points, ordered by ray angle, bound the reachable region, whose area is the
+shoelace formula over them.
+
+Rays are independent: :func:`scan` spreads them over local worker processes
+by default, or over a Dask cluster (see :mod:`pinuam.executors`); every
+executor gives identical results.
+
+All positions are in the inertial frame W [m], times in [s].
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ControllerError, ParameterError, require_positive
+from .executors import cached_uam, choose_executor, run_tasks
+from .fileio import output_mode, write_text_atomic  # noqa: F401 (re-exported)
+from .params import PAPER_DT, PAPER_K0
+from .result import STOP_REASONS
+from .trajectories import PAPER_TA, Ray
+
+#: Section 5 thresholds: joint speed [rad/s], UAV horizontal translation [m], EE error [m].
+SECTION5_JOINT_SPEED = 2.0
+SECTION5_UAV_TRANSLATION = 0.02
+SECTION5_EE_ERROR = 0.005
+#: Default simulated-time cap of one ray [s].
+DEFAULT_T_CAP = 10.0
+#: Rays of the paper's scan.
+PAPER_RAYS = 720
+#: Stop reasons always present in :meth:`WorkspaceScan.stop_counts` (the Figure 19 colours).
+REQUIRED_REASONS = ("joint_speed", "uav_translation", "ee_error", "time_cap")
+#: Direction sectors of :meth:`WorkspaceScan.sectors`: name -> [start, end) ray angle [deg].
+SECTORS = {"right": (-45.0, 45.0), "up": (45.0, 135.0), "left": (135.0, 225.0),
+           "down": (225.0, 315.0)}
+
+#: Columns of :meth:`WorkspaceScan.write_csv`.
+CSV_COLUMNS = (
+    "index", "angle_rad", "angle_deg", "dir_x", "dir_y", "dir_z",
+    "stop_x_m", "stop_y_m", "stop_z_m", "stop_reason", "stop_time_s", "distance_m",
+    "uav_translation_m", "max_joint_speed_radps", "max_ee_error_m",
+)
+
+
+@dataclass(frozen=True)
+class ScanSettings:
+    """Everything that defines one ray's simulation (shipped to the workers).
+
+    Attributes:
+        controller: IK controller name (``"nullspace"``, ``"pseudoinverse"``).
+        dt: Time step [s].
+        k0: Null-space weight of eq. 11.
+        t_cap: Simulated-time cap of a ray [s].
+        max_joint_speed: Joint speed threshold [rad/s] (``inf`` disables).
+        max_uav_translation: UAV horizontal translation threshold [m] (``inf`` disables).
+        max_ee_error: EE position error threshold [m] (``inf`` disables).
+        ta: Acceleration time of the ray [s].
+        speed: Speed after the acceleration phase [m/s] (acceleration ``speed / ta``).
+        q0: Initial joint angles [rad].
+        eq17: Reading of eq. 17 (``"full"``, as printed; the variants of
+            :data:`pinuam.sim.EQ17_VARIANTS`).
+    """
+
+    controller: str
+    dt: float
+    k0: float
+    t_cap: float
+    max_joint_speed: float
+    max_uav_translation: float
+    max_ee_error: float
+    ta: float
+    speed: float
+    q0: tuple[float, ...]
+    eq17: str = "full"
+
+    @property
+    def acceleration(self) -> float:
+        """Acceleration of the first phase [m/s²]."""
+        return self.speed / self.ta
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["q0"] = list(self.q0)
+        d["acceleration"] = self.acceleration
+        return d
+
+
+@dataclass(frozen=True)
+class RayResult:
+    """Where and why one ray stopped (plain floats: results compare exactly with ``==``).
+
+    Attributes:
+        index: Ray number, 0-based.
+        angle_rad: Direction in the W xz plane, from +x toward +z [rad].
+        direction: Unit direction in W.
+        stop_point: EE position at the stop, in W [m].
+        stop_reason: One of :data:`pinuam.result.STOP_REASONS`, or ``"error: ..."``.
+        stop_time_s: Simulated time of the stop [s].
+        distance_m: Distance of the stop point from the EE start [m].
+        uav_translation_m: Horizontal UAV translation at the stop [m].
+        max_joint_speed_radps: Largest joint speed along the ray [rad/s].
+        max_ee_error_m: Largest EE position error along the ray [m].
+    """
+
+    index: int
+    angle_rad: float
+    direction: tuple[float, float, float]
+    stop_point: tuple[float, float, float]
+    stop_reason: str
+    stop_time_s: float
+    distance_m: float
+    uav_translation_m: float
+    max_joint_speed_radps: float
+    max_ee_error_m: float
+
+    @property
+    def reason_group(self) -> str:
+        """The stop reason, with every ``"error: ..."`` folded into ``"error"``."""
+        return "error" if self.stop_reason.startswith("error") else self.stop_reason
+
+    def csv_row(self) -> dict:
+        return {
+            "index": self.index, "angle_rad": repr(self.angle_rad),
+            "angle_deg": repr(math.degrees(self.angle_rad)),
+            "dir_x": repr(self.direction[0]), "dir_y": repr(self.direction[1]),
+            "dir_z": repr(self.direction[2]),
+            "stop_x_m": repr(self.stop_point[0]), "stop_y_m": repr(self.stop_point[1]),
+            "stop_z_m": repr(self.stop_point[2]), "stop_reason": self.stop_reason,
+            "stop_time_s": repr(self.stop_time_s), "distance_m": repr(self.distance_m),
+            "uav_translation_m": repr(self.uav_translation_m),
+            "max_joint_speed_radps": repr(self.max_joint_speed_radps),
+            "max_ee_error_m": repr(self.max_ee_error_m),
+        }
+
+
+@dataclass
+class WorkspaceScan:
+    """The rays of one scan and their summary (Section 5, Figure 19).
+
+    Attributes:
+        robot: UAM name.
+        n_dof: Arm joints.
+        settings: The :class:`ScanSettings` of every ray.
+        W_p_EE0: EE start in W [m].
+        rays: One :class:`RayResult` per direction, in ray order.
+        wall_time_s: Wall time of the whole scan [s].
+        executor: ``"serial"``, ``"process"`` or ``"dask"``.
+        workers: Worker processes used (1 for serial; requested count for Dask).
+        spec: :meth:`pinuam.UAM.spec` of the model (to redraw it).
+    """
+
+    robot: str
+    n_dof: int
+    settings: ScanSettings
+    W_p_EE0: tuple[float, float, float]
+    rays: tuple[RayResult, ...]
+    wall_time_s: float = float("nan")
+    executor: str = "serial"
+    workers: int = 1
+    spec: dict = field(default_factory=dict, repr=False, compare=False)
+
+    # ------------------------------------------------------------------ arrays
+    @property
+    def angles(self) -> np.ndarray:
+        """Ray directions [rad] (R,)."""
+        return np.array([r.angle_rad for r in self.rays])
+
+    @property
+    def stop_points(self) -> np.ndarray:
+        """EE stop positions in W [m] (R, 3)."""
+        return np.array([r.stop_point for r in self.rays], dtype=float).reshape(-1, 3)
+
+    @property
+    def distances(self) -> np.ndarray:
+        """Distance of each stop point from the EE start [m] (R,)."""
+        return np.array([r.distance_m for r in self.rays])
+
+    @property
+    def reasons(self) -> list[str]:
+        """Stop reason of each ray."""
+        return [r.stop_reason for r in self.rays]
+
+    # ------------------------------------------------------------------ summary
+    def stop_counts(self) -> dict[str, int]:
+        """Rays per stop reason: the four Figure 19 reasons always, then any other that occurs.
+
+        ``"error: ..."`` reasons are counted together under ``"error"``.
+        """
+        counts = dict.fromkeys(REQUIRED_REASONS, 0)
+        for r in self.rays:
+            counts[r.reason_group] = counts.get(r.reason_group, 0) + 1
+        order = list(REQUIRED_REASONS) + [s for s in STOP_REASONS if s not in REQUIRED_REASONS]
+        return dict(sorted(counts.items(), key=lambda kv: (
+            order.index(kv[0]) if kv[0] in order else len(order), kv[0])))
+
+    def polygon(self) -> np.ndarray:
+        """Reachable-region boundary: stop points ``(x, z)`` in W [m], by increasing ray angle."""
+        order = np.argsort(np.mod(self.angles, 2 * math.pi), kind="stable")
+        return self.stop_points[order][:, [0, 2]]
+
+    @property
+    def area_m2(self) -> float:
+        """Area of :meth:`polygon` by the shoelace formula [m²] (0 for fewer than 3 rays)."""
+        return polygon_area(self.polygon())
+
+    def extent(self) -> dict[str, float]:
+        """Reach of the region from the EE start along ±x and ±z in W [m]."""
+        p = self.polygon() - np.asarray(self.W_p_EE0)[[0, 2]]
+        if not len(p):
+            return {"x_min_m": 0.0, "x_max_m": 0.0, "z_min_m": 0.0, "z_max_m": 0.0}
+        return {"x_min_m": float(p[:, 0].min()), "x_max_m": float(p[:, 0].max()),
+                "z_min_m": float(p[:, 1].min()), "z_max_m": float(p[:, 1].max())}
+
+    def sectors(self) -> dict[str, dict]:
+        """Per direction sector (:data:`SECTORS`): ray count, stop counts, distances [m]."""
+        deg = np.mod(np.degrees(self.angles) + 45.0, 360.0) - 45.0  # in [-45, 315)
+        out = {}
+        for name, (lo, hi) in SECTORS.items():
+            sel = [r for r, a in zip(self.rays, deg, strict=True) if lo <= a < hi]
+            d = np.array([r.distance_m for r in sel])
+            counts: dict[str, int] = {}
+            for r in sel:
+                counts[r.reason_group] = counts.get(r.reason_group, 0) + 1
+            out[name] = {
+                "rays": len(sel),
+                "stop_counts": counts,
+                "mean_distance_m": float(d.mean()) if d.size else float("nan"),
+                "min_distance_m": float(d.min()) if d.size else float("nan"),
+                "max_distance_m": float(d.max()) if d.size else float("nan"),
+            }
+        return out
+
+    def to_dict(self, include_rays: bool = False) -> dict:
+        """The JSON summary of ``pinuam workspace --json`` (SI units)."""
+        d = self.distances
+        out: dict[str, Any] = {
+            "robot": self.robot,
+            "n_dof": self.n_dof,
+            "rays": len(self.rays),
+            "stop_counts": self.stop_counts(),
+            "area_m2": self.area_m2,
+            "wall_time_s": self.wall_time_s,
+            "executor": self.executor,
+            "workers": self.workers,
+            "ee_start_m": list(self.W_p_EE0),
+            "mean_distance_m": float(d.mean()) if d.size else float("nan"),
+            "min_distance_m": float(d.min()) if d.size else float("nan"),
+            "max_distance_m": float(d.max()) if d.size else float("nan"),
+            "extent": self.extent(),
+            "sectors": self.sectors(),
+            "settings": self.settings.to_dict(),
+        }
+        if include_rays:
+            out["ray_results"] = [asdict(r) for r in self.rays]
+        return out
+
+    def write_csv(self, path: str | os.PathLike) -> Path:
+        """Write one row per ray (:data:`CSV_COLUMNS`) atomically (temporary file renamed).
+
+        Raises:
+            FileNotFoundError: the output folder does not exist.
+        """
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for r in self.rays:
+            w.writerow(r.csv_row())
+        return write_text_atomic(path, buf.getvalue())
+
+
+def polygon_area(points: np.ndarray) -> float:
+    """Shoelace area of a closed polygon given by its (N, 2) vertices in order [m²]."""
+    p = np.asarray(points, dtype=float)
+    if len(p) < 3:
+        return 0.0
+    x, y = p[:, 0], p[:, 1]
+    return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def ray_angles(rays: int) -> np.ndarray:
+    """``rays`` equally spaced directions ``2 pi i / rays`` [rad], starting along +x."""
+    return 2.0 * math.pi * np.arange(rays) / rays
+
+
+# ---------------------------------------------------------------------- worker
+def _simulate_ray(uam, settings: ScanSettings, angle: float):
+    from .sim import StopCriteria, simulate  # local: workers import the loop on first use
+
+    stop = StopCriteria(settings.max_joint_speed, settings.max_uav_translation,
+                        settings.max_ee_error)
+    ray = Ray(direction=angle, ta=settings.ta, speed=settings.speed)
+    return ray, simulate(uam, ray, settings.controller, dt=settings.dt, k0=settings.k0,
+                         q0=np.array(settings.q0), t_max=settings.t_cap, stop=stop,
+                         eq17=settings.eq17)
+
+
+def _ray_task(payload: dict) -> dict:
+    """One ray in a worker: rebuild (or reuse) the UAM, simulate, return a RayResult dict."""
+    settings = ScanSettings(**payload["settings"])
+    index, angle = payload["index"], payload["angle"]
+    start = tuple(payload["ee_start"])
+    try:
+        uam = cached_uam(payload["spec"])
+        ray, res = _simulate_ray(uam, settings, angle)
+        p = res.W_p_EE[-1]
+        m = res.metrics()
+        return {
+            "index": index, "angle_rad": angle,
+            "direction": tuple(float(x) for x in ray.unit),
+            "stop_point": tuple(float(x) for x in p),
+            "stop_reason": res.stop_reason,
+            "stop_time_s": float(res.t[-1]),
+            "distance_m": float(np.linalg.norm(p - res.W_p_EE[0])),
+            "uav_translation_m": float(res.horizontal_translation[-1]),
+            "max_joint_speed_radps": m["max_joint_speed_radps"],
+            "max_ee_error_m": m["max_ee_error_m"],
+        }
+    except Exception as exc:  # a failed ray is data, not a lost scan
+        msg = " ".join(str(exc).split())
+        return {
+            "index": index, "angle_rad": angle,
+            "direction": (math.cos(angle), 0.0, math.sin(angle)),
+            "stop_point": start, "stop_reason": f"error: {type(exc).__name__}: {msg}",
+            "stop_time_s": 0.0, "distance_m": 0.0, "uav_translation_m": 0.0,
+            "max_joint_speed_radps": 0.0, "max_ee_error_m": 0.0,
+        }
+
+
+# ---------------------------------------------------------------------- driver
+def scan(
+    uam,
+    rays: int = PAPER_RAYS,
+    controller: str = "nullspace",
+    *,
+    angles: Sequence[float] | None = None,
+    dt: float = PAPER_DT,
+    k0: float = PAPER_K0,
+    t_cap: float = DEFAULT_T_CAP,
+    max_joint_speed: float = SECTION5_JOINT_SPEED,
+    max_uav_translation: float = SECTION5_UAV_TRANSLATION,
+    max_ee_error: float = SECTION5_EE_ERROR,
+    ta: float = PAPER_TA,
+    speed: float | None = None,
+    acceleration: float | None = None,
+    q0=None,
+    eq17: str = "full",
+    executor: str = "auto",
+    workers: int | None = None,
+    scheduler: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> WorkspaceScan:
+    """Scan the workspace with straight EE rays (Section 5).
+
+    Every ray runs on the model rebuilt from ``uam.spec()`` (the same in every
+    executor), from the posture ``q0`` with the UAV hovering at the origin.
+
+    Args:
+        uam: The aerial manipulator.
+        rays: Number of equally spaced directions (paper: 720); ignored when
+            ``angles`` is given.
+        controller: IK controller name (``"nullspace"`` or ``"pseudoinverse"``).
+        angles: Explicit ray directions [rad] in the W xz plane, from +x toward +z.
+        dt: Time step [s].
+        k0: Null-space weight of eq. 11.
+        t_cap: Simulated-time cap of each ray [s].
+        max_joint_speed: Joint speed threshold [rad/s]; ``math.inf`` disables it.
+        max_uav_translation: UAV horizontal translation threshold [m]; ``math.inf`` disables.
+        max_ee_error: EE position error threshold [m]; ``math.inf`` disables.
+        ta: Duration of the constant-acceleration phase [s] (paper lines: 0.79).
+        speed: Speed of the constant-speed phase [m/s] (default: the paper's line
+            stages, 0.0316 m/s).
+        acceleration: Alternatively, the acceleration of the first phase [m/s²]
+            (``speed = acceleration * ta``); give ``speed`` or ``acceleration``, not both.
+        q0: Initial joint angles [rad]; default the posture of :func:`pinuam.simulate`.
+        eq17: Reading of eq. 17 (default ``"full"``, as printed; see :func:`pinuam.simulate`).
+        executor: ``"auto"`` (default: local processes, or Dask when ``scheduler``
+            is given), ``"serial"``, ``"process"`` or ``"dask"``.
+        workers: Local worker processes (default: all cores; 1 runs in-process).
+        scheduler: Dask scheduler address ``tcp://HOST:PORT`` or a ``distributed.Client``.
+        progress: Called as ``progress(done, total)`` after every finished ray.
+
+    Returns:
+        The :class:`WorkspaceScan`, rays in the order of ``angles``.
+
+    Raises:
+        ParameterError: bad ``rays``, angles, thresholds, ``t_cap``, ``ta``, speed.
+        ControllerError: unknown controller, or one that needs a redundant arm.
+        PinuamError: Dask missing or the scheduler unreachable.
+    """
+    from .control.ik import make_controller
+    from .sim import StopCriteria, simulate
+
+    if angles is None:
+        if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or rays < 1:
+            raise ParameterError(f"rays must be a positive integer, got {rays!r}")
+        angle_list = [float(a) for a in ray_angles(int(rays))]
+    else:
+        angle_list = [float(a) for a in np.atleast_1d(np.asarray(angles, dtype=float))]
+        if not angle_list or not all(math.isfinite(a) for a in angle_list):
+            raise ParameterError(
+                f"angles must be a non-empty list of finite radians, got {angles!r}"
+            )
+    if not isinstance(controller, str):
+        raise ControllerError("scan() takes a controller name (it is shipped to worker processes)")
+    controller = make_controller(controller, k0=k0).name
+    t_cap = require_positive("t_cap", t_cap, "s")
+    ta = require_positive("ta", ta, "s")
+    if speed is not None and acceleration is not None:
+        raise ParameterError("give the ray's speed or its acceleration, not both")
+    if acceleration is not None:
+        speed = require_positive("acceleration", acceleration, "m/s²") * ta
+    ray0 = Ray(0.0, ta=ta) if speed is None else Ray(0.0, ta=ta, speed=speed)
+    stop = StopCriteria(max_joint_speed, max_uav_translation, max_ee_error)
+    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
+                              n_tasks=len(angle_list))
+    # one step on the caller's model validates the rest (controller vs DOF, dt, k0, q0)
+    probe = simulate(uam, ray0, controller, dt=dt, k0=k0, q0=q0, t_max=dt, stop=stop,
+                     eq17=eq17)
+    settings = ScanSettings(
+        controller=controller, dt=float(dt), k0=float(k0), t_cap=t_cap,
+        max_joint_speed=float(stop.max_joint_speed),
+        max_uav_translation=float(stop.max_uav_translation),
+        max_ee_error=float(stop.max_ee_error), ta=ta, speed=float(ray0.speed),
+        q0=tuple(float(x) for x in probe.meta["q0"]), eq17=str(probe.meta["eq17"]),
+    )
+    spec = uam.spec()
+    ee_start = tuple(float(x) for x in probe.W_p_EE[0])
+    base = {"spec": spec, "settings": asdict(settings), "ee_start": ee_start}
+    payloads = [dict(base, index=i, angle=a) for i, a in enumerate(angle_list)]
+
+    results: list[RayResult | None] = [None] * len(payloads)
+    t0 = time.perf_counter()
+    done = 0
+    for i, row in run_tasks(_ray_task, payloads, executor=kind, workers=n, scheduler=scheduler):
+        results[i] = RayResult(**row)
+        done += 1
+        if progress is not None:
+            progress(done, len(payloads))
+    wall = time.perf_counter() - t0
+    return WorkspaceScan(
+        robot=uam.name, n_dof=uam.n_dof, settings=settings, W_p_EE0=ee_start,
+        rays=tuple(r for r in results if r is not None), wall_time_s=wall, executor=kind,
+        workers=n, spec=spec,
+    )
+
+
+def compare(a: WorkspaceScan, b: WorkspaceScan) -> dict:
+    """Compare two scans over the same directions (e.g. 3 vs 4 DOF).
+
+    Returns:
+        A dict: both areas [m²] and their ratio ``b / a``, both stop counts, per
+        sector the mean distances [m] of both, and the fraction of directions in
+        which ``b`` reaches farther than ``a``.
+
+    Raises:
+        ParameterError: the scans do not use the same ray directions.
+    """
+    if not np.array_equal(a.angles, b.angles):
+        raise ParameterError("compare() needs two scans over the same ray directions")
+    da, db = a.distances, b.distances
+    sa, sb = a.sectors(), b.sectors()
+    return {
+        "robots": [a.robot, b.robot],
+        "area_m2": [a.area_m2, b.area_m2],
+        "area_ratio": b.area_m2 / a.area_m2 if a.area_m2 > 0 else float("inf"),
+        "stop_counts": [a.stop_counts(), b.stop_counts()],
+        "farther_fraction": float(np.mean(db > da)) if da.size else float("nan"),
+        "mean_distance_m": [float(da.mean()), float(db.mean())] if da.size else [],
+        "sector_mean_distance_m": {
+            name: [sa[name]["mean_distance_m"], sb[name]["mean_distance_m"]] for name in SECTORS
+        },
+        "extent": [a.extent(), b.extent()],
+    }
