@@ -107,18 +107,114 @@ def paper_posture(uam: UAM) -> np.ndarray:
     return np.arctan2(np.sin(q), np.cos(q))
 
 
-def balanced_posture(uam: UAM, q_seed=None) -> np.ndarray:
-    """Joint angles near ``q_seed`` with the arm CoG under the UAV CoG (x_G = y_G = 0).
+#: Smallest ``sigma_min / sigma_max`` of the task Jacobian accepted at an initial posture.
+MIN_INVERSE_CONDITION = 0.05
+#: Margin kept from the joint limits by an initial posture [rad].
+LIMIT_MARGIN = 0.05
 
-    For robots not designed by us (example-robot-data): the seed defaults to
-    mid-range bent joints (a third of the way to the upper limit, alternating
-    sign), then the minimum-norm correction puts the CoG on the vertical.
+
+def generic_seed(uam: UAM) -> np.ndarray:
+    """Bent seed for an arm we know nothing about: a third of the way to the upper limit
+    (pi where unlimited), alternating in sign from joint to joint [rad]."""
+    up = np.where(np.isfinite(uam.q_upper), uam.q_upper, np.pi)
+    return np.array([(up[i] / 3) * (1 if i % 2 == 0 else -1) for i in range(uam.n_dof)])
+
+
+def default_task_axes(uam: UAM) -> tuple:
+    """The EE position axes ``uam`` tracks by default: its robot spec's, else (x, z) for a
+    planar UAM or an arm of fewer than 3 joints, else (x, y, z)."""
+    from .robots import spec_of
+
+    spec = spec_of(uam)
+    if spec is not None:
+        return tuple(spec.task_axes)
+    return (0, 2) if uam.planar or uam.n_dof < 3 else (0, 1, 2)
+
+
+def _within_limits(uam: UAM, q, margin: float) -> bool:
+    return bool(np.all(q >= uam.q_lower + margin) and np.all(q <= uam.q_upper - margin))
+
+
+def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) -> np.ndarray:
+    """Initial joint angles of an arm we did not design: CoGs aligned, non-singular.
+
+    The paper's rule (Section 4.1: arm CoG under the UAV CoG, non-singular posture,
+    hover equilibrium) applied to any URDF:
+
+    1. the seed is ``q_seed``, else the robot's :attr:`RobotSpec.q_seed
+       <pinuam.robots.RobotSpec>` (a bent, non-singular posture with the EE well
+       below the UAV body, chosen per robot: see ``docs/controllers.md``), else
+       :func:`generic_seed`;
+    2. the minimum-norm Newton correction of :func:`solve_posture` puts the arm CoG
+       on the UAV CoG's vertical, ``B_p_G[a] = 0`` (eq. 14), on the axes ``cog_axes``
+       (default: the robot's :attr:`RobotSpec.cog_axes`, else x for a planar UAM and
+       x, y otherwise);
+    3. an axis the arm cannot reach within its joint limits (keeping
+       :data:`LIMIT_MARGIN`) is dropped: by default y when the x, y solve fails. Such an
+       offset is the arm's *mounting offset* — for the hextilt, y_G = 7.9 mm, which its
+       wrist joint reduces to 0.5 mm only at its 1.67 rad limit, i.e. not at all in
+       practice. A least-squares minimum of ``x_G^2 + y_G^2`` would instead park that
+       joint on its limit with a sideways wrist; we keep the reachable condition exact
+       (x_G = 0: no pitch moment, the paper's objective at its optimum, so the
+       null-space term starts at zero) and leave the mounting offset to the hover
+       controller;
+    4. the result must lie within the joint limits and be non-singular for the task
+       (``sigma_min / sigma_max`` of the task Jacobian at least
+       :data:`MIN_INVERSE_CONDITION`).
+
+    Args:
+        uam: The model.
+        q_seed: Seed joint angles (n) [rad].
+        cog_axes: Body axes of the CoG condition, a subset of (0, 1).
+        task_axes: Axes of the non-singularity check (default :func:`default_task_axes`).
+
+    Returns:
+        The joint angles (n) [rad].
+
+    Raises:
+        ModelError: no posture satisfies the rule (give ``q0`` explicitly).
     """
+    from .robots import spec_of
+
     n = uam.n_dof
+    spec = spec_of(uam)
     if q_seed is None:
-        up = np.where(np.isfinite(uam.q_upper), uam.q_upper, np.pi)
-        q_seed = np.array([(up[i] / 3) * (1 if i % 2 == 0 else -1) for i in range(n)])
-    axes = (0,) if uam.planar else (0, 1)
-    if n < len(axes):
-        return np.asarray(q_seed, float)
-    return solve_posture(uam, q_seed, cog_axes=axes)
+        q_seed = spec.q_seed if spec is not None and spec.q_seed is not None else None
+    q_seed = generic_seed(uam) if q_seed is None else np.asarray(q_seed, dtype=float)
+    if q_seed.shape != (n,):
+        raise ModelError(f"{uam.name}: the posture seed needs {n} joint angles, got {q_seed.size}")
+    explicit = cog_axes is not None or spec is not None
+    if cog_axes is None:
+        cog_axes = tuple(spec.cog_axes) if spec is not None else ((0,) if uam.planar else (0, 1))
+    cog_axes = tuple(int(a) for a in cog_axes)
+    if n < len(cog_axes):
+        return q_seed.copy()
+    candidates = [cog_axes]
+    if not explicit and len(cog_axes) > 1:
+        candidates.append((cog_axes[0],))  # y unreachable: x only (docstring, step 3)
+    q = None
+    errors = []
+    for axes in candidates:
+        try:
+            qc = solve_posture(uam, q_seed, cog_axes=axes)
+        except ModelError as exc:
+            errors.append(str(exc))
+            continue
+        if _within_limits(uam, qc, LIMIT_MARGIN):
+            q = qc
+            break
+        errors.append(f"{uam.name}: the posture with the CoG aligned on axes {axes} leaves "
+                      "the joint limits")
+    if q is None:
+        raise ModelError(f"{errors[-1]}; give q0 (or a q_seed) explicitly")
+    axes = list(task_axes) if task_axes is not None else list(default_task_axes(uam))
+    if n >= len(axes):
+        _, J_ee, _, _ = _body_kinematics(uam, uam.model.createData(), q)
+        sv = np.linalg.svd(J_ee[axes], compute_uv=False)
+        if not sv[-1] >= MIN_INVERSE_CONDITION * sv[0]:
+            raise ModelError(
+                f"{uam.name}: the balanced posture {np.round(q, 3).tolist()} rad is nearly "
+                f"singular for the task axes {tuple(axes)} (sigma_min/sigma_max = "
+                f"{sv[-1] / sv[0]:.3g}); give q0 (or a q_seed) explicitly"
+            )
+    return q

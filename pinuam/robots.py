@@ -19,19 +19,36 @@ from .errors import ModelError
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """Where an example-robot-data aerial manipulator lives and which frame is its EE.
+    """Where an example-robot-data aerial manipulator lives, and how pinuam runs it.
 
     Attributes:
         name: Registry name, e.g. ``"hextilt_flying_arm_5"``.
         urdf: URDF path relative to the ``example-robot-data/robots`` folder.
         ee_frame: Name of the end-effector frame in the URDF.
         description: One line for ``pinuam info``.
+        task_axes: Body axes of the EE position task the arm can track: ``(0, 1, 2)``
+            for an arm with enough joints for 3D, ``(0, 2)`` (the xz plane) for an arm
+            whose joints all turn about the body y axis.
+        q_seed: Seed of the initial-posture solve [rad] (see
+            :func:`pinuam.posture.balanced_posture`); ``None``: the generic seed.
+        cog_axes: Body axes on which the arm CoG is put under the UAV CoG in the
+            initial posture: only those the arm can reach (``(0,)``: x only).
+        posture_note: Why this posture, for the docs and ``pinuam info``.
+        dt: Time step of ``pinuam simulate`` for this robot [s] (the paper's 2 ms unless
+            the robot's small inertias need less, see ``dt_note``).
+        dt_note: Why this time step.
     """
 
     name: str
     urdf: str
     ee_frame: str
     description: str
+    task_axes: tuple = (0, 1, 2)
+    q_seed: tuple | None = None
+    cog_axes: tuple = (0, 1)
+    posture_note: str = ""
+    dt: float = 2e-3
+    dt_note: str = ""
 
 
 #: The aerial manipulators of example-robot-data that pinuam knows by name.
@@ -43,15 +60,55 @@ ROBOTS: dict[str, RobotSpec] = {
             "hextilt_description/urdf/hextilt_flying_arm_5.urdf",
             "flying_arm_5__gripper",
             "tilted-rotor hexacopter with a 5-DOF arm",
+            # joints 1-3 turn about -y_B (the xz plane), joint 4 about the forearm
+            # (it alone moves the EE along y), joint 5 spins the gripper on its axis:
+            # 4 effective joints for the 3 position axes, redundant by one
+            task_axes=(0, 1, 2),
+            q_seed=(0.17, -0.6, -0.6, 0.0, 0.0),
+            cog_axes=(0,),
+            posture_note=(
+                "x_G = 0 with the wrist straight (q4 = q5 = 0): y_G = 7.9 mm is the arm's "
+                "mounting offset, which no joint can remove within the limits (q4 reaches "
+                "y_G = 0.5 mm only at its 1.67 rad limit) and which the 3D task leaves "
+                "untouchable (only q4 moves the EE along y). Elbow and wrist bent back "
+                "(-0.6 rad each): the largest joint-limit margin over the paper's "
+                "trajectories (0.4 rad with the pseudoinverse), EE 0.25 m below the arm base"
+            ),
+            dt=5e-4,
+            dt_note=(
+                "The loop's explicit attitude damping is stable for kD dt < 2 I: with Table 3's "
+                "kD = 3 N m s/rad and the hextilt's yaw inertia (3.4e-3 kg m2 with the arm) "
+                "2 ms is at the limit already, and the generalized Jacobian, which holds the "
+                "arm still in the world, leaves the PID a lighter base (unstable below "
+                "about 1 ms); 0.5 ms is stable for every controller"
+            ),
         ),
         RobotSpec(
             "borinot_flying_arm_2",
             "borinot_description/urdf/borinot_flying_arm_2.urdf",
             "flying_arm_2__ee",
             "Borinot quadrotor with a 2-DOF arm",
+            # both joints turn about -y_B: a planar arm in the xz plane, 2 joints for the
+            # 2 task axes, not redundant
+            task_axes=(0, 2),
+            q_seed=(-0.86, 1.3),
+            cog_axes=(0,),
+            posture_note=(
+                "x_G = 0 with the elbow bent 1.3 rad, which puts the EE right under the UAV "
+                "CoG (x_EE = 0) 0.27 m below it; y_G = -61 mm (the arm hangs off the body's "
+                "xz plane) cannot change, the joints all turn about y"
+            ),
         ),
     )
 }
+
+
+def spec_of(uam) -> RobotSpec | None:
+    """The :class:`RobotSpec` of a UAM loaded with ``UAM.from_example_robot_data``, else None."""
+    source = getattr(uam, "source", "") or ""
+    if source.startswith("example-robot-data:"):
+        return ROBOTS.get(source.split(":", 1)[1])
+    return None
 
 
 @lru_cache(maxsize=1)

@@ -4,9 +4,39 @@ from __future__ import annotations
 
 import sys
 
+from ..control.ik import CONTROLLERS, make_controller
+from ..control.limits import JointLimits
+from ..control.objectives import OBJECTIVES, CogOffset, make_objective
+from ..errors import ControllerError, ParameterError
+from ..params import PAPER_DT
+from ..posture import default_task_axes
+from ..robots import spec_of
 from ..sim import EQ17_VARIANTS, simulate
 from ..trajectories import TRAJECTORIES
-from .common import add_robot_arguments, print_json, uam_from_args
+from .common import add_robot_arguments, parse_list, print_json, uam_from_args
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def parse_task_axes(text: str) -> tuple:
+    """``"xz"``, ``"x,z"``, ``"xyz"`` or ``"0,2"`` → ``(0, 2)`` / ``(0, 1, 2)``.
+
+    Raises:
+        ParameterError: an unknown or repeated axis.
+    """
+    t = str(text).strip().lower().replace(" ", "")
+    items = t.split(",") if "," in t else (list(t) if t.isalpha() else [t])
+    axes = []
+    for item in items:
+        if item in _AXES:
+            axes.append(_AXES[item])
+        elif item in ("0", "1", "2"):
+            axes.append(int(item))
+        else:
+            raise ParameterError(f"bad task axis {item!r} in {text!r}; use x, y, z (e.g. xz)")
+    if not axes or len(set(axes)) != len(axes):
+        raise ParameterError(f"task axes must be distinct, got {text!r}")
+    return tuple(sorted(axes))
 
 
 def register(sub) -> None:
@@ -18,17 +48,46 @@ def register(sub) -> None:
         help=f"one of {', '.join(TRAJECTORIES)} (default horizontal-line)",
     )
     p.add_argument(
-        "--controller", default="nullspace", help="pseudoinverse | nullspace (default nullspace)"
+        "--controller", default="nullspace",
+        help=f"{' | '.join(CONTROLLERS)} (default nullspace)",
     )
-    p.add_argument("--dt", type=float, default=2e-3, help="time step [s] (default 2e-3)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="time step [s] (default 2e-3; the robot's for --robot, e.g. 5e-4 for "
+                   "the hextilt)")
     p.add_argument("--k0", type=float, default=2e3, help="null-space weight (default 2e3)")
-    p.add_argument("--gradient", default="analytic", choices=("analytic", "finite-difference"))
+    p.add_argument("--gradient", default="analytic", choices=("analytic", "finite-difference"),
+                   help="CoG gradient of the default objective (eq. 15 = finite-difference)")
+    p.add_argument(
+        "--objective", default=None,
+        help=f"secondary objective: {', '.join(OBJECTIVES)}, or weighted, e.g. "
+        "'cog:1,joint-limits:0.1' (default cog)",
+    )
     p.add_argument(
         "--eq17",
         default="full",
         choices=EQ17_VARIANTS,
         help="eq. 17 variant (reproduction study; default the paper's)",
     )
+    g = p.add_argument_group("3D path and task")
+    mode = g.add_mutually_exclusive_group()
+    mode.add_argument("--planar", dest="planar", action="store_true", default=None,
+                      help="planar UAV: z and pitch PID, CoG objective on x")
+    mode.add_argument("--3d", dest="planar", action="store_false", default=None,
+                      help="3D UAV: z, roll, pitch, yaw PID, CoG objective on x and y "
+                      "(default for URDF robots)")
+    g.add_argument("--task-axes", default=None,
+                   help="EE position axes of the task, e.g. xz or xyz (default: the robot's; "
+                   "xz for the planar and 2-joint arms, else xyz)")
+    g.add_argument("--q0", default=None, help="initial joint angles [rad], comma separated "
+                   "(default: the robot's balanced posture)")
+    lim = p.add_argument_group("joint limits")
+    lim.add_argument("--limits", action="store_true",
+                     help="respect the URDF joint position and speed limits (stops with "
+                     "joint_limit when the task cannot be met)")
+    lim.add_argument("--qd-max", type=float, default=None,
+                     help="joint speed limit [rad/s] (implies --limits)")
+    lim.add_argument("--q-margin", type=float, default=0.0,
+                     help="keep this far from the URDF position limits [rad] (with --limits)")
     p.add_argument("--t-max", type=float, default=None, help="simulated-time cap [s]")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.add_argument("--output", "-o", help="write the run to this .npz file")
@@ -37,15 +96,44 @@ def register(sub) -> None:
 
 def run(args) -> int:
     uam = uam_from_args(args)
+    planar = uam.planar if args.planar is None else args.planar
+    if args.task_axes is not None:
+        task_axes = parse_task_axes(args.task_axes)
+    else:
+        task_axes = (0, 2) if planar else default_task_axes(uam)
+    if args.objective is not None:
+        objective = make_objective(args.objective, uam, planar=planar)
+    else:  # the default of pinuam.simulate
+        objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=args.gradient, uam=uam)
+    limits = None
+    if args.limits or args.qd_max is not None:
+        limits = JointLimits.from_uam(uam, qd_max=args.qd_max, margin=args.q_margin)
+    ctrl = make_controller(args.controller, k0=args.k0, objective=objective, limits=limits)
+    if ctrl.uses_objective and uam.n_dof <= len(task_axes):
+        names = "xyz"
+        raise ControllerError(
+            f"{uam.name}: the {ctrl.name} controller needs a redundant arm, but its "
+            f"{uam.n_dof} joints are not redundant for the {len(task_axes)}-D task "
+            f"({''.join(names[a] for a in task_axes)}); use pseudoinverse or "
+            "generalized-jacobian"
+        )
+    q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
+    dt = args.dt
+    if dt is None:
+        spec = spec_of(uam)
+        dt = spec.dt if spec is not None else PAPER_DT
     result = simulate(
         uam,
         args.trajectory,
-        args.controller,
-        dt=args.dt,
+        ctrl,
+        dt=dt,
         k0=args.k0,
+        q0=q0,
         gradient=args.gradient,
         eq17=args.eq17,
         t_max=args.t_max,
+        planar=planar,
+        task_axes=task_axes,
     )
     if args.output:
         path = result.save(args.output)

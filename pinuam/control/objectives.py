@@ -256,8 +256,9 @@ class JointLimitDistance:
             )
         finite = np.isfinite(lo) & np.isfinite(hi)
         self.q_lower, self.q_upper = lo, hi
-        self.q_mid = np.where(finite, 0.5 * (lo + hi), 0.0)
-        span = np.where(finite, hi - lo, 1.0)
+        lo_f, hi_f = np.where(finite, lo, 0.0), np.where(finite, hi, 1.0)
+        self.q_mid = np.where(finite, 0.5 * (lo_f + hi_f), 0.0)
+        span = hi_f - lo_f
         # d w / d q_i = -c_i (q_i - q_mid_i), zero for unlimited joints
         self._c = np.where(finite, 1.0 / (lo.size * span * span), 0.0)
 
@@ -330,20 +331,38 @@ class Manipulability:
                 return self._w(step_kinematics(uam, q, task_axes=_axes(rows)).B_J_task)
 
             return finite_difference_gradient(w_of, kin.q_arm, self.epsilon)
-        Jfull = kin.B_J_full[:, 6:]
-        v, om = Jfull[:3].T, Jfull[3:].T  # (n, 3) columns
         J = kin.B_J_task
         A = J @ J.T
         w = math.sqrt(max(float(np.linalg.det(A)), 0.0))
         if w == 0.0:
             return np.zeros(J.shape[1])
         K = np.linalg.solve(A, J)  # (J J^T)^-1 J, m x n
-        C = np.cross(om[:, None, :], v[None, :, :])  # C[i, j] = omega_i x v_j
-        n = v.shape[0]
-        upper = np.arange(n)[None, :] >= np.arange(n)[:, None]  # j >= i
-        D = np.where(upper[:, :, None], C, C.transpose(1, 0, 2))  # D[i, j] = dv_j/dq_i
-        Dt = D[:, :, _axes(kin.task_rows)]  # (i, j, task rows)
-        return w * np.einsum("aj,ija->i", K, Dt)
+        D = position_jacobian_derivatives(kin.B_J_full[:, 6:])[:, _axes(kin.task_rows)]
+        return w * np.einsum("aj,iaj->i", K, D)
+
+
+def position_jacobian_derivatives(J6: np.ndarray) -> np.ndarray:
+    """``dJ_v / dq_i`` (n, 3, n) of a serial chain of 1-DoF joints, from its 6 x n Jacobian.
+
+    ``J6`` holds, per joint column j, the EE point's linear velocity ``v_j``
+    (rows 0-2) and the angular velocity ``omega_j`` (rows 3-5), in one fixed frame
+    (body frame B for the arm). Joints are in chain order (base to tip).
+
+    .. math::
+
+        \\frac{\\partial v_j}{\\partial q_i} =
+        \\begin{cases} \\omega_i \\times v_j & i \\le j \\\\
+                        \\omega_j \\times v_i & i > j \\end{cases}
+
+    Returns:
+        ``D`` with ``D[i, :, j] = d v_j / d q_i`` [m/rad²].
+    """
+    v, om = J6[:3].T, J6[3:].T  # (n, 3) columns
+    n = v.shape[0]
+    C = np.cross(om[:, None, :], v[None, :, :])  # C[i, j] = omega_i x v_j
+    upper = np.arange(n)[None, :] >= np.arange(n)[:, None]  # j >= i
+    D = np.where(upper[:, :, None], C, C.transpose(1, 0, 2))  # D[i, j] = dv_j/dq_i
+    return D.transpose(0, 2, 1)
 
 
 def _axes(rows) -> list:
