@@ -432,6 +432,8 @@ def simulate(
     meta = {
         "n_dof": n,
         "robot": uam.name,
+        "robot_source": uam.source,
+        "params": uam.params.to_dict() if uam.params is not None else None,
         "planar": planar,
         "task_axes": list(task_axes),
         "controller": ctrl.name,

@@ -214,8 +214,6 @@ def plot_workspaces(scans: Sequence, path: str | os.PathLike | None = None, *,
 
 
 def _save_atomic(fig, path: Path, dpi: int) -> None:
-    from ..fileio import atomic_output
+    from .plots import save_figure
 
-    fmt = path.suffix.lstrip(".").lower() or "png"
-    with atomic_output(path, suffix=f".tmp.{fmt}") as tmp:
-        fig.savefig(tmp, dpi=dpi, format=fmt)
+    save_figure(fig, path, dpi)

@@ -1,0 +1,285 @@
+"""Meshcat scenes without a browser: what the pages contain, sizes, the live server's life cycle."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import umsgpack
+
+import pinuam
+from pinuam.errors import ModelError, ParameterError
+from pinuam.result import Result
+from pinuam.viz import meshcat_view as mv
+from pinuam.viz._common import ghost_indices, stage_bounds
+
+
+@pytest.fixture(scope="module")
+def circle_runs(uam4):
+    """Both controllers on the circle, 3 s of it (enough motion, quick)."""
+    return {c: pinuam.simulate(uam4, "circle", c, t_max=3.0) for c in ("pseudoinverse",
+                                                                        "nullspace")}
+
+
+def synthetic_result(uam, q_start, q_end, n=51, duration=2.0, controller="pseudoinverse"):
+    """A Result moving the arm linearly from q_start to q_end with the UAV at the origin."""
+    t = np.linspace(0.0, duration, n)
+    q = np.linspace(q_start, q_end, n)
+    data = uam.model.createData()
+    ee = []
+    for k in range(n):
+        pin.framesForwardKinematics(uam.model, data, uam.configuration(q[k]))
+        ee.append(data.oMf[uam.ee_frame_id].translation.copy())
+    ee = np.array(ee)
+    z6, z3 = np.zeros((n, 6)), np.zeros((n, 3))
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    return Result(t=t, W_p_B=z3.copy(), W_quat_B=quat, B_nu_B=z6, B_a_B=z6.copy(), q=q,
+                  qd=np.gradient(q, t, axis=0), W_p_EE=ee, W_p_EE_des=ee.copy(),
+                  U=np.zeros((n, 4)), B_w_arm=z6.copy(), B_p_G=z3.copy(),
+                  stop_reason="completed",
+                  meta={"robot": uam.name, "controller": controller, "dt": float(t[1] - t[0])})
+
+
+def scene_commands(vis) -> dict[str, list[dict]]:
+    """Decoded commands recorded by an offline visualizer, by meshcat path."""
+    out: dict[str, list[dict]] = {}
+
+    def visit(node, path):
+        for blob in [node.object, *node.properties, node.transform, node.animation]:
+            if blob is not None:
+                out.setdefault(path, []).append(umsgpack.unpackb(blob))
+        for name, child in node.items():
+            visit(child, f"{path}/{name}")
+
+    visit(vis.window.tree, "")
+    return out
+
+
+def children(node: dict) -> list[dict]:
+    return node.get("children", [])
+
+
+def walk_objects(node: dict):
+    yield node
+    for c in children(node):
+        yield from walk_objects(c)
+
+
+# ---------------------------------------------------------------------------- helpers
+def test_ghost_indices_are_evenly_spaced_and_exclude_the_final_row(circle_runs):
+    r = circle_runs["nullspace"]
+    idx = ghost_indices(r, 6)
+    assert len(idx) == 6 and idx[0] == 0 and idx[-1] < len(r.t) - 1
+    steps = np.diff(r.t[idx])
+    assert np.allclose(steps, r.t[-1] / 6, atol=r.dt)
+    assert ghost_indices(r, 0).size == 0
+    with pytest.raises(ValueError, match="non-negative"):
+        ghost_indices(r, -1)
+
+
+def test_stage_bounds_follow_table_2(uam3):
+    r = pinuam.simulate(uam3, "horizontal-line", "nullspace", t_max=5.0)
+    bounds = stage_bounds(r)
+    assert bounds[0] == pytest.approx((0.0, 3.95))
+    assert bounds[1][0] == pytest.approx(3.95) and bounds[1][1] == pytest.approx(5.0)
+
+
+# ---------------------------------------------------------------------------- strobe
+def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4):
+    vis = mv.offline_visualizer()
+    layout = mv.draw_strobe(vis, circle_runs, uam4, n_ghosts=5)
+    cmds = scene_commands(vis)
+    [obj_cmd] = cmds["/meshcat/pinuam/strobe"]
+    scene = obj_cmd["object"]
+    runs = children(scene["object"])
+    assert [r["name"] for r in runs] == ["pseudoinverse", "nullspace"]
+    n_parts = len(uam4.visual_model.geometryObjects)
+    materials = {m["uuid"]: m for m in scene["materials"]}
+    for run in runs:
+        names = [c["name"] for c in children(run)]
+        ghosts = [c for c in children(run) if c["name"].startswith("ghost")]
+        assert len(ghosts) == 5 and "final" in names
+        assert "EE path" in names and "EE desired path" in names
+        assert sum(n.startswith("markers") for n in names) == 6
+        final = next(c for c in children(run) if c["name"] == "final")
+        assert len(children(final)) == n_parts == len(children(ghosts[0]))
+        # ghosts are translucent in the ghost colour; the final pose is the model's colours
+        for g in ghosts:
+            for part in children(g):
+                m = materials[part["material"]]
+                assert m["transparent"] and m["opacity"] == pytest.approx(mv.GHOST_RGBA[3])
+                assert m["color"] == mv._hex(mv.GHOST_RGBA)
+        assert any(materials[p["material"]]["opacity"] == 1.0 for p in children(final))
+    # geometry is shared by all ghosts: one entry per visual part, 4 marker sizes, 2 lines
+    # and a label plane per run
+    assert len(scene["geometries"]) <= n_parts + 4 + 2 * 2 + 2
+    # side by side along x, centred for the camera
+    assert layout.offsets[0][0] == 0.0 and layout.offsets[1][0] > 1.0
+    assert np.allclose(layout.offsets[:, 1:], 0.0)
+    root = cmds["/meshcat/pinuam"][0]
+    assert root["type"] == "set_transform"
+    cam = cmds["/Cameras/default/rotated/<object>"][0]
+    assert cam["property"] == "position" and cam["value"][2] > 0.5
+
+
+def test_ghost_markers_sit_on_the_simulated_joints(uam4):
+    q0 = np.array([0.3, -1.6, 2.6, -1.6])
+    r = synthetic_result(uam4, q0, q0 + 0.4)
+    vis = mv.offline_visualizer()
+    mv.draw_strobe(vis, r, uam4, n_ghosts=2, labels=False, camera=False)
+    scene = scene_commands(vis)["/meshcat/pinuam/strobe"][0]["object"]["object"]
+    markers = [c for c in children(children(scene)[0]) if c["name"].startswith("markers")]
+    ee_marks = [next(m for m in children(g) if m["name"] == "ee_0") for g in markers]
+    ee_pos = np.array([m["matrix"][12:15] for m in ee_marks])
+    rows = list(ghost_indices(r, 2)) + [len(r.t) - 1]
+    assert np.allclose(ee_pos, r.W_p_EE[rows], atol=1e-6)
+
+
+def test_strobe_page_is_self_contained(circle_runs, uam4, tmp_path):
+    html = mv.strobe_html(circle_runs, uam4, n_ghosts=8)
+    assert "MeshCat.Viewer" in html and "http://" not in html.split("<script>")[0]
+    # three.js is inlined, and no command loads anything but data: URLs
+    assert html.count("<script src") == 0
+    assert re.findall(r'fetch\("([a-z]+):', html) and set(re.findall(r'fetch\("([a-z]+):',
+                                                                        html)) == {"data"}
+    path = mv.write_html(html, tmp_path / "strobe.html")
+    size = path.stat().st_size
+    assert 0.85e6 < size < 1.6e6  # meshcat's JS (0.85 MB) + a small scene
+    assert oct(path.stat().st_mode & 0o777) != oct(0o600)
+
+
+def test_mesh_robot_ghosts_use_our_material_and_embed_each_mesh_once():
+    uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    q0 = np.array([0.0, 0.6, -0.9, 0.5, 0.0])
+    r = synthetic_result(uam, q0, q0 + 0.3)
+    small = mv.strobe_html(r, uam, n_ghosts=1)
+    large = mv.strobe_html(r, uam, n_ghosts=9)
+    # 8 more ghosts cost a few kB, not 8 more copies of the ~3 MB of .dae meshes
+    assert len(large) - len(small) < 60_000
+    assert len(large) < 3.5e6
+    vis = mv.offline_visualizer()
+    mv.draw_strobe(vis, r, uam, n_ghosts=3)
+    scene = scene_commands(vis)["/meshcat/pinuam/strobe"][0]["object"]
+    assert not any(g["type"].startswith("_meshfile") for g in scene["geometries"])
+    meshes = [g for g in scene["geometries"] if g["type"] == "BufferGeometry"
+              and "index" in g["data"]]
+    assert len(meshes) == len(uam.visual_model.geometryObjects)
+    materials = {m["uuid"]: m for m in scene["materials"]}
+    run = children(scene["object"])[0]
+    ghost = next(c for c in children(run) if c["name"].startswith("ghost"))
+    assert all(materials[p["material"]]["opacity"] < 1 for p in children(ghost))
+
+
+def test_strobe_rejects_bad_input(circle_runs, uam3):
+    vis = mv.offline_visualizer()
+    with pytest.raises(ParameterError, match="RGBA"):
+        mv.draw_strobe(vis, circle_runs, ghost_rgba=(1, 0, 0))
+    with pytest.raises(ModelError, match="4 joint angles per row but planar-3dof"):
+        mv.draw_strobe(vis, circle_runs, uam3)
+    with pytest.raises(ValueError, match="no result"):
+        mv.draw_strobe(vis, [])
+    r = circle_runs["nullspace"]
+    custom = Result(**{**r.__dict__, "meta": {**r.meta, "robot": "my-arm", "params": None}})
+    with pytest.raises(ModelError, match="cannot rebuild robot 'my-arm'"):
+        mv.draw_strobe(vis, custom)
+
+
+# ---------------------------------------------------------------------------- animation
+def test_animation_runs_on_the_real_time_base(circle_runs, uam4):
+    vis = mv.offline_visualizer()
+    mv.draw_animation(vis, circle_runs, uam4, fps=20)
+    cmds = scene_commands(vis)
+    [anim] = [c for c in cmds[""] if c["type"] == "set_animation"]
+    clips = anim["animations"]
+    # the base and the 4 links of each run move
+    assert len(clips) == 2 * 5
+    r = circle_runs["nullspace"]
+    for a in clips:
+        clip = a["clip"]
+        assert clip["fps"] == 20
+        times = [k["time"] for k in clip["tracks"][0]["keys"]]
+        assert times[0] == 0 and np.allclose(np.diff(times), 1.0, atol=1e-6)
+        assert times[-1] / clip["fps"] == pytest.approx(r.t[-1] - r.t[0], abs=1 / 20)
+    base = next(a for a in clips if a["path"].endswith("nullspace/root_joint"))
+    pos = next(t for t in base["clip"]["tracks"] if t["name"] == ".position")
+    k = 40  # 2 s at 20 fps
+    row = int(np.argmin(np.abs(r.t - 2.0)))
+    assert np.allclose(pos["keys"][k]["value"], r.W_p_B[row], atol=1e-6)
+    with pytest.raises(ParameterError, match="fps"):
+        mv.draw_animation(vis, circle_runs, uam4, fps=0)
+
+
+def test_draw_pose_accepts_arm_angles_or_full_configuration(uam4):
+    vis = mv.offline_visualizer()
+    mv.draw_pose(vis, uam4, [0.3, -1.6, 2.6, -1.6])
+    mv.draw_pose(vis, uam4, uam4.configuration(np.zeros(4)), name="neutral")
+    assert {"/meshcat/pinuam/pose", "/meshcat/pinuam/neutral"} <= set(scene_commands(vis))
+    with pytest.raises(ParameterError, match="configuration must have"):
+        mv.draw_pose(vis, uam4, [0.1, 0.2])
+
+
+# ---------------------------------------------------------------------------- live server
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie would still answer; it is reaped by close() (Popen.wait)
+    return True
+
+
+def test_live_viewer_terminates_its_server(uam4):
+    with mv.LiveViewer() as viewer:
+        assert viewer.url.startswith("http://127.0.0.1:")
+        assert viewer.running and _alive(viewer.pid)
+        mv.draw_pose(viewer.vis, uam4)
+        pid = viewer.pid
+    assert not viewer.running
+    assert not _alive(pid)
+    viewer.close()  # idempotent
+
+
+def _server_pid(stderr_text: str) -> int:
+    m = re.search(r"server pid (\d+)", stderr_text)
+    assert m, stderr_text
+    return int(m.group(1))
+
+
+def test_cli_open_with_timeout_leaves_no_server(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "pinuam.cli", "view", "--dof", "3", "--t-max", "1",
+         "--controller", "nullspace", "--open", "--timeout", "1"],
+        capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().startswith("http://127.0.0.1:")
+    pid = _server_pid(proc.stderr)
+    assert not _alive(pid)
+    assert "meshcat server stopped" in proc.stderr
+    assert list(tmp_path.iterdir()) == []  # --open alone writes no page
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_cli_open_stops_the_server_on_ctrl_c_and_sigterm(sig, tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pinuam.cli", "view", "--dof", "3", "--t-max", "0.5",
+         "--controller", "pseudoinverse", "--open"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:")
+        time.sleep(0.3)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    assert not _alive(_server_pid(err))
