@@ -64,23 +64,24 @@ ROBOTS: dict[str, RobotSpec] = {
             # (it alone moves the EE along y), joint 5 spins the gripper on its axis:
             # 4 effective joints for the 3 position axes, redundant by one
             task_axes=(0, 1, 2),
-            q_seed=(0.17, -0.6, -0.6, 0.0, 0.0),
+            q_seed=(0.228, -1.147, 1.238, 0.0, 0.0),
             cog_axes=(0,),
             posture_note=(
-                "x_G = 0 with the wrist straight (q4 = q5 = 0): y_G = 7.9 mm is the arm's "
-                "mounting offset, which no joint can remove within the limits (q4 reaches "
-                "y_G = 0.5 mm only at its 1.67 rad limit) and which the 3D task leaves "
-                "untouchable (only q4 moves the EE along y). Elbow and wrist bent back "
-                "(-0.6 rad each): the largest joint-limit margin over the paper's "
-                "trajectories (0.4 rad with the pseudoinverse), EE 0.25 m below the arm base"
+                "The paper's rule for our arms: x_G = 0, the EE on the vertical through joint 1 "
+                "(x_EE = 0), a bent zig-zag (+, -, +) with the wrist straight (q4 = q5 = 0); the "
+                "shallowest such posture inside the joint limits (EE 0.26 m below the arm base, "
+                "limit margin 0.43 rad, the best conditioned). y_G = 7.9 mm is the arm's "
+                "mounting offset: no joint removes it within the limits (q4 reaches y_G = 0.5 mm "
+                "only at its 1.67 rad limit) and the 3D task leaves it untouchable (only q4 moves "
+                "the EE along y)"
             ),
             dt=5e-4,
             dt_note=(
                 "The loop's explicit attitude damping is stable for kD dt < 2 I: with Table 3's "
                 "kD = 3 N m s/rad and the hextilt's yaw inertia (3.4e-3 kg m2 with the arm) "
                 "2 ms is at the limit already, and the generalized Jacobian, which holds the "
-                "arm still in the world, leaves the PID a lighter base (unstable below "
-                "about 1 ms); 0.5 ms is stable for every controller"
+                "arm still in the world, leaves the PID a lighter base (unstable at 1 ms); "
+                "0.5 ms is stable for every controller"
             ),
         ),
         RobotSpec(

@@ -60,7 +60,7 @@ def register(sub) -> None:
     p.add_argument(
         "--objective", default=None,
         help=f"secondary objective: {', '.join(OBJECTIVES)}, or weighted, e.g. "
-        "'cog:1,joint-limits:0.1' (default cog)",
+        "'cog:1,joint-limits:0.003' (default cog)",
     )
     p.add_argument(
         "--eq17",

@@ -22,6 +22,7 @@ differentiates any objective numerically.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Sequence
 from typing import Protocol
 
@@ -180,15 +181,14 @@ def step_kinematics(uam, q_arm, *, task_axes=(0, 1, 2), W_R_B=None, W_p_B=(0.0, 
     return kin
 
 
+_DATA: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _private_data(uam):
     """A Pinocchio data of ``uam.model`` kept for objectives (never the loop's ``uam.data``)."""
-    data = getattr(uam, "_objective_data", None)
+    data = _DATA.get(uam)
     if data is None:
-        data = uam.model.createData()
-        try:
-            uam._objective_data = data
-        except AttributeError:  # pragma: no cover - a UAM with __slots__
-            pass
+        data = _DATA[uam] = uam.model.createData()
     return data
 
 
@@ -414,7 +414,7 @@ class UserObjective:
 class WeightedSum:
     """``w(q) = sum_i c_i w_i(q)`` of objectives, with the matching gradient.
 
-    Example: ``WeightedSum([(1.0, CogOffset(axes=(0, 1))), (0.1, JointLimitDistance(uam=uam))])``.
+    Example: ``WeightedSum([(1.0, CogOffset(axes=(0, 1))), (0.003, JointLimitDistance(uam=uam))])``.
 
     Args:
         terms: ``(weight, objective)`` pairs; weights finite (negative ones minimise).
