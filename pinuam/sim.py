@@ -37,7 +37,7 @@ from .control.uav import HoverController
 from .errors import ControllerError, ParameterError, require_nonnegative, require_positive
 from .model import UAM
 from .params import PAPER_DT, PAPER_K0, HoverGains
-from .posture import balanced_posture, paper_posture
+from .posture import balanced_posture, default_task_axes, paper_posture
 from .result import Result, quat_to_matrix
 from .trajectories import Trajectory, get_trajectory
 
@@ -109,6 +109,8 @@ class StepKinematics:
         q, v: The full Pinocchio state ``k-1`` (v's base part in B). Read-only: the
             loop reuses these arrays.
         dt: Time step [s]; k: step index; task_rows: slice/index of the task axes.
+        B_f_ctrl: This step's rotor control wrench on the base, in B (6) [N, N·m]
+            (step 4 runs before the IK; it depends on the state k-1 only).
     """
 
     __slots__ = (
@@ -124,6 +126,7 @@ class StepKinematics:
         "dt",
         "task_rows",
         "k",
+        "B_f_ctrl",
     )
 
     # views made on demand: the default controllers don't read them (hot loop)
@@ -193,6 +196,7 @@ def simulate(
     ee_gain: float = 0.0,
     planar: bool | None = None,
     task_axes=None,
+    trim: bool = True,
 ) -> Result:
     """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
 
@@ -219,7 +223,11 @@ def simulate(
         planar: Planar UAV (z and pitch PID, CoG objective on x only) or the 3D path
             (z, roll, pitch, yaw PID, CoG objective on x and y); default ``uam.planar``.
         task_axes: World/body axes of the EE position task, e.g. ``(0, 2)`` for x, z;
-            default ``(0, 2)`` when planar, ``(0, 1, 2)`` otherwise.
+            default ``(0, 2)`` when planar, else the robot's
+            (:func:`~pinuam.posture.default_task_axes`: (x, y, z) for a 3D arm).
+        trim: Start in a trimmed hover: the attitude loops get the constant torque that
+            holds the initial posture (non-zero only when the CoG is off the thrust
+            axis, as for the example-robot-data robots; zero for the paper's arms).
 
     Raises:
         ParameterError: non-positive ``dt``, negative ``k0``, bad ``t_max``.
@@ -240,7 +248,7 @@ def simulate(
     stop = stop or StopCriteria()
     planar = uam.planar if planar is None else bool(planar)
     if task_axes is None:
-        task_axes = (0, 2) if planar else (0, 1, 2)
+        task_axes = (0, 2) if planar else default_task_axes(uam)
     task_axes = tuple(int(i) for i in task_axes)
     if (
         not task_axes
@@ -286,7 +294,14 @@ def simulate(
     P_des = W_p_EE0 + dP
     V_des = dV
 
-    uav = HoverController(uam.m_total, uam.gravity, gains, planar=planar, z_ref=q[2])
+    # hover trim: at rest the base rows need f_ctrl = g_b (generalized gravity, in B)
+    g_b0 = pin.computeGeneralizedGravity(model, data, q)[:6]
+    tau_trim = g_b0[3:6] if trim else np.zeros(3)
+    if planar:
+        tau_trim = np.array([0.0, tau_trim[1], 0.0])
+    uav = HoverController(
+        uam.m_total, uam.gravity, gains, planar=planar, z_ref=q[2], B_tau_trim=tau_trim
+    )
 
     # preallocated records
     Q = np.empty((N + 1, model.nq))
@@ -297,10 +312,11 @@ def simulate(
     PG = np.empty((N + 1, 3))
     Q[0] = q
     Vr[0] = v
-    Ur[0, 0] = uav.hover_thrust
+    Ur[0] = (uav.hover_thrust, *uav.tau_trim)
     # row 0: the base acceleration of the initial state at rest under the hover thrust
     f0 = np.zeros(6)
     f0[2] = uav.hover_thrust
+    f0[3:] = uav.tau_trim
     Ab[0] = np.linalg.solve(
         pin.crba(model, data, q)[:6, :6], f0 - pin.rnea(model, data, q, v, a)[:6]
     )
@@ -314,6 +330,7 @@ def simulate(
     v_base, v_arm, a_arm = v[:6], v[6:], a[6:]  # views: v and a are updated in place
     qd_prev = np.zeros(n)
     f_ctrl = np.zeros(6)
+    kin.B_f_ctrl = f_ctrl  # updated in place each step, before the IK
     cos_tilt = math.cos(stop.max_tilt)
     jmax, tmax_x, emax = stop.max_joint_speed, stop.max_uav_translation, stop.max_ee_error
     check_speed = math.isfinite(jmax)
@@ -380,6 +397,12 @@ def simulate(
             B_v_e = W_v_des - R @ (B_J_full[:3, :6] @ v_base)
         else:  # no_base
             B_v_e = RT @ W_v_des
+        # ---- step 4 (uses the state k-1 only, so it may come first): hover PID (eq. 4-5)
+        # -> control part of eq. 19; controllers that predict the base motion read it
+        v_l = v.tolist()
+        W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
+        U1, tx, ty, tz = uav.update(q_l_z, W_zdot, R_l, v_l[3:6], dt)
+        f_ctrl[2:] = U1, tx, ty, tz
         # ---- steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
         try:
             qd = ctrl.joint_velocity(kin, B_v_e[rows])
@@ -391,11 +414,6 @@ def simulate(
             break
         qdd = (qd - qd_prev) / dt
         qd_prev = qd
-        # ---- step 4: hover PID from the state k-1 (eq. 4-5) -> control part of eq. 19
-        v_l = v.tolist()
-        W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
-        U1, tx, ty, tz = uav.update(q_l_z, W_zdot, R_l, v_l[3:6], dt)
-        f_ctrl[2:] = U1, tx, ty, tz
         # ---- step 5: eq. 16/20 at (x_b,k-1, q_k), (nu_b,k-1, qd_k)
         v_arm[:] = qd
         a_arm[:] = qdd

@@ -105,13 +105,11 @@ def test_the_controller_resets_between_runs(uam3):
 
 
 def test_control_drift_uses_the_loops_control_wrench(uam4):
-    class Kin(StepKinematics):
-        __slots__ = ("B_f_ctrl",)
-
     base = step_kinematics(uam4, np.array([0.3, -1.3, 2.0, -1.2]), task_axes=(0, 2))
-    kin = Kin()
+    kin = StepKinematics()
     for name in StepKinematics.__slots__:
-        setattr(kin, name, getattr(base, name))
+        if name != "B_f_ctrl":
+            setattr(kin, name, getattr(base, name))
     g_b = pin.computeGeneralizedGravity(uam4.model, uam4.model.createData(), kin.q)[:6]
     delta = np.array([0.0, 0.0, 0.0, 0.0, 0.05, 0.0])  # 0.05 N m more pitch torque
     kin.B_f_ctrl = g_b + delta

@@ -32,13 +32,24 @@ def test_arm_cog_to_plus_x_tilts_and_moves_the_uav_to_plus_x(uam3):
 
     x_G = arm_cog(uam3, uam3.configuration(q0))[0][0]
     assert x_G > 0.01
-    r = pinuam.simulate(uam3, STILL, "pseudoinverse", q0=q0, t_max=0.5)
+    r = pinuam.simulate(uam3, STILL, "pseudoinverse", q0=q0, t_max=0.5, trim=False)
     assert r.phi[50] > 0, "the +x side goes down: rotation about +y is positive"
     assert r.W_p_B[-1, 0] > 0, "the tilted thrust pushes the UAV to +x"
     # the arm's weight at +x torques the UAV about +y (eq. 12); less than the static value
     # m_man g x_G because the arm swings down with the tilting UAV
     static = uam3.m_man * 9.81 * x_G
     assert 0.3 * static < r.torque[0] < static
+
+
+def test_trim_holds_an_offset_cog_in_hover(uam3):
+    q0 = np.array([-0.25, 0.3, 0.2])  # arm CoG 4 cm to +x: the static torque needs a trim
+    r = pinuam.simulate(uam3, STILL, "pseudoinverse", q0=q0)
+    assert np.abs(r.W_p_B).max() < 1e-12 and np.abs(r.phi).max() < 1e-12
+    static = uam3.m_man * 9.81 * r.B_p_G[0, 0]  # eq. 12: the arm's gravity torque
+    np.testing.assert_allclose(r.U[:, 2], -static)  # the rotors hold it
+    np.testing.assert_allclose(r.torque, static)  # and the arm keeps exerting it
+    # the paper's arms start with x_G,man = 0: no trim at all
+    assert np.abs(pinuam.simulate(uam3, STILL, "nullspace", t_max=0.1).U[0, 1:]).max() < 1e-9
 
 
 def test_same_inputs_give_bit_identical_results(uam4):

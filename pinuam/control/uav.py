@@ -45,6 +45,10 @@ class HoverController:
         planar: Only the z and pitch loops (the paper's planar UAV).
         z_ref: Altitude reference [m] (inertial).
         feedforward: Add ``m_T g`` to U1 (default True).
+        B_tau_trim: Constant body torque added to the attitude loops [N·m] (3): the
+            torque that holds the initial hover when the UAM's CoG is not on the thrust
+            axis (robots we did not design). Zero for the paper's arms, whose start
+            has x_G,man = 0 (see :func:`pinuam.sim.simulate`).
     """
 
     def __init__(
@@ -56,6 +60,7 @@ class HoverController:
         planar: bool = True,
         z_ref: float = 0.0,
         feedforward: bool = True,
+        B_tau_trim=(0.0, 0.0, 0.0),
     ) -> None:
         self.gains = gains or HoverGains()
         g = self.gains
@@ -67,6 +72,9 @@ class HoverController:
         self.planar = planar
         self.z_ref = float(z_ref)
         self.hover_thrust = m_total * gravity if feedforward else 0.0
+        self.tau_trim = tuple(float(x) for x in B_tau_trim)
+        if len(self.tau_trim) != 3:
+            raise ValueError(f"B_tau_trim must have 3 components, got {B_tau_trim!r}")
         self.reset()
 
     def reset(self, z_ref: float | None = None) -> None:
@@ -100,7 +108,7 @@ class HoverController:
             # planar pitch about +y: R = Ry(phi) -> phi = atan2(R02, R22)
             pitch = math.atan2(W_R_B[0][2], W_R_B[2][2])
             self.int_pitch += pitch * dt
-            tau_y = -kP * pitch - kD * B_omega[1] - kI * self.int_pitch
+            tau_y = self.tau_trim[1] - kP * pitch - kD * B_omega[1] - kI * self.int_pitch
             return U1, 0.0, tau_y, 0.0
         # ZYX Euler angles; for a pure rotation about y, pitch equals the planar phi
         pitch = math.asin(max(-1.0, min(1.0, -W_R_B[2][0])))
@@ -109,9 +117,10 @@ class HoverController:
         self.int_roll += roll * dt
         self.int_pitch += pitch * dt
         self.int_yaw += yaw * dt
-        tau_y = -kP * pitch - kD * B_omega[1] - kI * self.int_pitch
+        tx0, ty0, tz0 = self.tau_trim
+        tau_y = ty0 - kP * pitch - kD * B_omega[1] - kI * self.int_pitch
         kP, kD, kI = self._roll
-        tau_x = -kP * roll - kD * B_omega[0] - kI * self.int_roll
+        tau_x = tx0 - kP * roll - kD * B_omega[0] - kI * self.int_roll
         kP, kD, kI = self._yaw
-        tau_z = -kP * yaw - kD * B_omega[2] - kI * self.int_yaw
+        tau_z = tz0 - kP * yaw - kD * B_omega[2] - kI * self.int_yaw
         return U1, tau_x, tau_y, tau_z
