@@ -307,12 +307,12 @@ def simulate(
     Q = np.empty((N + 1, model.nq))
     Vr = np.empty((N + 1, model.nv))
     Ab = np.zeros((N + 1, 6))
-    Ur = np.zeros((N + 1, 4))
+    Fr = np.zeros((N + 1, 6))  # control wrench rows; U = its entries 2..5
     EE = np.empty((N + 1, 3))
     PG = np.empty((N + 1, 3))
     Q[0] = q
     Vr[0] = v
-    Ur[0] = (uav.hover_thrust, *uav.tau_trim)
+    Fr[0, 2:] = (uav.hover_thrust, *uav.tau_trim)
     # row 0: the base acceleration of the initial state at rest under the hover thrust
     f0 = np.zeros(6)
     f0[2] = uav.hover_thrust
@@ -325,9 +325,17 @@ def simulate(
     kin.uam = uam
     kin.dt = dt
     kin.task_rows = rows
+    kin.v = v  # updated in place
+    # (task rows, arm columns) of the 6 x nv body-frame EE Jacobian, as one index
+    if isinstance(rows, slice):
+        task_index = (rows, slice(6, None))
+    else:
+        task_index = np.ix_(rows, range(6, 6 + n))
     c_base = uam.B_p_CoGbase
     has_c = bool(np.any(c_base))
     v_base, v_arm, a_arm = v[:6], v[6:], a[6:]  # views: v and a are updated in place
+    q_dyn = q.copy()  # (x_b,k-1, q_k): the configuration of step 5
+    q_dyn_arm = q_dyn[7:]
     qd_prev = np.zeros(n)
     f_ctrl = np.zeros(6)
     kin.B_f_ctrl = f_ctrl  # updated in place each step, before the IK
@@ -360,18 +368,16 @@ def simulate(
         R = se3_of(q[:7]).rotation
         RT = R.T
         R_l = R.tolist()
-        B_J = B_J_full[:3, 6:]
         B_p_G = com[root] - c_base if has_c else com[root]
         EE[k - 1] = B_r_EE
         PG[k - 1] = B_p_G
         kin.W_R_B = R
         kin.B_J_full = B_J_full
-        kin.B_J_task = B_J[rows]
+        kin.B_J_task = B_J_full[task_index]
         kin.B_r_EE = B_r_EE
         kin.B_p_G = B_p_G
         kin.B_J_G = J_G[:, 6:]
         kin.q = q
-        kin.v = v
         kin.k = k
         # ---- stop checks on the state k-1
         q_l_z = q[2]
@@ -417,8 +423,8 @@ def simulate(
         # ---- step 5: eq. 16/20 at (x_b,k-1, q_k), (nu_b,k-1, qd_k)
         v_arm[:] = qd
         a_arm[:] = qdd
-        q_dyn = q.copy()
-        q_dyn[7:] += qd * dt
+        q_dyn[:] = q
+        q_dyn_arm += qd * dt
         # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
         # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 us vs 4 us)
         crba(model, data, q_dyn)
@@ -428,7 +434,7 @@ def simulate(
         Q[k] = q
         Vr[k] = v
         Ab[k] = a_b
-        Ur[k] = f_ctrl[2:]
+        Fr[k] = f_ctrl
         if check_speed and max(abs(qd.max()), abs(qd.min())) > jmax:
             reason, last = "joint_speed", k
             break
@@ -446,7 +452,8 @@ def simulate(
     R_all = quat_to_matrix(Q[sl, 3:7])
     W_p_EE = Q[sl, :3] + np.einsum("nij,nj->ni", R_all, EE[sl])  # B_r_EE -> W
     nu = Vr[sl, :6]
-    w_arm = _arm_wrench_series(uam, R_all, nu, Ab[sl], Ur[sl])
+    Ur = Fr[sl, 2:]
+    w_arm = _arm_wrench_series(uam, R_all, nu, Ab[sl], Ur)
     meta = {
         "n_dof": n,
         "robot": uam.name,
@@ -475,7 +482,7 @@ def simulate(
         qd=Vr[sl, 6:].copy(),
         W_p_EE=W_p_EE,
         W_p_EE_des=P_des[sl].copy(),
-        U=Ur[sl].copy(),
+        U=Ur.copy(),
         B_w_arm=w_arm,
         B_p_G=PG[sl].copy(),
         stop_reason=reason,

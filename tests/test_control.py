@@ -108,3 +108,19 @@ def test_finite_difference_gradient_matches_analytic(uam4):
     an = CogOffset().gradient(k)
     np.testing.assert_allclose(fd, an, rtol=1e-4, atol=1e-8)
     assert pin is not None
+
+
+@pytest.mark.parametrize("m, n", [(2, 3), (2, 4), (2, 8), (3, 5)])
+def test_min_norm_solution_equals_eq10_with_numpy(m, n):
+    from pinuam.control.ik import min_norm_solution
+
+    rng = np.random.default_rng(m * 10 + n)
+    J = rng.normal(size=(m, n))
+    b = rng.normal(size=m)
+    qd0 = rng.normal(size=n)
+    Jp = np.linalg.pinv(J)
+    np.testing.assert_allclose(min_norm_solution(J, b), Jp @ b, atol=1e-12)
+    np.testing.assert_allclose(
+        min_norm_solution(J, b, qd0), Jp @ b + (np.eye(n) - Jp @ J) @ qd0, atol=1e-12
+    )
+    assert min_norm_solution(np.zeros((m, n)), b) is None

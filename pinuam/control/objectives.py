@@ -96,6 +96,13 @@ class CogOffset:
             return (-2.0 * kin.B_p_G[a]) * kin.B_J_G[a]
         return -2.0 * (kin.B_p_G[list(self.axes)] @ kin.B_J_G[list(self.axes)])
 
+    def scaled_gradient(self, kin, scale: float) -> np.ndarray:
+        """``scale * dw/dq`` with the scale folded into the scalar (one array op, hot loop)."""
+        a = self._single
+        if a is not None and self.mode == "analytic":
+            return (-2.0 * scale * kin.B_p_G[a]) * kin.B_J_G[a]
+        return scale * self.gradient(kin)
+
     def _w(self, q_arm) -> float:
         p = self._fd.cog(q_arm)
         return -float(sum(p[a] * p[a] for a in self.axes))
