@@ -355,6 +355,8 @@ def simulate(
     se3_of = pin.XYZQUATToSE3
     q_body = pin.neutral(model)  # base at the identity: Pinocchio's world = B
     full, no_rot, no_omega, no_base = (eq17 == s for s in EQ17_VARIANTS)
+    fast17 = full and not ee_gain
+    V_des_l = V_des.tolist()
     reason = "completed" if T == traj.duration else "time_cap"
     last = N
     wall0 = time.perf_counter()
@@ -392,20 +394,32 @@ def simulate(
             break
         # ---- step 2: eq. 17, EE velocity relative to the base, in body axes; the base
         # columns of the body-frame EE Jacobian give v_b + omega_b x r_b,EE in B
-        W_v_des = V_des[k]
-        if ee_gain:
-            W_v_des = W_v_des + ee_gain * (P_des[k - 1] - q[:3] - R @ B_r_EE)
-        if full:
-            B_v_e = RT @ W_v_des - B_J_full[:3, :6] @ v_base
-        elif no_omega:
-            B_v_e = RT @ W_v_des - v[:3]
-        elif no_rot:
-            B_v_e = W_v_des - R @ (B_J_full[:3, :6] @ v_base)
-        else:  # no_base
-            B_v_e = RT @ W_v_des
+        v_l = v.tolist()
+        if fast17:
+            # R^T W_v_des - (B_v_b + B_omega_b x B_r_EE), in floats (3-vectors: ~3x cheaper)
+            dx, dy, dz = V_des_l[k]
+            vx, vy, vz, wx, wy, wz = v_l[:6]
+            rx, ry, rz = B_r_EE.tolist()
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_l
+            B_v_e = np.array((
+                r00 * dx + r10 * dy + r20 * dz - vx - wy * rz + wz * ry,
+                r01 * dx + r11 * dy + r21 * dz - vy - wz * rx + wx * rz,
+                r02 * dx + r12 * dy + r22 * dz - vz - wx * ry + wy * rx,
+            ))
+        else:
+            W_v_des = V_des[k]
+            if ee_gain:
+                W_v_des = W_v_des + ee_gain * (P_des[k - 1] - q[:3] - R @ B_r_EE)
+            if full:  # the base columns of the body EE Jacobian: v_b + omega_b x r_b,EE
+                B_v_e = RT @ W_v_des - B_J_full[:3, :6] @ v_base
+            elif no_omega:
+                B_v_e = RT @ W_v_des - v[:3]
+            elif no_rot:
+                B_v_e = W_v_des - R @ (B_J_full[:3, :6] @ v_base)
+            else:  # no_base
+                B_v_e = RT @ W_v_des
         # ---- step 4 (uses the state k-1 only, so it may come first): hover PID (eq. 4-5)
         # -> control part of eq. 19; controllers that predict the base motion read it
-        v_l = v.tolist()
         W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
         U1, tx, ty, tz = uav.update(q_l_z, W_zdot, R_l, v_l[3:6], dt)
         f_ctrl[2:] = U1, tx, ty, tz

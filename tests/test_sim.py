@@ -222,3 +222,17 @@ def test_simulate_cli_json(capsys, tmp_path):
     assert out.is_file()
     assert main(["simulate", "--trajectory", "nope"]) == 2
     assert "unknown trajectory" in capsys.readouterr().err
+
+
+def test_float_eq17_equals_the_jacobian_form(uam4):
+    # ee_gain > 0 takes the numpy path R^T (v_des) - J_base nu_b; ee_gain = 0 the float path
+    a = pinuam.simulate(uam4, "circle", "nullspace", t_max=3.0)
+    b = pinuam.simulate(uam4, "circle", "nullspace", t_max=3.0, ee_gain=1e-300)
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.W_p_B, b.W_p_B, rtol=0, atol=1e-12)
+
+
+def test_ee_gain_feedback_reduces_the_error(uam4):
+    a = pinuam.simulate(uam4, "circle", "pseudoinverse").metrics()["max_ee_error_m"]
+    b = pinuam.simulate(uam4, "circle", "pseudoinverse", ee_gain=5.0).metrics()["max_ee_error_m"]
+    assert b < 0.5 * a
