@@ -158,6 +158,13 @@ def workspace_timing(rays: int) -> dict | None:
     return out
 
 
+def _json_default(obj):
+    """numpy scalars (np.bool_, np.float64) as plain JSON values."""
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5, help="timed runs per case (median)")
@@ -278,7 +285,7 @@ def main(argv=None) -> int:
         }
         path = Path(args.json)
         tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(out, indent=2))
+        tmp.write_text(json.dumps(out, indent=2, default=_json_default))
         tmp.replace(path)
         print(f"wrote {path}", file=sys.stderr)
     return 0
