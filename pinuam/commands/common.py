@@ -27,6 +27,15 @@ def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> Non
     g.add_argument("--ee", help="end-effector frame of --urdf / --robot")
 
 
+def add_executor_arguments(p: argparse.ArgumentParser) -> None:
+    """``--workers N``, ``--scheduler tcp://HOST:PORT`` and ``--no-progress`` (many runs)."""
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: all cores; 1 = in-process)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run on an existing Dask distributed cluster (pip install 'pinuam[dask]')")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
 def uam_from_args(args) -> UAM:
     """The UAM selected by :func:`add_robot_arguments`."""
     if getattr(args, "urdf", None):

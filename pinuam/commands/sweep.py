@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..control.ik import CONTROLLERS
 from ..executors import ProgressBar
 from ..sweep import grid_from_strings, run_sweep
-from .common import print_json
+from .common import add_executor_arguments, print_json
 
 
 def register(sub) -> None:
@@ -30,12 +30,8 @@ def register(sub) -> None:
                    help="CSV file (resumed when it exists)")
     p.add_argument("--restart", action="store_true",
                    help="discard an existing output file and start over")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: all cores; 1 = in-process)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                   help="run on an existing Dask distributed cluster (pip install 'pinuam[dask]')")
+    add_executor_arguments(p)
     p.add_argument("--json", action="store_true", help="print a summary as one JSON object")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
 

@@ -16,7 +16,7 @@ from ..workspace import (
     SECTION5_UAV_TRANSLATION,
     scan,
 )
-from .common import add_robot_arguments, print_json, uam_from_args
+from .common import add_executor_arguments, add_robot_arguments, print_json, uam_from_args
 
 
 def _threshold(text: str) -> float:
@@ -61,16 +61,12 @@ def register(sub) -> None:
                        help="ray acceleration [m/s^2] (speed = acceleration * ta)")
     p.add_argument("--eq17", default="full", choices=EQ17_VARIANTS,
                    help="eq. 17 variant (reproduction study; default the paper's)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: all cores; 1 = in-process)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                   help="run on an existing Dask distributed cluster (pip install 'pinuam[dask]')")
+    add_executor_arguments(p)
     p.add_argument("--plot", metavar="FILE", help="write the Figure 19-like plot (PNG/SVG/PDF)")
     p.add_argument("--output", "-o", metavar="FILE", help="write one CSV row per ray")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--rays-json", action="store_true",
                    help="with --json, include every ray's result")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
 
