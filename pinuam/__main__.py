@@ -1,0 +1,7 @@
+"""``python -m pinuam`` is the ``pinuam`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
