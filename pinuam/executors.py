@@ -203,6 +203,7 @@ def _process(fn, payloads, n: int, method: str) -> Iterator[tuple[int, Any]]:
         # the server imports pinuam (and Pinocchio) once; forked workers start warm
         ctx.set_forkserver_preload(["__main__", "pinuam.sim"])
     pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init_process_worker)
+    finished = False
     try:
         index = {pool.submit(fn, p): i for i, p in enumerate(payloads)}
         pending = set(index)
@@ -210,8 +211,22 @@ def _process(fn, payloads, n: int, method: str) -> Iterator[tuple[int, Any]]:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in sorted(done, key=index.__getitem__):
                 yield index[fut], fut.result()
+        finished = True
     finally:
+        if not finished:  # interrupted, failed or abandoned: don't wait for running tasks
+            _terminate_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate a pool's worker processes (no orphan may outlive an interrupted run)."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
 
 
 def _dask(fn, payloads, scheduler) -> Iterator[tuple[int, Any]]:

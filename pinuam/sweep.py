@@ -44,7 +44,9 @@ from .workspace import write_text_atomic
 
 #: Parameter columns of a sweep row, in order (SI units).
 PARAM_COLUMNS = ("k0", "dof", "trajectory", "controller", "dt_s", "link_mass_kg",
-                 "link_length_m")
+                 "link_length_m", "t_max_s")
+#: The columns that come from the grid (``t_max_s`` is one setting for the whole sweep).
+GRID_COLUMNS = PARAM_COLUMNS[:-1]
 #: All columns of the sweep CSV.
 COLUMNS = PARAM_COLUMNS + METRIC_KEYS
 #: Metric columns that hold numbers.
@@ -123,9 +125,9 @@ class SweepGrid:
                           "link_length"))
 
     def points(self) -> list[dict]:
-        """The runs in product order, each a dict keyed by :data:`PARAM_COLUMNS`."""
+        """The runs in product order, each a dict keyed by :data:`GRID_COLUMNS`."""
         return [
-            dict(zip(PARAM_COLUMNS, combo, strict=True))
+            dict(zip(GRID_COLUMNS, combo, strict=True))
             for combo in itertools.product(self.k0, self.dof, self.trajectory, self.controller,
                                            self.dt, self.link_mass, self.link_length)
         ]
@@ -163,9 +165,10 @@ def link_params(dof: int, link_mass: float, link_length: float) -> PaperParams:
 
 def row_key(row: dict) -> tuple:
     """The identity of a run: its parameters, normalised (float/int/str)."""
+    t_max = row.get("t_max_s")
     return (float(row["k0"]), int(row["dof"]), str(row["trajectory"]),
             str(row["controller"]), float(row["dt_s"]), float(row["link_mass_kg"]),
-            float(row["link_length_m"]))
+            float(row["link_length_m"]), math.inf if t_max in (None, "") else float(t_max))
 
 
 # ---------------------------------------------------------------------- worker
@@ -178,7 +181,7 @@ def _run_point(payload: dict) -> dict:
     try:
         uam = cached_uam(payload["spec"])
         res = simulate(uam, point["trajectory"], point["controller"], dt=point["dt_s"],
-                       k0=point["k0"], t_max=payload["t_max"])
+                       k0=point["k0"], t_max=point["t_max_s"])
         row.update(res.metrics())
     except Exception as exc:
         row.update(dict.fromkeys(METRIC_KEYS))
@@ -209,6 +212,7 @@ def _parse_row(fields: list[str]) -> dict:
         "k0": float(raw["k0"]), "dof": int(raw["dof"]), "trajectory": raw["trajectory"],
         "controller": raw["controller"], "dt_s": float(raw["dt_s"]),
         "link_mass_kg": float(raw["link_mass_kg"]), "link_length_m": float(raw["link_length_m"]),
+        "t_max_s": float(raw["t_max_s"]) if raw["t_max_s"] else None,
     }
     for k in _FLOAT_METRICS:
         row[k] = float(raw[k]) if raw[k] != "" else None
@@ -330,6 +334,8 @@ def run_sweep(
     if not folder.is_dir():
         raise FileNotFoundError(f"output folder does not exist: {folder}")
     points = grid.points()
+    for p in points:  # the time cap is part of a run's identity (resume must not mix caps)
+        p["t_max_s"] = t_max
     specs = {}
     for dof, m, length in itertools.product(grid.dof, grid.link_mass, grid.link_length):
         specs[(dof, m, length)] = UAM.planar(dof, link_params(dof, m, length)).spec()
@@ -348,8 +354,8 @@ def run_sweep(
     t0 = time.perf_counter()
     if progress is not None:
         progress(resumed, len(points))
-    payloads = [{"point": p, "spec": specs[(p["dof"], p["link_mass_kg"], p["link_length_m"])],
-                 "t_max": t_max} for p in todo]
+    payloads = [{"point": p, "spec": specs[(p["dof"], p["link_mass_kg"], p["link_length_m"])]}
+                for p in todo]
     done = resumed
     if payloads:
         with open(path, "a", newline="", encoding="utf-8") as f:

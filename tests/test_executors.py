@@ -176,3 +176,40 @@ def test_cli_workspace_and_sweep_on_dask(dask_cluster, tmp_path, capsys):
                  "--output", str(out), "--json", "--no-progress"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["executor"] == "dask" and d["computed"] == 2
+
+
+def test_sigterm_leaves_no_worker_process_behind():
+    """SIGTERM during a parallel scan: exit 143, and the whole process group is gone."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pinuam", "workspace", "--dof", "3", "--rays", "400",
+         "--workers", "2", "--no-progress"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+    )
+    pgid = os.getpgid(proc.pid)
+    try:
+        time.sleep(4.0)  # workers started and busy
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 128 + signal.SIGTERM, err
+        assert b"terminated (SIGTERM)" in err
+        deadline = time.time() + 10
+        while time.time() < deadline:
+            try:
+                os.killpg(pgid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.2)
+        else:
+            raise AssertionError("worker processes outlived the terminated scan")
+    finally:
+        try:
+            os.killpg(pgid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass

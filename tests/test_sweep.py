@@ -39,7 +39,7 @@ def test_grid_normalises_and_orders():
     assert g.controller == ("pseudoinverse", "nullspace")
     assert len(g) == 16
     pts = g.points()
-    assert len(pts) == 16 and set(pts[0]) == set(PARAM_COLUMNS)
+    assert len(pts) == 16 and set(pts[0]) == set(PARAM_COLUMNS) - {"t_max_s"}
     assert pts[0]["k0"] == 0.0 and pts[-1]["k0"] == 500.0  # product order, k0 slowest
 
 
@@ -185,3 +185,19 @@ def test_cli_sweep(tmp_path, capsys):
     assert main(args) == 0
     assert json.loads(capsys.readouterr().out)["resumed"] == 2
     assert len(read_sweep(out)) == 2
+
+
+def test_resume_does_not_reuse_rows_of_another_time_cap(tmp_path):
+    from pinuam.sweep import grid_from_strings, read_sweep, run_sweep
+
+    out = tmp_path / "s.csv"
+    grid = grid_from_strings(k0="0,2000", dof="3", trajectory="horizontal-line")
+    first = run_sweep(grid, out, t_max=0.5, workers=1)
+    assert first.computed == 2
+    second = run_sweep(grid, out, t_max=1.0, workers=1)
+    assert second.computed == 2 and second.resumed == 0, "a different cap is a different run"
+    rows = read_sweep(out)
+    assert sorted(r["sim_time_s"] for r in rows) == [0.5, 0.5, 1.0, 1.0]
+    assert {r["t_max_s"] for r in rows} == {0.5, 1.0}
+    third = run_sweep(grid, out, t_max=1.0, workers=1)
+    assert third.computed == 0 and third.resumed == 2
