@@ -26,6 +26,38 @@ def output_mode(path: str | os.PathLike) -> int:
         return 0o666 & ~mask
 
 
+def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
+    """Refuse, before any work is done, a file path that cannot be written.
+
+    Raises:
+        FileNotFoundError: its folder does not exist.
+        IsADirectoryError: the path is an existing folder.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{what} folder does not exist: {folder}")
+    if path.is_dir():
+        raise IsADirectoryError(f"{what} path is a folder, not a file: {path}")
+    return path
+
+
+def check_output_folder(path: str | os.PathLike, what: str = "output") -> Path:
+    """Refuse a folder path that cannot be created or used (its parent must exist).
+
+    Raises:
+        FileNotFoundError: the parent folder does not exist.
+        NotADirectoryError: the path is an existing file.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise NotADirectoryError(f"{what} path is a file, not a folder: {path}")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise FileNotFoundError(f"{what} folder's parent does not exist: {parent}")
+    return path
+
+
 @contextmanager
 def atomic_output(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path to write; on success it replaces ``path`` atomically.
@@ -36,11 +68,10 @@ def atomic_output(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Pat
 
     Raises:
         FileNotFoundError: the output folder does not exist.
+        IsADirectoryError: ``path`` is a folder.
     """
-    path = Path(path)
+    path = check_output_path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"output folder does not exist: {folder}")
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=suffix)
     os.close(fd)
     try:

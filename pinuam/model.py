@@ -152,7 +152,9 @@ class UAM:
             n_dof: Number of arm joints (>= 2); overrides ``params.n_dof``.
             params: Parameters; defaults to Table 1.
         """
-        p = (params or PaperParams()).with_(n_dof=n_dof) if n_dof is not None else params
+        p = params or PaperParams()
+        if n_dof is not None:
+            p = p.with_(n_dof=n_dof)
         text = planar_uam_urdf(p)
         model = _build_model(text, f"planar {p.n_dof}-DOF UAM")
         model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])

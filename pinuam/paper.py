@@ -8,7 +8,8 @@ Table 1 and Table 3). The paper's numbers ship with the package
 Mean reductions (the paper's headline 56 % and 66 %): per trajectory and DOF,
 the maximum horizontal base displacement is ``max(right, left)``; the reduction
 is ``1 - optimised / non-optimised``; the mean is over the 6 pairs. Applied to
-the paper's own tables this gives 56 % (base) and 66 % (EE error).
+the paper's own tables this gives 56.5 % (base; printed rounded as 57 %) and 66 %
+(EE error), the paper's "about 56 %" and "66 %".
 """
 
 from __future__ import annotations

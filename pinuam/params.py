@@ -76,8 +76,12 @@ class PaperParams:
             )
         for name in ("x0", "z0"):
             v = getattr(self, name)
-            if not math.isfinite(float(v)):
-                raise ParameterError(f"{name} must be finite, got {v!r}")
+            try:
+                finite = math.isfinite(float(v))
+            except (TypeError, ValueError):
+                finite = False
+            if not finite:
+                raise ParameterError(f"{name} must be a finite number [m], got {v!r}")
         require_positive("joint_limit", self.joint_limit, "rad")
         require_positive("joint_velocity_limit", self.joint_velocity_limit, "rad/s")
         # triangle inequality of the principal moments: a physical rigid body

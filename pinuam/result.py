@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -222,28 +223,21 @@ class Result:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"result file not found: {path}")
+        keys = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE",
+                "W_p_EE_des", "U", "B_w_arm", "B_p_G")
         try:
-            z = np.load(path, allow_pickle=False)
-            meta = json.loads(str(z["meta"]))
-            fields = {
-                k: z[k]
-                for k in (
-                    "t",
-                    "W_p_B",
-                    "W_quat_B",
-                    "B_nu_B",
-                    "B_a_B",
-                    "q",
-                    "qd",
-                    "W_p_EE",
-                    "W_p_EE_des",
-                    "U",
-                    "B_w_arm",
-                    "B_p_G",
-                )
-            }
-        except (KeyError, ValueError, OSError) as exc:
-            raise ValueError(f"{path} is not a pinuam result file ({exc})") from None
+            with np.load(path, allow_pickle=False) as z:
+                missing = [k for k in ("meta", *keys) if k not in z.files]
+                if missing:
+                    raise ValueError(f"no {', '.join(missing)}")
+                meta = json.loads(str(z["meta"]))
+                fields = {k: z[k] for k in keys}
+        except (ValueError, OSError, EOFError, AttributeError, zipfile.BadZipFile) as exc:
+            # AttributeError: np.load gave a plain array (a .npy), not an archive
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            if "pickle" in reason or isinstance(exc, AttributeError):
+                reason = "not an .npz archive"
+            raise ValueError(f"{path} is not a pinuam result file ({reason})") from None
         return cls(
             **fields,
             stop_reason=meta.pop("stop_reason", "completed"),

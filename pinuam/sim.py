@@ -55,7 +55,8 @@ class StopCriteria:
             with ``"uav_translation"`` [m].
         max_ee_error: EE position error above it stops with ``"ee_error"`` [m].
         max_tilt: Tilt of the UAV above it (or any non-finite state) stops with
-            ``"diverged"`` [rad].
+            ``"diverged"`` [rad], in (0, pi]; ``inf`` means pi (only a non-finite state
+            or a UAV upside down stops the run).
     """
 
     max_joint_speed: float = math.inf
@@ -68,6 +69,10 @@ class StopCriteria:
             v = float(getattr(self, name))
             if not v > 0:
                 raise ParameterError(f"{name} must be positive, got {v}")
+        if math.isinf(self.max_tilt):
+            object.__setattr__(self, "max_tilt", math.pi)
+        elif self.max_tilt > math.pi:
+            raise ParameterError(f"max_tilt must be at most pi rad, got {self.max_tilt}")
 
     @classmethod
     def workspace(cls, joint_speed=2.0, uav_translation=0.02, ee_error=0.005) -> StopCriteria:
@@ -155,6 +160,19 @@ class StepKinematics:
         return self.q[:3] + self.W_R_B @ self.B_r_EE
 
 
+def default_dt(uam: UAM) -> float:
+    """The time step a UAM runs at by default [s].
+
+    The paper's 2 ms, except for a robot whose :class:`~pinuam.robots.RobotSpec`
+    asks for less (the hextilt: its small inertia puts the explicit attitude
+    damping of Table 3 at its stability edge at 2 ms; see ``docs/controllers.md``).
+    """
+    from .robots import spec_of
+
+    spec = spec_of(uam)
+    return float(spec.dt) if spec is not None else PAPER_DT
+
+
 def _arm_wrench_series(uam: UAM, R, nu, acc, U) -> np.ndarray:
     """Vectorised :func:`pinuam.dynamics.arm_wrench_on_base` over all rows (N, 6)."""
     Y = uam.model.inertias[UAM.BASE_JOINT_ID]
@@ -184,7 +202,7 @@ def simulate(
     trajectory: str | Trajectory = "horizontal-line",
     controller: str | IKController = "nullspace",
     *,
-    dt: float = PAPER_DT,
+    dt: float | None = None,
     k0: float = PAPER_K0,
     q0=None,
     t_max: float | None = None,
@@ -206,7 +224,8 @@ def simulate(
             :class:`~pinuam.trajectories.Trajectory`; it is placed at the initial EE.
         controller: ``"pseudoinverse"`` (eq. 9), ``"nullspace"`` (eq. 10-11) or an
             :class:`~pinuam.control.ik.IKController`.
-        dt: Time step [s] (paper: 2e-3).
+        dt: Time step [s]; default the robot's (:func:`default_dt`: the paper's 2e-3 s
+            except where a robot needs a shorter one).
         k0: Null-space weight of eq. 11 (paper: 2e3).
         q0: Initial joint angles [rad]; default :func:`~pinuam.posture.paper_posture`
             (generated UAMs) or :func:`~pinuam.posture.balanced_posture`.
@@ -220,8 +239,10 @@ def simulate(
             ``"no-omega"`` (drops omega x r), ``"no-base"`` (ignores base motion).
         ee_gain: Optional EE position feedback [1/s] added to the desired velocity
             (0 = the paper's pure feed-forward).
-        planar: Planar UAV (z and pitch PID, CoG objective on x only) or the 3D path
-            (z, roll, pitch, yaw PID, CoG objective on x and y); default ``uam.planar``.
+        planar: The planar problem (x, z task, CoG objective on x only, and for a planar
+            model the z and pitch PID of the paper) or the 3D path (x, y, z task unless
+            ``task_axes`` says otherwise, CoG objective on x and y, z, roll, pitch, yaw PID);
+            default ``uam.planar``. A 3D model keeps its roll and yaw loops either way.
         task_axes: World/body axes of the EE position task, e.g. ``(0, 2)`` for x, z;
             default ``(0, 2)`` when planar, else the robot's
             (:func:`~pinuam.posture.default_task_axes`: (x, y, z) for a 3D arm).
@@ -233,7 +254,7 @@ def simulate(
         ParameterError: non-positive ``dt``, negative ``k0``, bad ``t_max``.
         TrajectoryError, ControllerError: unknown names.
     """
-    dt = require_positive("dt", dt, "s")
+    dt = default_dt(uam) if dt is None else require_positive("dt", dt, "s")
     k0 = require_nonnegative("k0", k0)
     ee_gain = require_nonnegative("ee_gain", ee_gain)
     if eq17 not in EQ17_VARIANTS:
@@ -275,13 +296,19 @@ def simulate(
     model, data = uam.model, uam.data
     n = uam.n_dof
     if q0 is None:
-        q_arm0 = paper_posture(uam) if uam.params is not None else balanced_posture(uam)
+        q_arm0 = (
+            paper_posture(uam)
+            if uam.params is not None
+            else balanced_posture(uam, task_axes=task_axes, cog_axes=(0,) if planar else None)
+        )
     else:
         q_arm0 = np.asarray(q0, dtype=float).reshape(-1)
         if q_arm0.size != n or not np.all(np.isfinite(q_arm0)):
             raise ParameterError(f"q0 must hold {n} finite joint angles, got {q0!r}")
 
     N = int(round(T / dt))
+    if N < 1:
+        raise ParameterError(f"dt = {dt} s is longer than the {T} s to simulate")
     t = np.arange(N + 1) * dt
     q = uam.configuration(q_arm0)
     v = np.zeros(model.nv)
@@ -297,10 +324,13 @@ def simulate(
     # hover trim: at rest the base rows need f_ctrl = g_b (generalized gravity, in B)
     g_b0 = pin.computeGeneralizedGravity(model, data, q)[:6]
     tau_trim = g_b0[3:6] if trim else np.zeros(3)
-    if planar:
+    # the planar (z, pitch) PID only for a model that cannot leave its xz plane; a 3D robot
+    # run with planar=True keeps its roll and yaw loops (planar = task and objective only)
+    planar_uav = planar and uam.planar
+    if planar_uav:
         tau_trim = np.array([0.0, tau_trim[1], 0.0])
     uav = HoverController(
-        uam.m_total, uam.gravity, gains, planar=planar, z_ref=q[2], B_tau_trim=tau_trim
+        uam.m_total, uam.gravity, gains, planar=planar_uav, z_ref=q[2], B_tau_trim=tau_trim
     )
 
     # preallocated records
@@ -339,7 +369,7 @@ def simulate(
     qd_prev = np.zeros(n)
     f_ctrl = np.zeros(6)
     kin.B_f_ctrl = f_ctrl  # updated in place each step, before the IK
-    cos_tilt = math.cos(stop.max_tilt)
+    cos_tilt = -1.0 if stop.max_tilt >= math.pi else math.cos(stop.max_tilt)
     jmax, tmax_x, emax = stop.max_joint_speed, stop.max_uav_translation, stop.max_ee_error
     check_speed = math.isfinite(jmax)
     check_trans = math.isfinite(tmax_x)

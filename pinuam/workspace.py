@@ -36,7 +36,7 @@ import numpy as np
 from .errors import ControllerError, ParameterError, require_positive
 from .executors import cached_uam, choose_executor, run_tasks
 from .fileio import output_mode, write_text_atomic  # noqa: F401 (re-exported)
-from .params import PAPER_DT, PAPER_K0
+from .params import PAPER_K0
 from .result import STOP_REASONS
 from .trajectories import PAPER_TA, Ray
 
@@ -353,7 +353,7 @@ def scan(
     controller: str = "nullspace",
     *,
     angles: Sequence[float] | None = None,
-    dt: float = PAPER_DT,
+    dt: float | None = None,
     k0: float = PAPER_K0,
     t_cap: float = DEFAULT_T_CAP,
     max_joint_speed: float = SECTION5_JOINT_SPEED,
@@ -380,7 +380,7 @@ def scan(
             ``angles`` is given.
         controller: IK controller name (``"nullspace"`` or ``"pseudoinverse"``).
         angles: Explicit ray directions [rad] in the W xz plane, from +x toward +z.
-        dt: Time step [s].
+        dt: Time step [s]; default the robot's (:func:`pinuam.sim.default_dt`).
         k0: Null-space weight of eq. 11.
         t_cap: Simulated-time cap of each ray [s].
         max_joint_speed: Joint speed threshold [rad/s]; ``math.inf`` disables it.
@@ -433,6 +433,10 @@ def scan(
     stop = StopCriteria(max_joint_speed, max_uav_translation, max_ee_error)
     kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
                               n_tasks=len(angle_list))
+    if dt is None:
+        from .sim import default_dt
+
+        dt = default_dt(uam)
     # one step on the caller's model validates the rest (controller vs DOF, dt, k0, q0)
     probe = simulate(uam, ray0, controller, dt=dt, k0=k0, q0=q0, t_max=dt, stop=stop,
                      eq17=eq17)

@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import pinuam
 from pinuam import UAM, ControllerError, ModelError, simulate
 from pinuam.cli import main
 from pinuam.params import PaperParams
@@ -145,3 +146,33 @@ def test_hextilt_runs_from_the_cli(controller, capsys):
     assert main(args) == 0
     m = json.loads(capsys.readouterr().out)
     assert m["stop_reason"] == "time_cap" and m["max_ee_error_m"] < 1e-3
+
+
+def test_robot_time_step_is_the_library_default():
+    from pinuam.sim import default_dt
+
+    hextilt = UAM.from_example_robot_data("hextilt_flying_arm_5")
+    assert default_dt(hextilt) == 5e-4
+    assert default_dt(UAM.planar(3)) == 2e-3
+    r = pinuam.simulate(hextilt, "horizontal-line", "nullspace", t_max=0.01)
+    assert r.meta["dt"] == 5e-4 and r.n_steps == 20
+
+
+def test_planar_flag_on_a_3d_robot_keeps_its_roll_loop():
+    # the borinot's arm CoG is 61 mm off the xz plane: the roll loop must stay on
+    borinot = UAM.from_example_robot_data("borinot_flying_arm_2")
+    r = pinuam.simulate(borinot, "horizontal-line", "pseudoinverse", planar=True)
+    assert r.stop_reason == "completed"
+    R = r.W_R_B
+    roll = np.arctan2(R[:, 2, 1], R[:, 2, 2])
+    assert np.abs(roll).max() < 0.01
+
+
+def test_planar_arm_from_a_urdf_file(tmp_path):
+    from pinuam.urdf import write_planar_uam_urdf
+
+    path = write_planar_uam_urdf(tmp_path / "u3.urdf", n_dof=3)
+    uam = UAM.from_urdf(path, ee_frame="ee")  # loaded as a 3D robot
+    r = pinuam.simulate(uam, "horizontal-line", "nullspace", planar=True, t_max=2.0)
+    assert r.stop_reason == "time_cap"
+    assert abs(r.B_p_G[0, 0]) < 1e-9  # balanced start found for the (x, z) task

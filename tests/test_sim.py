@@ -236,3 +236,48 @@ def test_ee_gain_feedback_reduces_the_error(uam4):
     a = pinuam.simulate(uam4, "circle", "pseudoinverse").metrics()["max_ee_error_m"]
     b = pinuam.simulate(uam4, "circle", "pseudoinverse", ee_gain=5.0).metrics()["max_ee_error_m"]
     assert b < 0.5 * a
+
+
+def test_stop_criteria_tilt_bounds(uam3):
+    assert StopCriteria(max_tilt=math.inf).max_tilt == pytest.approx(math.pi)
+    with pytest.raises(ParameterError, match="at most pi"):
+        StopCriteria(max_tilt=2 * math.pi)
+    r = pinuam.simulate(uam3, STILL, "nullspace", t_max=0.1, stop=StopCriteria(max_tilt=math.inf))
+    assert r.stop_reason == "time_cap"
+
+
+def test_dt_longer_than_the_run_is_refused(uam3):
+    with pytest.raises(ParameterError, match="longer than"):
+        pinuam.simulate(uam3, "circle", "nullspace", dt=100.0)
+
+
+@pytest.mark.parametrize("content", [b"", b"PK\x03\x04truncated", b"not numpy at all"])
+def test_corrupt_result_files_give_one_line_errors(tmp_path, content):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(content)
+    with pytest.raises(ValueError, match="is not a pinuam result file") as info:
+        Result.load(bad)
+    assert "\n" not in str(info.value)
+
+
+def test_cli_output_paths_are_checked_before_the_work(tmp_path, capsys):
+    folder = tmp_path / "run.npz"
+    folder.mkdir()
+    assert main(["simulate", "--t-max", "0.1", "--output", str(folder)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    a_file = tmp_path / "figs"
+    a_file.write_text("x")
+    assert main(["paper", "--quiet", "--figures", str(a_file)]) == 2  # before the 12 runs
+    assert "is a file" in capsys.readouterr().err
+    assert main(["workspace", "--dof", "3", "--rays", "4", "--no-progress",
+                 "--output", str(tmp_path / "missing" / "ws.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "folder does not exist" in err and err.count("\n") == 1
+
+
+def test_cli_json_is_strict(capsys):
+    assert main(["workspace", "--dof", "3", "--rays", "2", "--workers", "1", "--no-progress",
+                 "--t-cap", "0.5", "--max-ee-error", "off", "--json"]) == 0
+    text = capsys.readouterr().out
+    assert "Infinity" not in text and "NaN" not in text
+    json.loads(text)  # strict parsers accept it

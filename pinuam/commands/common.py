@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from ..model import UAM
@@ -47,8 +48,20 @@ def uam_from_args(args) -> UAM:
     return UAM.planar(args.dof)
 
 
+def json_safe(obj):
+    """``obj`` with every non-finite float (inf, nan) as ``None``: strict JSON has neither."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
 def print_json(obj) -> None:
-    json.dump(obj, sys.stdout, indent=2, sort_keys=False)
+    """Print ``obj`` as strict JSON (non-finite numbers become ``null``)."""
+    json.dump(json_safe(obj), sys.stdout, indent=2, sort_keys=False, allow_nan=False)
     sys.stdout.write("\n")
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
+from ..fileio import check_output_folder
 from ..paper import CASES, format_tables, report, run_cases
 from .common import print_json
 
@@ -20,10 +21,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     if args.figures:
-        from pathlib import Path
-
-        if not Path(args.figures).parent.exists():
-            raise FileNotFoundError(f"parent folder of --figures does not exist: {args.figures}")
+        check_output_folder(args.figures, "--figures")  # before the 12 runs
     t0 = time.perf_counter()
 
     def progress(i, n, case, res):

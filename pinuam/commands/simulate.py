@@ -8,9 +8,8 @@ from ..control.ik import CONTROLLERS, make_controller
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, CogOffset, make_objective
 from ..errors import ControllerError, ParameterError
-from ..params import PAPER_DT
+from ..fileio import check_output_path
 from ..posture import default_task_axes
-from ..robots import spec_of
 from ..sim import EQ17_VARIANTS, simulate
 from ..trajectories import TRAJECTORIES
 from .common import add_robot_arguments, parse_list, print_json, uam_from_args
@@ -95,6 +94,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    if args.output:
+        check_output_path(args.output, "--output")
     uam = uam_from_args(args)
     planar = uam.planar if args.planar is None else args.planar
     if args.task_axes is not None:
@@ -102,7 +103,7 @@ def run(args) -> int:
     else:
         task_axes = (0, 2) if planar else default_task_axes(uam)
     if args.objective is not None:
-        objective = make_objective(args.objective, uam, planar=planar)
+        objective = make_objective(args.objective, uam, planar=planar, gradient=args.gradient)
     else:  # the default of pinuam.simulate
         objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=args.gradient, uam=uam)
     limits = None
@@ -118,15 +119,11 @@ def run(args) -> int:
             "generalized-jacobian"
         )
     q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
-    dt = args.dt
-    if dt is None:
-        spec = spec_of(uam)
-        dt = spec.dt if spec is not None else PAPER_DT
     result = simulate(
         uam,
         args.trajectory,
         ctrl,
-        dt=dt,
+        dt=args.dt,
         k0=args.k0,
         q0=q0,
         gradient=args.gradient,

@@ -24,7 +24,8 @@ def add_run_arguments(p) -> None:
                    "comes from the file unless --robot/--urdf is given")
     p.add_argument("--controller", default="both",
                    help="pseudoinverse | nullspace | both (default both, side by side)")
-    p.add_argument("--dt", type=float, default=2e-3, help="time step [s] (default 2e-3)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="time step [s] (default: the robot's, 2e-3 for the paper's arms)")
     p.add_argument("--k0", type=float, default=2e3, help="null-space weight (default 2e3)")
     p.add_argument("--t-max", type=float, default=None, help="simulated-time cap [s]")
 

@@ -7,6 +7,7 @@ import sys
 
 from ..control.ik import CONTROLLERS
 from ..executors import ProgressBar
+from ..fileio import check_output_path
 from ..sim import EQ17_VARIANTS
 from ..workspace import (
     DEFAULT_T_CAP,
@@ -39,7 +40,8 @@ def register(sub) -> None:
                    help=f"number of directions (default {PAPER_RAYS})")
     p.add_argument("--controller", default="nullspace",
                    help=f"one of {', '.join(CONTROLLERS)} (default nullspace)")
-    p.add_argument("--dt", type=float, default=2e-3, help="time step [s] (default 2e-3)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="time step [s] (default: the robot's, 2e-3 for the paper's arms)")
     p.add_argument("--k0", type=float, default=2e3, help="null-space weight (default 2e3)")
     p.add_argument("--t-cap", type=float, default=DEFAULT_T_CAP,
                    help=f"simulated-time cap of one ray [s] (default {DEFAULT_T_CAP:g})")
@@ -71,6 +73,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    for path, what in ((args.output, "--output"), (args.plot, "--plot")):
+        if path:
+            check_output_path(path, what)  # before a long scan, not after it
     uam = uam_from_args(args)
     bar = None if args.no_progress else ProgressBar(args.rays, f"workspace {uam.name}")
     try:

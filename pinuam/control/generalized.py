@@ -23,7 +23,9 @@ control, gravity and velocity terms), and the EE velocity of step ``k`` is
 
 (``B_v_e`` the loop's eq. 17 velocity, which already removes ``J_b nu_{k-1}``),
 solved with the minimum norm or with the null-space term of eq. 10-11 on top.
-The drift is estimated from the previous step, where it is known exactly:
+The drift comes from this step's control wrench, which ``pinuam.simulate`` hands
+over as ``kin.B_f_ctrl`` (``drift="auto"`` / ``"control"``); without it, it is
+estimated from the previous step, where it is known exactly:
 ``d_{k-1} = (nu_{k-1} - nu_{k-2}) / dt + H_b^{-1} H_bm (qd_{k-1} - qd_{k-2}) / dt``.
 
 Second order (default on): the loop integrates the joint angles linearly, so the

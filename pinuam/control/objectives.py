@@ -460,11 +460,14 @@ OBJECTIVES = {
 }
 
 
-def make_objective(spec: str, uam, *, planar: bool = False) -> Objective:
+def make_objective(
+    spec: str, uam, *, planar: bool = False, gradient: str = "analytic"
+) -> Objective:
     """An objective from a CLI spec such as ``"cog"`` or ``"cog:1,joint-limits:0.1"``.
 
-    ``cog`` is :class:`CogOffset` on x (``planar``) or x and y; ``joint-limits`` uses
-    the URDF limits of ``uam``; ``manipulability`` the task Jacobian.
+    ``cog`` is :class:`CogOffset` on x (``planar``) or x and y, with ``gradient``
+    (``"analytic"`` or the eq. 15 ``"finite-difference"``); ``joint-limits`` uses the
+    URDF limits of ``uam``; ``manipulability`` the task Jacobian.
 
     Raises:
         ControllerError: unknown name or bad weight.
@@ -477,7 +480,7 @@ def make_objective(spec: str, uam, *, planar: bool = False) -> Objective:
         name, _, weight = item.partition(":")
         name = name.strip().lower().replace("_", "-")
         if name == "cog":
-            obj = CogOffset(axes=(0,) if planar else (0, 1))
+            obj = CogOffset(axes=(0,) if planar else (0, 1), gradient=gradient, uam=uam)
         elif name == "joint-limits":
             obj = JointLimitDistance(uam=uam)
         elif name == "manipulability":

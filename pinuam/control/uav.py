@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+from ..errors import ParameterError
 from ..params import HoverGains
 
 
@@ -72,9 +73,14 @@ class HoverController:
         self.planar = planar
         self.z_ref = float(z_ref)
         self.hover_thrust = m_total * gravity if feedforward else 0.0
-        self.tau_trim = tuple(float(x) for x in B_tau_trim)
-        if len(self.tau_trim) != 3:
-            raise ValueError(f"B_tau_trim must have 3 components, got {B_tau_trim!r}")
+        try:
+            self.tau_trim = tuple(float(x) for x in B_tau_trim)
+        except (TypeError, ValueError):
+            self.tau_trim = ()
+        if len(self.tau_trim) != 3 or not all(math.isfinite(x) for x in self.tau_trim):
+            raise ParameterError(
+                f"B_tau_trim must be 3 finite torques [N·m], got {B_tau_trim!r}"
+            )
         self.reset()
 
     def reset(self, z_ref: float | None = None) -> None:

@@ -783,7 +783,8 @@ def draw_animation(
         vis: A meshcat visualizer.
         results: A result, a list, or a dict ``label -> Result``.
         uam: The UAM of the results; default rebuilt from ``result.meta['robot']``.
-        fps: Key frames per simulated second (> 0).
+        fps: Key frames per simulated second (> 0); at most one per result row
+            (``1 / dt``): a higher value is lowered to it.
         n_ghosts: Translucent ghosts drawn behind the moving robot (0 = none).
         ghost_rgba: Ghost colour and opacity.
         markers: Moving markers (UAV CoG, joints, link CoGs, EE).
@@ -805,6 +806,10 @@ def draw_animation(
     fps = require_positive("fps", fps, "1/s")
     rgba = _check_rgba(ghost_rgba)
     runs = _make_runs(results, uam)
+    # more key frames than rows would only repeat rows: cap at the finest time step
+    steps = [float(np.min(np.diff(run.result.t))) for run in runs if len(run.result.t) > 1]
+    if steps:
+        fps = min(fps, 1.0 / min(steps))
     frames: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for run in runs:
         r = run.result

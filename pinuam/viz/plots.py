@@ -434,11 +434,10 @@ def write_paper_figures(
     Raises:
         FileNotFoundError: the parent of ``out_dir`` does not exist.
     """
-    out = Path(out_dir)
-    if not out.is_dir():
-        if not (out.parent if str(out.parent) else Path(".")).is_dir():
-            raise FileNotFoundError(f"output folder's parent does not exist: {out.parent}")
-        out.mkdir()
+    from ..fileio import check_output_folder
+
+    out = check_output_folder(out_dir)
+    out.mkdir(exist_ok=True)
     if results is None:
         results = _run_paper_cases()
     written: list[Path] = []
