@@ -23,6 +23,8 @@ Two ways to show a scene:
 * live: :class:`LiveViewer` starts meshcat's server on loopback (a subprocess) and
   terminates it on :meth:`LiveViewer.close` (meshcat 0.3.2's ``close()`` is broken).
 
+Pages are checked in headless Chromium by :mod:`pinuam.viz.browser`.
+
 Never call meshcat's ``get_image()``: without a connected browser it blocks forever.
 """
 
@@ -34,12 +36,8 @@ import contextlib
 import io
 import math
 import os
-import shutil
-import signal
 import subprocess
-import tempfile
 import threading
-import time
 import uuid as _uuid
 import warnings
 import weakref
@@ -66,6 +64,7 @@ from ._common import (
     label_results,
     uam_for_result,
 )
+from .browser import find_chromium, screenshot  # noqa: F401 (re-exported)
 
 #: Colour and opacity of the ghosts (RGBA in [0, 1]): a translucent orange.
 GHOST_RGBA = (1.0, 0.45, 0.0, 0.3)
@@ -989,113 +988,3 @@ def iframe_html(html: str, height: int = 450) -> str:
     return (f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
             f'<iframe srcdoc="{escaped}" style="width: 100%; height: 100%; border: none">'
             "</iframe></div>")
-
-
-# ============================================================================ headless browser
-def find_chromium() -> str | None:
-    """Path of a Chromium/Chrome executable on PATH, or ``None``."""
-    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        exe = shutil.which(name)
-        if exe:
-            return exe
-    return None
-
-
-def _kill_processes_using(token: str, wait: float = 2.0) -> None:
-    """SIGKILL the live processes whose command line contains ``token`` (a unique folder
-    of ours), and wait until they are gone (zombies of other parents count as gone)."""
-    proc_dir = Path("/proc")
-    if not proc_dir.is_dir():
-        return
-    me = os.getpid()
-
-    def matching() -> list[int]:
-        pids = []
-        for d in proc_dir.iterdir():
-            if not d.name.isdigit() or int(d.name) == me:
-                continue
-            try:
-                cmdline = (d / "cmdline").read_bytes()
-                state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
-            except OSError:
-                continue
-            if state != "Z" and token.encode() in cmdline:
-                pids.append(int(d.name))
-        return pids
-
-    deadline = time.monotonic() + wait
-    pids = matching()
-    while pids and time.monotonic() < deadline:
-        for pid in pids:
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.kill(pid, signal.SIGKILL)
-        time.sleep(0.05)
-        pids = matching()
-
-
-def screenshot(
-    url: str | os.PathLike,
-    png: str | os.PathLike,
-    *,
-    size: tuple[int, int] = (800, 600),
-    budget_ms: int = 5000,
-    timeout: float = 60.0,
-    chromium: str | None = None,
-) -> Path:
-    """Screenshot a page (an ``http://`` URL or an HTML file) with headless Chromium.
-
-    Chromium runs in its own session with a fresh profile folder; when it returns (or
-    after ``timeout`` s) its whole process group is killed, so nothing stays behind.
-    WebGL is rendered by SwiftShader (``--enable-unsafe-swiftshader``).
-
-    Args:
-        url: A URL, or a path to an HTML file.
-        png: Output PNG file.
-        size: Window width and height [px].
-        budget_ms: Virtual time the page gets to load and render [ms].
-        timeout: Wall-clock limit [s].
-        chromium: Browser executable; default :func:`find_chromium`.
-
-    Raises:
-        FileNotFoundError: no Chromium, or the HTML file does not exist.
-        RuntimeError: Chromium did not write the screenshot.
-    """
-    exe = chromium or find_chromium()
-    if exe is None:
-        raise FileNotFoundError("chromium not found on PATH (Debian: apt-get install chromium)")
-    target = str(url)
-    if "://" not in target:
-        p = Path(target)
-        if not p.is_file():
-            raise FileNotFoundError(f"HTML file not found: {p}")
-        target = p.resolve().as_uri()
-    png = Path(png).resolve()
-    if png.exists():
-        png.unlink()
-    with tempfile.TemporaryDirectory(prefix="pinuam-chromium-") as profile:
-        cmd = [
-            exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--hide-scrollbars", f"--user-data-dir={profile}",
-            f"--virtual-time-budget={int(budget_ms)}", f"--window-size={size[0]},{size[1]}",
-            f"--screenshot={png}", target,
-        ]
-        # chromium's crash handlers leave its session; with their database in our profile
-        # folder (XDG_CONFIG_HOME) they are recognisable as ours and reaped below
-        env = dict(os.environ, XDG_CONFIG_HOME=os.path.join(profile, "config"),
-                   XDG_CACHE_HOME=os.path.join(profile, "cache"))
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, start_new_session=True, env=env)
-        try:
-            _, err = proc.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            err = b"timed out"
-        finally:
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.killpg(proc.pid, signal.SIGKILL)  # our own session: chromium's helpers
-            proc.wait()
-            _kill_processes_using(profile)
-    if not png.is_file() or png.stat().st_size == 0:
-        tail = (err or b"").decode("utf-8", "replace").strip().splitlines()[-1:] or [""]
-        raise RuntimeError(f"chromium wrote no screenshot of {target}: {tail[0]}")
-    return png
