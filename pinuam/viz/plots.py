@@ -102,7 +102,7 @@ def _title(label: str) -> str:
 
 # ============================================================================ the arm in xz
 def draw_uam_xz(ax, uam: UAM, q_full: np.ndarray, *, alpha: float = 1.0, legend: bool = False,
-                uav: bool = True, zorder: float = 3.0) -> dict:
+                uav: bool = True, zorder: float = 3.0, ee_label: str = "EE") -> dict:
     """Draw one configuration in the W xz plane, the paper's way.
 
     UAV CoG large green marker, joints black circles, links blue lines, link CoGs green
@@ -117,6 +117,7 @@ def draw_uam_xz(ax, uam: UAM, q_full: np.ndarray, *, alpha: float = 1.0, legend:
         legend: Label the artists for a legend.
         uav: Draw the UAV bar.
         zorder: Base z-order.
+        ee_label: Legend label of the EE marker.
 
     Returns:
         The drawn points (x, z) [m]: ``uav_cog`` (2,), ``joints`` (n, 2), ``link_cogs``
@@ -146,7 +147,7 @@ def draw_uam_xz(ax, uam: UAM, q_full: np.ndarray, *, alpha: float = 1.0, legend:
     ax.plot(pts.uav_cog[0], pts.uav_cog[2], "o", color=UAV_COG_COLOR, mec="black", mew=0.6,
             ms=11, alpha=alpha, zorder=zorder + 0.2, label=lab("UAV CoG"))
     ax.plot(pts.ee[0], pts.ee[2], "o", color=EE_COLOR, mec="black", mew=0.5, ms=6,
-            alpha=alpha, zorder=zorder + 0.3, label=lab("EE"))
+            alpha=alpha, zorder=zorder + 0.3, label=lab(ee_label))
     return {"uav_cog": pts.uav_cog[xz], "joints": pts.joints[:, xz],
             "link_cogs": pts.link_cogs[:, xz], "ee": pts.ee[xz]}
 

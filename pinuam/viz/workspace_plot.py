@@ -12,7 +12,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 #: Marker colour per stop reason (Figure 19: green joint speed, red UAV translation,
 #: blue EE error; grey time cap; the extra reasons of pinuam in other colours).
@@ -42,52 +41,20 @@ REASON_LABELS = {
 
 
 def draw_uam_xz(ax, uam, q_full: np.ndarray, *, legend: bool = True, zorder: float = 3) -> dict:
-    """Draw a UAM configuration in the W xz plane: UAV CoG, joints, links, link CoGs, EE.
+    """Draw a UAM configuration in the W xz plane (Figure 19's initial configuration).
 
-    Figure 19 style: UAV CoG large green marker, joints black circles, links
-    blue lines (the mount from the UAV CoG to joint 1 dashed grey), link CoGs
-    small green markers, EE red marker.
-
-    Args:
-        ax: A Matplotlib ``Axes``.
-        uam: The :class:`~pinuam.UAM`.
-        q_full: Full Pinocchio configuration (``nq``; base pose in W, then joints [rad]).
-        legend: Give the artists legend labels.
-        zorder: Matplotlib z-order of the drawing.
+    The drawing of :func:`pinuam.viz.plots.draw_uam_xz` (the paper's markers: UAV CoG
+    large green, joints black circles, links blue, link CoGs green, EE red), without
+    the UAV bar, with legend labels by default.
 
     Returns:
         The drawn points ``(x, z)`` in W [m]: ``uav_cog`` (2,), ``joints`` (n, 2),
         ``link_cogs`` (n, 2), ``ee`` (2,).
     """
-    model = uam.model
-    data = model.createData()
-    q = np.asarray(q_full, dtype=float).reshape(-1)
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    base = uam.BASE_JOINT_ID
-    cog = np.asarray(data.oMi[base].act(model.inertias[base].lever))
-    joints = np.array([data.oMi[j].translation for j in uam.arm_joint_ids])
-    link_cogs = np.array(
-        [data.oMi[j].act(model.inertias[j].lever) for j in uam.arm_joint_ids]
-    )
-    ee = np.asarray(data.oMf[uam.ee_frame_id].translation)
-    xz = [0, 2]
-    chain = np.vstack([joints, ee])
-    lab = (lambda s: s) if legend else (lambda s: None)
-    ax.plot([cog[0], joints[0, 0]], [cog[2], joints[0, 2]], "--", color="0.5", lw=1.2,
-            zorder=zorder)
-    ax.plot(chain[:, 0], chain[:, 2], "-", color="#1f3fbf", lw=2.5, label=lab("links"),
-            zorder=zorder)
-    ax.plot(joints[:, 0], joints[:, 2], "o", mfc="white", mec="black", mew=1.5, ms=7,
-            label=lab("joints"), zorder=zorder + 0.1)
-    ax.plot(link_cogs[:, 0], link_cogs[:, 2], "D", color="#2ca02c", mec="black", mew=0.5, ms=5,
-            label=lab("link CoG"), zorder=zorder + 0.2)
-    ax.plot(cog[0], cog[2], "o", color="#2ca02c", mec="black", ms=13, label=lab("UAV CoG"),
-            zorder=zorder + 0.2)
-    ax.plot(ee[0], ee[2], "o", color="#d62728", mec="black", ms=8, label=lab("EE start"),
-            zorder=zorder + 0.3)
-    return {"uav_cog": cog[xz], "joints": joints[:, xz], "link_cogs": link_cogs[:, xz],
-            "ee": ee[xz]}
+    from .plots import draw_uam_xz as _draw
+
+    return _draw(ax, uam, np.asarray(q_full, dtype=float).reshape(-1), legend=legend,
+                 uav=False, zorder=zorder, ee_label="EE start")
 
 
 def _scan_uam(scan, uam=None):
