@@ -57,6 +57,18 @@ def time_case(uam, trajectory, controller, runs: int, **kw) -> dict:
     }
 
 
+def _time_calls(calls: dict, repeats: int) -> dict:
+    """Mean time of each call [us] over ``repeats`` calls after one warm-up."""
+    out = {}
+    for name, f in calls.items():
+        f()
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            f()
+        out[name] = (time.perf_counter() - t0) / repeats * 1e6
+    return out
+
+
 def pinocchio_floor(uam, repeats: int = 20000) -> dict:
     """The bare Pinocchio calls of one loop step, in a tight loop [us]."""
     model, data = uam.model, uam.data
@@ -75,13 +87,7 @@ def pinocchio_floor(uam, repeats: int = 20000) -> dict:
         "crba": lambda: pin.crba(model, data, q),
         "rnea": lambda: pin.rnea(model, data, q, v, a),
     }
-    out = {}
-    for name, f in calls.items():
-        f()
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            f()
-        out[name] = (time.perf_counter() - t0) / repeats * 1e6
+    out = _time_calls(calls, repeats)
     out["floor"] = sum(out.values())
     # the rest of the step's Pinocchio work (not in the issue's floor): integrate, pose
     extra = {
@@ -89,12 +95,7 @@ def pinocchio_floor(uam, repeats: int = 20000) -> dict:
         "XYZQUATToSE3": lambda: pin.XYZQUATToSE3(q[:7]).rotation,
         "Ycrb.inverse": lambda: data.Ycrb[1].inverse(),
     }
-    for name, f in extra.items():
-        f()
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            f()
-        out[name] = (time.perf_counter() - t0) / repeats * 1e6
+    out.update(_time_calls(extra, repeats))
     out["all_pinocchio"] = out["floor"] + sum(out[k] for k in extra)
     return out
 
