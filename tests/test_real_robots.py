@@ -176,3 +176,16 @@ def test_planar_arm_from_a_urdf_file(tmp_path):
     r = pinuam.simulate(uam, "horizontal-line", "nullspace", planar=True, t_max=2.0)
     assert r.stop_reason == "time_cap"
     assert abs(r.B_p_G[0, 0]) < 1e-9  # balanced start found for the (x, z) task
+
+
+def test_workspace_and_view_take_a_robot(tmp_path, capsys):
+    assert main(["workspace", "--robot", "hextilt_flying_arm_5", "--rays", "4", "--workers", "1",
+                 "--t-cap", "0.5", "--no-progress", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["rays"] == 4 and out["robot"] == "hextilt_flying_arm_5"
+    assert sum(out["stop_counts"].values()) == 4
+    html = tmp_path / "borinot.html"
+    assert main(["view", "--robot", "borinot_flying_arm_2", "--controller", "pseudoinverse",
+                 "--trajectory", "horizontal-line", "--t-max", "0.5", "--strobe", "2",
+                 "--html", str(html)]) == 0
+    assert html.stat().st_size > 500_000  # three.js inlined + the robot's meshes
