@@ -215,6 +215,7 @@ def simulate(
     planar: bool | None = None,
     task_axes=None,
     trim: bool = True,
+    uav: HoverController | None = None,
 ) -> Result:
     """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
 
@@ -249,6 +250,10 @@ def simulate(
         trim: Start in a trimmed hover: the attitude loops get the constant torque that
             holds the initial posture (non-zero only when the CoG is off the thrust
             axis, as for the example-robot-data robots; zero for the paper's arms).
+        uav: A hover controller of your own (gains, feed-forward, trim and the
+            integrator states ``int_z``, ``int_pitch``, ... as you set them: it is used
+            as given, not reset); ``gains`` and ``trim`` are then ignored. It is updated
+            in place, so after the run it holds the final integrator states.
 
     Raises:
         ParameterError: non-positive ``dt``, negative ``k0``, bad ``t_max``.
@@ -329,9 +334,12 @@ def simulate(
     planar_uav = planar and uam.planar
     if planar_uav:
         tau_trim = np.array([0.0, tau_trim[1], 0.0])
-    uav = HoverController(
-        uam.m_total, uam.gravity, gains, planar=planar_uav, z_ref=q[2], B_tau_trim=tau_trim
-    )
+    if uav is None:
+        uav = HoverController(
+            uam.m_total, uam.gravity, gains, planar=planar_uav, z_ref=q[2], B_tau_trim=tau_trim
+        )
+    elif not isinstance(uav, HoverController):
+        raise ControllerError(f"uav must be a HoverController, got {type(uav).__name__}")
 
     # preallocated records
     Q = np.empty((N + 1, model.nq))

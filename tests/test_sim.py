@@ -281,3 +281,17 @@ def test_cli_json_is_strict(capsys):
     text = capsys.readouterr().out
     assert "Infinity" not in text and "NaN" not in text
     json.loads(text)  # strict parsers accept it
+
+
+def test_user_hover_controller_with_preset_integrators(uam3):
+    from pinuam.control import HoverController
+
+    uav = HoverController(uam3.m_total, 9.81)
+    uav.int_z = -0.01  # a wound-up altitude integrator: extra thrust at t = 0
+    r = pinuam.simulate(uam3, STILL, "nullspace", t_max=0.5, uav=uav)
+    assert r.U[0, 0] == pytest.approx(uam3.m_total * 9.81)  # row 0: the hover state
+    assert r.U[1, 0] > uam3.m_total * 9.81  # the preset integrator acts from step 1
+    assert r.W_p_B[-1, 2] > 0  # and lifts the UAV
+    assert uav.int_z != -0.01  # updated in place
+    with pytest.raises(ControllerError, match="HoverController"):
+        pinuam.simulate(uam3, STILL, "nullspace", t_max=0.1, uav="pid")
