@@ -5,13 +5,15 @@ At every step ``k`` (``t_k = k dt``), from the state ``k-1``:
 1. the secondary objective's gradient at ``q_{k-1}`` gives ``qd0`` (eq. 11);
 2. the desired inertial EE velocity becomes the velocity relative to the base,
    in body axes (eq. 17):
-   ``B_v_e = R^T (W_v_e,k - W_v_b - W_omega_b x W_r_b,EE)``, computed as
-   ``R^T (W_v_e,k - W_J_EE,base nu_b)`` — the base columns of the EE Jacobian
-   (LOCAL_WORLD_ALIGNED) map the LOCAL base twist to exactly that EE velocity;
+   ``B_v_e = R^T (W_v_e,k - W_v_b - W_omega_b x W_r_b,EE)``
+   ``= R^T W_v_e,k - (B_v_b + B_omega_b x B_r_b,EE)`` — the second term is also what
+   the base columns of the body-frame EE Jacobian give from the LOCAL base twist;
 3. the IK (eq. 18) with the body-frame Jacobian ``J_{k-1}`` gives ``qd_k``;
    ``qdd_k = (qd_k - qd_{k-1}) / dt``; ``q_k = q_{k-1} + qd_k dt``;
 4. the hover PID gives ``U1, U2`` from the state ``k-1`` (eq. 4-5) → control
-   part of ``F_b`` (eq. 19); gravity is inside Pinocchio's RNEA, counted once;
+   part of ``F_b`` (eq. 19); gravity is inside Pinocchio's RNEA, counted once.
+   Step 4 depends on the state ``k-1`` only, so the loop runs it before the IK
+   and hands its wrench to controllers that predict the base (``kin.B_f_ctrl``);
 5. eq. 16/20 at ``(x_b,k-1, q_k)``, ``(nu_b,k-1, qd_k)``:
    ``a_b = H_b^{-1} (F_ctrl - rnea(q, v, [0, qdd_k])_b)`` — one CRBA, one RNEA —
    then semi-implicit Euler: ``nu_b,k = nu_b,k-1 + a_b dt`` and the base pose
@@ -19,6 +21,11 @@ At every step ``k`` (``t_k = k dt``), from the state ``k-1``:
 
 The base twist is kept in the LOCAL frame (Pinocchio's free flyer); the
 inertial quantities of the paper are recovered in :class:`~pinuam.result.Result`.
+Body-frame kinematics (EE Jacobian and position, arm CoG and its Jacobian)
+depend on the joint angles only, so they are evaluated with the base at the
+identity; the base pose enters through its rotation ``R`` alone. The start is
+a trimmed hover (``trim=True``): the attitude loops hold the initial gravity
+moment, zero for the paper's arms whose CoG starts under the UAV CoG.
 """
 
 from __future__ import annotations
