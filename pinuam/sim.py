@@ -296,9 +296,11 @@ def simulate(
         objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=gradient, uam=uam)
     ctrl = make_controller(controller, k0=k0, objective=objective)
     if ctrl.uses_objective and uam.n_dof <= m_task:
+        axes = "".join("xyz"[a] for a in task_axes)
         raise ControllerError(
-            f"{uam.name}: the {ctrl.name} controller needs a redundant arm, but {uam.n_dof} "
-            f"joints are not redundant for a {m_task}-D position task"
+            f"{uam.name}: the {ctrl.name} controller needs a redundant arm, but its "
+            f"{uam.n_dof} joints are not redundant for the {m_task}-D task ({axes}); use "
+            "pseudoinverse or generalized-jacobian"
         )
     if uam.n_dof < m_task:
         raise ControllerError(

@@ -7,9 +7,8 @@ import sys
 from ..control.ik import CONTROLLERS, make_controller
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, CogOffset, make_objective
-from ..errors import ControllerError, ParameterError
+from ..errors import ParameterError
 from ..fileio import check_output_path
-from ..posture import default_task_axes
 from ..sim import EQ17_VARIANTS, simulate
 from ..trajectories import TRAJECTORIES
 from .common import add_robot_arguments, parse_list, print_json, uam_from_args
@@ -98,10 +97,7 @@ def run(args) -> int:
         check_output_path(args.output, "--output")
     uam = uam_from_args(args)
     planar = uam.planar if args.planar is None else args.planar
-    if args.task_axes is not None:
-        task_axes = parse_task_axes(args.task_axes)
-    else:
-        task_axes = (0, 2) if planar else default_task_axes(uam)
+    task_axes = parse_task_axes(args.task_axes) if args.task_axes is not None else None
     if args.objective is not None:
         objective = make_objective(args.objective, uam, planar=planar, gradient=args.gradient)
     else:  # the default of pinuam.simulate
@@ -110,14 +106,6 @@ def run(args) -> int:
     if args.limits or args.qd_max is not None:
         limits = JointLimits.from_uam(uam, qd_max=args.qd_max, margin=args.q_margin)
     ctrl = make_controller(args.controller, k0=args.k0, objective=objective, limits=limits)
-    if ctrl.uses_objective and uam.n_dof <= len(task_axes):
-        names = "xyz"
-        raise ControllerError(
-            f"{uam.name}: the {ctrl.name} controller needs a redundant arm, but its "
-            f"{uam.n_dof} joints are not redundant for the {len(task_axes)}-D task "
-            f"({''.join(names[a] for a in task_axes)}); use pseudoinverse or "
-            "generalized-jacobian"
-        )
     q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
     result = simulate(
         uam,
