@@ -51,7 +51,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ControllerError, require_nonnegative
-from .ik import CONTROLLERS, IKController, check_limits, limited_solve, solve_gram
+from .ik import (
+    CONTROLLERS,
+    IKController,
+    check_limits,
+    limited_solve,
+    min_norm_solution,
+    objective_rate,
+)
 from .limits import JointLimits
 from .objectives import CogOffset
 
@@ -198,14 +205,10 @@ class GeneralizedJacobian(IKController):
 
     def joint_velocity(self, kin, B_v_task):
         J, v = self.task(kin, B_v_task)
-        qd0 = self.k0 * self.objective.gradient(kin) if self.k0 > 0 else None
+        qd0 = objective_rate(self.objective, kin, self.k0) if self.k0 > 0 else None
         if self.limits is not None:
             return limited_solve(self.limits, kin, J, v, qd0)
-        if qd0 is None:
-            y = solve_gram(J, v)
-            return None if y is None else J.T @ y
-        y = solve_gram(J, v - J @ qd0)
-        return None if y is None else qd0 + J.T @ y
+        return min_norm_solution(J, v, qd0)
 
     def describe(self) -> dict:
         d = super().describe()

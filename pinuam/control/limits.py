@@ -41,23 +41,12 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
+from .linalg import solve_gram
 
 #: Numerical slack on the bounds [rad/s] (round-off of the m x m solves).
 BOUND_TOL = 1e-12
 
 
-#: Relative singularity threshold on ``det(J J^T) / (tr(J J^T)/m)^m`` (as in ``ik``).
-SINGULAR_TOL = 1e-10
-
-
-def _solve_gram(J: np.ndarray, b: np.ndarray):
-    """``(J J^T)^{-1} b`` for a vector or matrix ``b``, or ``None`` when ``J J^T`` is singular."""
-    A = J @ J.T
-    m = A.shape[0]
-    tr = np.trace(A) / m
-    if not tr > 0 or not np.linalg.det(A) > SINGULAR_TOL * tr**m:
-        return None
-    return np.linalg.solve(A, b)
 
 
 class JointLimits:
@@ -197,7 +186,7 @@ def sns_solve(J: np.ndarray, v: np.ndarray, qd0: np.ndarray | None, lo: np.ndarr
     s = 1.0
     for _ in range(n + 1):
         Jw = J[:, free]
-        y = _solve_gram(Jw, np.column_stack((s * v - J @ qdN, v)))
+        y = solve_gram(Jw, np.column_stack((s * v - J @ qdN, v)))
         if y is None:
             if free.all():
                 return None, 0.0
@@ -222,7 +211,7 @@ def sns_solve(J: np.ndarray, v: np.ndarray, qd0: np.ndarray | None, lo: np.ndarr
             break
     s, free, qdN = best
     Jw = J[:, free]
-    y = _solve_gram(Jw, s * v - J @ qdN)
+    y = solve_gram(Jw, s * v - J @ qdN)
     if y is None:  # pragma: no cover - best W was full rank when recorded
         return np.clip(qdN, lo, hi), 0.0
     qd = qdN.copy()

@@ -1,0 +1,75 @@
+"""Small dense linear algebra of the IK controllers (eq. 9-10), fast for 2-row tasks.
+
+The minimum-norm pseudoinverse is computed as ``J^T (J J^T)^{-1}``, never
+``np.linalg.pinv``: the m x m Gram system is solved in closed form (Python floats)
+for m = 2 — the planar arm, in the hot loop — and by LAPACK otherwise.
+"""
+
+from __future__ import annotations
+
+import operator
+
+import numpy as np
+
+#: Relative singularity threshold on ``det(J J^T) / (tr(J J^T)/m)^m``.
+SINGULAR_TOL = 1e-10
+
+
+def solve_gram(J: np.ndarray, b: np.ndarray):
+    """``(J J^T)^{-1} b`` for a vector or matrix ``b``; ``None`` when ``J J^T`` is singular."""
+    A = J @ J.T
+    if A.shape[0] == 2 and b.ndim == 1:  # closed form in floats: ~1 us, LAPACK ~4 us
+        (a00, a01), (_, a11) = A.tolist()
+        det = a00 * a11 - a01 * a01
+        tr = 0.5 * (a00 + a11)
+        if not det > SINGULAR_TOL * tr * tr:
+            return None
+        b0, b1 = b.tolist()
+        inv = 1.0 / det
+        return np.array(((a11 * b0 - a01 * b1) * inv, (a00 * b1 - a01 * b0) * inv))
+    m = A.shape[0]
+    tr = np.trace(A) / m
+    if not np.linalg.det(A) > SINGULAR_TOL * tr**m:
+        return None
+    return np.linalg.solve(A, b)
+
+
+def min_norm_solution(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None = None):
+    """``qd0 + J^T (J J^T)^{-1} (b - J qd0)`` — eq. 10 (eq. 9 when ``qd0`` is None).
+
+    The joint rates closest to ``qd0`` that give ``J qd = b``; ``None`` when ``J J^T``
+    is singular. For a 2-row task (the planar arm) the whole expression is evaluated
+    in Python floats: about 1 us against 4 us for the same numpy operations, in the
+    hot loop. Other task sizes go through :func:`solve_gram`.
+    """
+    if J.shape[0] != 2:
+        if qd0 is None:
+            y = solve_gram(J, b)
+            return None if y is None else J.T @ y
+        y = solve_gram(J, b - J @ qd0)
+        return None if y is None else qd0 + J.T @ y
+    r0, r1 = J.tolist()
+    b0, b1 = b.tolist()
+    mul = operator.mul
+    a00 = sum(map(mul, r0, r0))
+    a11 = sum(map(mul, r1, r1))
+    a01 = sum(map(mul, r0, r1))
+    det = a00 * a11 - a01 * a01
+    tr = 0.5 * (a00 + a11)
+    if not det > SINGULAR_TOL * tr * tr:
+        return None
+    if qd0 is not None:
+        q0 = qd0.tolist()
+        b0 -= sum(map(mul, r0, q0))
+        b1 -= sum(map(mul, r1, q0))
+    inv = 1.0 / det
+    y0 = (a11 * b0 - a01 * b1) * inv
+    y1 = (a00 * b1 - a01 * b0) * inv
+    if qd0 is None:
+        return np.array([y0 * x + y1 * z for x, z in zip(r0, r1)])  # noqa: B905 (same length)
+    return np.array([q + y0 * x + y1 * z for q, x, z in zip(q0, r0, r1)])  # noqa: B905
+
+
+def pseudoinverse(J: np.ndarray) -> np.ndarray:
+    """Moore-Penrose pseudoinverse of a full-row-rank wide matrix, eq. 9: ``J^T (J J^T)^-1``."""
+    return J.T @ np.linalg.inv(J @ J.T)
