@@ -415,7 +415,6 @@ def simulate(
         B_r_EE = frame_placement(model, data, fid).translation
         J_G = subtree_jacobian(model, data, root)  # data.com[root] is in WORLD (= B) here
         R = se3_of(q[:7]).rotation
-        RT = R.T
         R_l = R.tolist()
         B_p_G = com[root] - c_base if has_c else com[root]
         EE[k - 1] = B_r_EE
@@ -454,6 +453,7 @@ def simulate(
                 r02 * dx + r12 * dy + r22 * dz - vz - wx * ry + wy * rx,
             ))
         else:
+            RT = R.T
             W_v_des = V_des[k]
             if ee_gain:
                 W_v_des = W_v_des + ee_gain * (P_des[k - 1] - q[:3] - R @ B_r_EE)
