@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import pinuam
 from pinuam import UAM, PaperParams
 from pinuam import dynamics as dyn
 
@@ -46,6 +47,40 @@ def test_partition_is_independent_of_base_pose(uam3):
     np.testing.assert_allclose(a.H_b, b.H_b, atol=1e-12)
     np.testing.assert_allclose(a.H_bm, b.H_bm, atol=1e-12)
     np.testing.assert_allclose(a.c_b, b.c_b, atol=1e-10)
+
+
+def test_composite_inertia_inverse_is_H_b_inverse(uam4):
+    # the loop's eq. 16 uses data.Ycrb[1].inverse() after CRBA instead of a 6x6 solve
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q, _ = random_state(uam4, rng)
+        M = pin.crba(uam4.model, uam4.data, q)
+        f = rng.normal(size=6)
+        np.testing.assert_allclose(
+            uam4.data.Ycrb[1].inverse() @ f, np.linalg.solve(M[:6, :6], f), atol=1e-10
+        )
+
+
+def test_body_frame_kinematics_do_not_depend_on_the_base_pose():
+    # the loop evaluates EE Jacobian/position and arm CoG with the base at the identity;
+    # at a real pose the same quantities, rotated into B, must be equal
+    uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")  # CoG off the axes
+    model, data = uam.model, uam.data
+    rng = np.random.default_rng(12)
+    q_arm = rng.uniform(-1, 1, uam.n_dof)
+    fid = uam.ee_frame_id
+    q_id = uam.configuration(q_arm)
+    J_id = pin.computeFrameJacobian(model, data, q_id, fid, pin.LOCAL_WORLD_ALIGNED).copy()
+    r_id = data.oMf[fid].translation.copy()
+    pG_id, JG_id = dyn.arm_cog(uam, q_id)
+    R = pin.rpy.rpyToMatrix(0.3, -0.2, 0.9)
+    q = uam.configuration(q_arm, W_p_B=[1.0, -2.0, 0.5], W_R_B=R)
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+    np.testing.assert_allclose(R.T @ J[:3], J_id[:3], atol=1e-12)  # base and arm columns
+    np.testing.assert_allclose(R.T @ (data.oMf[fid].translation - q[:3]), r_id, atol=1e-12)
+    pG, JG = dyn.arm_cog(uam, q)
+    np.testing.assert_allclose(pG, pG_id, atol=1e-12)
+    np.testing.assert_allclose(JG, JG_id, atol=1e-12)
 
 
 def test_nle_is_coriolis_plus_gravity_counted_once(uam4):
