@@ -71,6 +71,15 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 150) -> Path:
     return path
 
 
+def _finish(fig, title: str | None, path, dpi: int):
+    """Title the figure, save it when ``path`` is given, and return it."""
+    if title:
+        fig.suptitle(title, fontsize=11)
+    if path is not None:
+        save_figure(fig, path, dpi)
+    return fig
+
+
 def to_png(fig, dpi: int = 100) -> bytes:
     """The figure as PNG bytes (e.g. for ``IPython.display.Image``)."""
     import io
@@ -258,11 +267,7 @@ def plot_strobe(
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncol=min(4, len(handles)),
                    fontsize=8, frameon=False)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    if path is not None:
-        save_figure(fig, path, dpi)
-    return fig
+    return _finish(fig, title, path, dpi)
 
 
 # ============================================================================ time series (Fig. 8)
@@ -317,11 +322,7 @@ def plot_timeseries(
         if stop != "completed":
             axes[0, col].annotate(f"stopped: {stop}", (0.01, 0.02), xycoords="axes fraction",
                                   fontsize=7, color="crimson")
-    if title:
-        fig.suptitle(title, fontsize=11)
-    if path is not None:
-        save_figure(fig, path, dpi)
-    return fig
+    return _finish(fig, title, path, dpi)
 
 
 # ============================================================================ trajectories (Fig. 4)
