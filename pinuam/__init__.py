@@ -6,28 +6,44 @@ Displacement of a Redundant Aerial Manipulator" (eq. numbers in docstrings).
 
 __version__ = "0.1.0"
 
+from .enums import Eq17Variant, GradientMode, StopReason  # noqa: E402
 from .errors import (  # noqa: E402
     ControllerError,
+    JointLimitReached,
     ModelError,
     ParameterError,
     PinuamError,
+    SingularTask,
+    StopSimulation,
     TrajectoryError,
 )
-from .model import UAM  # noqa: E402
+from .model import UAM, ModelSpec  # noqa: E402
 from .params import HoverGains, PaperParams, PIDGains  # noqa: E402
-from .result import Result  # noqa: E402
-from .sim import StopCriteria, simulate  # noqa: E402
+from .result import Metrics, Result, RunMeta  # noqa: E402
+from .sim import PaperPlant, Plant, SimOptions, StopCriteria, simulate  # noqa: E402
 
 __all__ = [
     "ControllerError",
+    "Eq17Variant",
+    "GradientMode",
     "HoverGains",
+    "JointLimitReached",
+    "Metrics",
     "ModelError",
+    "ModelSpec",
     "PIDGains",
     "PaperParams",
+    "PaperPlant",
     "ParameterError",
     "PinuamError",
+    "Plant",
     "Result",
+    "RunMeta",
+    "SimOptions",
+    "SingularTask",
     "StopCriteria",
+    "StopReason",
+    "StopSimulation",
     "TrajectoryError",
     "UAM",
     "__version__",

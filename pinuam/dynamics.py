@@ -146,6 +146,50 @@ def arm_wrench_on_base(
     return np.concatenate([w[:3], tau])
 
 
+def arm_wrench_series(
+    uam: UAM,
+    W_R_B: np.ndarray,
+    B_nu_B: np.ndarray,
+    B_a_B: np.ndarray,
+    B_f_ctrl: np.ndarray,
+) -> np.ndarray:
+    r""":func:`arm_wrench_on_base` over many rows at once (N, 6), vectorised.
+
+    Row ``i`` combines the base rotation ``W_R_B[i]`` and twist ``B_nu_B[i]`` with the
+    base acceleration ``B_a_B[i]`` and control wrench ``B_f_ctrl[i]`` *of one and the
+    same state*: pass, for the loop's step ``k``, the state ``k-1`` at which eq. 16 was
+    evaluated together with that step's acceleration and control.
+
+    Args:
+        uam: The model.
+        W_R_B: Base orientations (N, 3, 3).
+        B_nu_B: Base twists in B (N, 6), LOCAL [m/s, rad/s].
+        B_a_B: Base spatial accelerations in B (N, 6) [m/s², rad/s²].
+        B_f_ctrl: Control wrenches on the base at its origin, in B (N, 6) [N, N·m].
+
+    Returns:
+        ``[B_f (3) [N], B_tau (3) [N·m]]`` per row, the moment about the UAV CoG.
+    """
+    Y = uam.model.inertias[UAM.BASE_JOINT_ID]
+    m, c, Ic = Y.mass, np.asarray(Y.lever), np.asarray(Y.inertia)
+
+    def times_inertia(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # Y * motion
+        f = m * (x[:, :3] - np.cross(c, x[:, 3:]))
+        n = x[:, 3:] @ Ic.T + np.cross(c, f)
+        return f, n
+
+    fa, na = times_inertia(B_a_B)
+    fv, nv_ = times_inertia(B_nu_B)
+    w, v = B_nu_B[:, 3:], B_nu_B[:, :3]
+    f = fa + np.cross(w, fv)  # Y a + nu x* (Y nu)
+    n = na + np.cross(w, nv_) + np.cross(v, fv)
+    fg = m * np.einsum("nji,j->ni", W_R_B, uam.model.gravity.linear)  # m R^T g per row
+    f_arm = f - B_f_ctrl[:, :3] - fg
+    n_arm = n - np.cross(c, fg) - B_f_ctrl[:, 3:]
+    n_arm -= np.cross(c, f_arm)  # moment about the UAV CoG
+    return np.column_stack([f_arm, n_arm])
+
+
 def arm_cog(uam: UAM, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The arm's CoG relative to the UAV CoG in the body frame, and its Jacobian (eq. 14).
 

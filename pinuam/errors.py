@@ -7,6 +7,19 @@ that names the offending value and, where it helps, the allowed values.
 
 from __future__ import annotations
 
+__all__ = [
+    "ControllerError",
+    "JointLimitReached",
+    "ModelError",
+    "ParameterError",
+    "PinuamError",
+    "SingularTask",
+    "StopSimulation",
+    "TrajectoryError",
+    "require_nonnegative",
+    "require_positive",
+]
+
 
 class PinuamError(ValueError):
     """Base class of the input errors raised by pinuam."""
@@ -49,3 +62,34 @@ def require_nonnegative(name: str, value: float) -> float:
     if not (v >= 0.0) or v == float("inf"):
         raise ParameterError(f"{name} must be non-negative and finite, got {value!r}")
     return v
+
+
+class StopSimulation(Exception):
+    """Raised inside the loop (by a controller, objective or plant) to end the run.
+
+    Not an input error: the loop catches it, keeps every row computed so far and
+    records :attr:`reason` as ``Result.stop_reason``.
+
+    Attributes:
+        reason: The stop reason, a value of :class:`pinuam.enums.StopReason`.
+    """
+
+    #: Stop reason recorded when this exception ends a run.
+    default_reason: str = "diverged"
+
+    def __init__(self, message: str = "", reason: str | None = None) -> None:
+        """Create the stop with a human-readable ``message`` and an optional reason."""
+        self.reason = reason if reason is not None else self.default_reason
+        super().__init__(message or self.reason)
+
+
+class SingularTask(StopSimulation):
+    """``J J^T`` of the task is singular: the arm is at a kinematic singularity."""
+
+    default_reason = "singular"
+
+
+class JointLimitReached(StopSimulation):
+    """The task cannot be met within the joint position or speed limits."""
+
+    default_reason = "joint_limit"

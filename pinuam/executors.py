@@ -25,8 +25,6 @@ payloads, so the results are bit-for-bit identical.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import multiprocessing
 import os
@@ -37,9 +35,12 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from .errors import ParameterError, PinuamError
+
+if TYPE_CHECKING:
+    from .model import UAM, ModelSpec
 
 #: Executor names accepted by :func:`run_tasks` (``"auto"`` picks one).
 EXECUTORS = ("auto", "serial", "process", "dask")
@@ -51,13 +52,12 @@ _local = threading.local()
 
 
 # ---------------------------------------------------------------------- worker side
-def spec_key(spec: dict) -> str:
-    """A stable digest of a :meth:`pinuam.UAM.spec` dictionary (the cache key)."""
-    text = json.dumps(spec, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode()).hexdigest()
+def spec_key(spec: ModelSpec) -> str:
+    """A stable digest of a :class:`~pinuam.model.ModelSpec` (the cache key)."""
+    return spec.key()
 
 
-def cached_uam(spec: dict):
+def cached_uam(spec: ModelSpec) -> UAM:
     """The :class:`~pinuam.UAM` of ``spec``, rebuilt at most once per process and thread.
 
     A UAM holds one Pinocchio ``data`` that is not thread-safe; Dask workers run
@@ -65,17 +65,15 @@ def cached_uam(spec: dict):
     has one thread, hence one cache per process).
 
     Args:
-        spec: The output of :meth:`pinuam.UAM.spec`.
+        spec: The model's :class:`~pinuam.model.ModelSpec` (:meth:`pinuam.UAM.spec`).
     """
-    from .model import UAM  # local: keeps this module import-light for the parent
-
     cache: OrderedDict | None = getattr(_local, "uams", None)
     if cache is None:
         cache = _local.uams = OrderedDict()
     key = spec_key(spec)
     uam = cache.get(key)
     if uam is None:
-        uam = UAM.from_spec(spec)
+        uam = spec.build()
         cache[key] = uam
         while len(cache) > UAM_CACHE_SIZE:
             cache.popitem(last=False)

@@ -14,17 +14,130 @@ Conventions (used everywhere in pinuam):
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError
+from .enums import StrEnum
+from .errors import ModelError, ParameterError
 from .params import GRAVITY, PaperParams
 from .robots import package_dirs, robot_spec, robot_urdf_path
 from .urdf import planar_uam_urdf
+
+__all__ = ["UAM", "ModelKind", "ModelSpec"]
+
+
+class ModelKind(StrEnum):
+    """Where a UAM model comes from."""
+
+    GENERATED = "generated"  #: the planar UAM of Table 1 (:meth:`UAM.planar`)
+    EXAMPLE_ROBOT_DATA = "example-robot-data"  #: a robot shipped by example-robot-data
+    URDF = "urdf"  #: any URDF text
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """What a :class:`UAM` is rebuilt from (worker processes, viewers, saved results).
+
+    Pinocchio's models do not pickle; a spec does, and round-trips through JSON.
+
+    Attributes:
+        kind: The source (:class:`ModelKind`).
+        name: Display name of the model.
+        ee_frame: End-effector frame.
+        params: Table 1 parameters of a generated planar UAM.
+        robot: example-robot-data name.
+        urdf_text: URDF text of a model loaded from a file (``None`` for the others,
+            which rebuild from ``params`` or ``robot``).
+        is_planar: The model moves in the body xz plane only.
+        package_dirs: Folders that resolve ``package://`` mesh URIs.
+        source: Human-readable provenance (a path, ``example-robot-data:NAME``).
+    """
+
+    kind: ModelKind
+    name: str
+    ee_frame: str
+    params: PaperParams | None = None
+    robot: str | None = None
+    urdf_text: str | None = field(default=None, repr=False)
+    is_planar: bool = False
+    package_dirs: tuple[str, ...] = ()
+    source: str = ""
+
+    def build(self) -> UAM:
+        """The UAM this spec describes.
+
+        Raises:
+            ModelError: the spec is incomplete for its kind, or its URDF does not load.
+        """
+        if self.kind is ModelKind.GENERATED:
+            if self.params is None:
+                raise ModelError(f"{self.name}: a generated model spec needs its params")
+            return UAM.planar(self.params.n_dof, self.params)
+        if self.kind is ModelKind.EXAMPLE_ROBOT_DATA:
+            return UAM.from_example_robot_data(str(self.robot), self.ee_frame)
+        if not self.urdf_text:
+            raise ModelError(f"{self.name}: a URDF model spec needs its URDF text")
+        model = _build_model(self.urdf_text, self.name)
+        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        return UAM(
+            model,
+            self.urdf_text,
+            self.ee_frame,
+            name=self.name,
+            planar=self.is_planar,
+            package_dirs=list(self.package_dirs),
+            source=self.source,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (:meth:`from_dict` reads it back)."""
+        return {
+            "kind": str(self.kind),
+            "name": self.name,
+            "ee_frame": self.ee_frame,
+            "params": self.params.to_dict() if self.params is not None else None,
+            "robot": self.robot,
+            "urdf_text": self.urdf_text,
+            "is_planar": self.is_planar,
+            "package_dirs": list(self.package_dirs),
+            "source": self.source,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ModelSpec:
+        """The spec of :meth:`to_dict`.
+
+        Raises:
+            ModelError: unknown kind or missing keys.
+        """
+        try:
+            params = d.get("params")
+            return cls(
+                kind=ModelKind(d["kind"]),
+                name=str(d["name"]),
+                ee_frame=str(d["ee_frame"]),
+                params=PaperParams(**params) if params else None,
+                robot=d.get("robot"),
+                urdf_text=d.get("urdf_text"),
+                is_planar=bool(d.get("is_planar", False)),
+                package_dirs=tuple(d.get("package_dirs") or ()),
+                source=str(d.get("source", "")),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelError(f"not a model spec ({type(exc).__name__}: {exc})") from None
+
+    def key(self) -> str:
+        """A stable digest of the spec (a cache key)."""
+        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
 
 
 class UAM:
@@ -45,7 +158,7 @@ class UAM:
         arm_root_joint: The first arm joint (its subtree is the arm).
         n_dof: Number of arm joints.
         params: The :class:`PaperParams` for a generated planar UAM, else ``None``.
-        planar: True when the model moves in the body xz plane only (generated UAMs).
+        is_planar: True when the model moves in the body xz plane only (generated UAMs).
     """
 
     BASE_JOINT_ID = 1
@@ -67,7 +180,7 @@ class UAM:
         self.urdf_text = urdf_text
         self.name = name
         self.params = params
-        self.planar = planar
+        self.is_planar = bool(planar)
         self.package_dirs = list(package_dirs or [])
         self.source = source
         if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
@@ -145,16 +258,24 @@ class UAM:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def planar(cls, n_dof: int = 4, params: PaperParams | None = None) -> UAM:
+    def planar(cls, n_dof: int | None = None, params: PaperParams | None = None) -> UAM:
         """The generated planar UAM of Table 1 with ``n_dof`` arm joints.
 
         Args:
-            n_dof: Number of arm joints (>= 2); overrides ``params.n_dof``.
+            n_dof: Number of arm joints (>= 2); default ``params.n_dof``, else 4.
             params: Parameters; defaults to Table 1.
+
+        Raises:
+            ParameterError: ``n_dof`` and ``params.n_dof`` are both given and differ.
         """
-        p = params or PaperParams()
-        if n_dof is not None:
-            p = p.with_(n_dof=n_dof)
+        if params is None:
+            p = PaperParams() if n_dof is None else PaperParams(n_dof=n_dof)
+        elif n_dof is not None and n_dof != params.n_dof:
+            raise ParameterError(
+                f"n_dof = {n_dof} conflicts with params.n_dof = {params.n_dof}; give one of them"
+            )
+        else:
+            p = params
         text = planar_uam_urdf(p)
         model = _build_model(text, f"planar {p.n_dof}-DOF UAM")
         model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
@@ -234,43 +355,31 @@ class UAM:
         )
 
     @classmethod
-    def from_spec(cls, spec: dict) -> UAM:
-        """Rebuild a UAM from :meth:`spec` (used by worker processes)."""
-        if spec.get("params") is not None:
-            return cls.planar(spec["params"]["n_dof"], PaperParams(**spec["params"]))
-        if spec.get("robot"):
-            return cls.from_example_robot_data(spec["robot"], spec["ee_frame"])
-        model = _build_model(spec["urdf_text"], spec["name"])
-        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
-        return cls(
-            model,
-            spec["urdf_text"],
-            spec["ee_frame"],
-            name=spec["name"],
-            planar=spec["planar"],
-            package_dirs=spec["package_dirs"],
-            source=spec["source"],
-        )
+    def from_spec(cls, spec: ModelSpec | dict[str, Any]) -> UAM:
+        """Rebuild a UAM from its :class:`ModelSpec` (or that spec's :meth:`~ModelSpec.to_dict`)."""
+        if isinstance(spec, dict):
+            spec = ModelSpec.from_dict(spec)
+        return spec.build()
 
-    def spec(self) -> dict:
-        """A picklable description from which :meth:`from_spec` rebuilds this UAM.
-
-        Pinocchio's JointModel objects don't pickle: worker processes receive the
-        URDF text (or the parameters) and rebuild the model.
-        """
-        robot = (
-            self.source.split(":", 1)[1] if self.source.startswith("example-robot-data:") else None
+    def spec(self) -> ModelSpec:
+        """The :class:`ModelSpec` from which :meth:`from_spec` rebuilds this UAM."""
+        if self.params is not None:
+            kind, robot, text = ModelKind.GENERATED, None, None
+        elif self.source.startswith("example-robot-data:"):
+            kind, robot, text = ModelKind.EXAMPLE_ROBOT_DATA, self.source.split(":", 1)[1], None
+        else:
+            kind, robot, text = ModelKind.URDF, None, self.urdf_text
+        return ModelSpec(
+            kind=kind,
+            name=self.name,
+            ee_frame=self.ee_frame,
+            params=self.params,
+            robot=robot,
+            urdf_text=text,
+            is_planar=self.is_planar,
+            package_dirs=tuple(self.package_dirs),
+            source=self.source,
         )
-        return {
-            "params": self.params.to_dict() if self.params is not None else None,
-            "robot": robot,
-            "urdf_text": self.urdf_text,
-            "ee_frame": self.ee_frame,
-            "name": self.name,
-            "planar": self.planar,
-            "package_dirs": self.package_dirs,
-            "source": self.source,
-        }
 
     # ------------------------------------------------------------------ geometry
     @cached_property
@@ -306,12 +415,19 @@ class UAM:
         v[6:] = np.asarray(qd_arm, dtype=float).reshape(-1)
         return v
 
+    def __repr__(self) -> str:
+        """A one-line description: name, DOF, masses and source."""
+        return (
+            f"UAM({self.name!r}, n_dof={self.n_dof}, m_total={self.m_total:.3f} kg, "
+            f"planar={self.is_planar}, source={self.source!r})"
+        )
+
     def summary(self) -> str:
         """Multi-line description printed by ``pinuam info``."""
         m = self.model
         lines = [
             f"UAM {self.name}  (source: {self.source})",
-            f"  nq = {m.nq}, nv = {m.nv}, arm DOF n = {self.n_dof}, planar = {self.planar}",
+            f"  nq = {m.nq}, nv = {m.nv}, arm DOF n = {self.n_dof}, planar = {self.is_planar}",
             f"  base body: link {self.base_link!r} on joint {m.names[1]!r} (free flyer)",
             f"  arm joints: {', '.join(m.names[j] for j in self.arm_joint_ids)}",
             f"  end effector frame: {self.ee_frame}",

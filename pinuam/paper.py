@@ -115,14 +115,24 @@ def mean_reductions(metrics: dict[tuple[str, int, str], dict]) -> dict[str, floa
     return {"mean_reduction_base_displacement": mean(base), "mean_reduction_ee_error": mean(ee)}
 
 
+#: The metrics the paper's Tables 4-7 report.
+PAPER_METRICS = (
+    "max_rotation_rad",
+    "max_translation_right_m",
+    "max_translation_left_m",
+    "max_torque_Nm",
+    "max_ee_error_m",
+)
+
+
 def paper_metrics() -> dict[tuple[str, int, str], dict]:
     """The paper's tables in the shape of :func:`mean_reductions`' input."""
-    return {c.key: {k: paper_value(c, k) for k in METRIC_KEYS[:5]} for c in CASES}
+    return {c.key: {k: paper_value(c, k) for k in PAPER_METRICS} for c in CASES}
 
 
 def report(results: dict[tuple[str, int, str], Result]) -> dict:
     """The ``pinuam paper --json`` object: every case's metrics and the mean reductions."""
-    metrics = {key: r.metrics() for key, r in results.items()}
+    metrics = {key: r.metrics().as_dict() for key, r in results.items()}
     cases = [
         {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)]} for (t, d, c) in metrics
     ]
@@ -152,7 +162,7 @@ def _fmt(x: float | None, scale: float) -> str:
 
 def format_tables(results: dict[tuple[str, int, str], Result], markdown: bool = False) -> str:
     """Tables 4-7 as text: each cell ``ours (paper)``."""
-    metrics = {key: r.metrics() for key, r in results.items()}
+    metrics = {key: r.metrics().as_dict() for key, r in results.items()}
     cols = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
     head = ["", *(f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in cols)]
     lines: list[str] = []

@@ -23,26 +23,16 @@ remaining freedom is resolved by the minimum-norm Newton step from the seed.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from .errors import ModelError
+from .kinematics import BodyKinematics
 from .model import UAM
+from .robots import spec_of
 
 #: Depth of the task centre below joint 1 as a fraction of the stretched reach.
 DEPTH_FRACTION = 0.6
 #: Height of the task centre above the EE start [m] (radius of the paper's circle).
 TASK_CENTRE_ABOVE_START = 0.07
-
-
-def _body_kinematics(uam: UAM, data, q_arm):
-    """EE position and arm CoG in B, with their Jacobians (base at the identity)."""
-    q = pin.neutral(uam.model)
-    q[7:] = q_arm
-    J = pin.computeFrameJacobian(uam.model, data, q, uam.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
-    p_ee = data.oMf[uam.ee_frame_id].translation.copy()
-    Jg = pin.jacobianSubtreeCenterOfMass(uam.model, data, q, uam.arm_root_joint)
-    p_g = data.com[uam.arm_root_joint] - uam.B_p_CoGbase
-    return p_ee, J[:3, 6:].copy(), p_g, Jg[:, 6:].copy()
 
 
 def solve_posture(
@@ -64,10 +54,11 @@ def solve_posture(
     Raises:
         ModelError: no solution found (target out of reach or singular).
     """
-    data = uam.model.createData()
+    body = BodyKinematics(uam)
     q = np.array(q_seed, dtype=float)
     for _ in range(max_iter):
-        p_ee, J_ee, p_g, J_g = _body_kinematics(uam, data, q)
+        f = body.frame(q)
+        p_ee, J_ee, p_g, J_g = f.B_r_EE, f.B_J_full[:3, 6:], f.B_p_G, f.B_J_G
         res = [p_g[list(cog_axes)]]
         jac = [J_g[list(cog_axes)]]
         if B_p_EE is not None:
@@ -123,12 +114,10 @@ def generic_seed(uam: UAM) -> np.ndarray:
 def default_task_axes(uam: UAM) -> tuple:
     """The EE position axes ``uam`` tracks by default: its robot spec's, else (x, z) for a
     planar UAM or an arm of fewer than 3 joints, else (x, y, z)."""
-    from .robots import spec_of
-
     spec = spec_of(uam)
     if spec is not None:
         return tuple(spec.task_axes)
-    return (0, 2) if uam.planar or uam.n_dof < 3 else (0, 1, 2)
+    return (0, 2) if uam.is_planar or uam.n_dof < 3 else (0, 1, 2)
 
 
 def _within_limits(uam: UAM, q, margin: float) -> bool:
@@ -174,8 +163,6 @@ def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) ->
     Raises:
         ModelError: no posture satisfies the rule (give ``q0`` explicitly).
     """
-    from .robots import spec_of
-
     n = uam.n_dof
     spec = spec_of(uam)
     if q_seed is None:
@@ -185,7 +172,7 @@ def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) ->
         raise ModelError(f"{uam.name}: the posture seed needs {n} joint angles, got {q_seed.size}")
     explicit = cog_axes is not None or spec is not None
     if cog_axes is None:
-        cog_axes = tuple(spec.cog_axes) if spec is not None else ((0,) if uam.planar else (0, 1))
+        cog_axes = tuple(spec.cog_axes) if spec is not None else ((0,) if uam.is_planar else (0, 1))
     cog_axes = tuple(int(a) for a in cog_axes)
     if n < len(cog_axes):
         return q_seed.copy()
@@ -209,7 +196,7 @@ def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) ->
         raise ModelError(f"{errors[-1]}; give q0 (or a q_seed) explicitly")
     axes = list(task_axes) if task_axes is not None else list(default_task_axes(uam))
     if n >= len(axes):
-        _, J_ee, _, _ = _body_kinematics(uam, uam.model.createData(), q)
+        J_ee = BodyKinematics(uam).frame(q).B_J_full[:3, 6:]
         sv = np.linalg.svd(J_ee[axes], compute_uv=False)
         if not sv[-1] >= MIN_INVERSE_CONDITION * sv[0]:
             raise ModelError(

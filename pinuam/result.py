@@ -31,39 +31,170 @@ key              shape      content
 from __future__ import annotations
 
 import json
+import math
 import os
+import re
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from .enums import StopReason
 from .fileio import atomic_output
+from .model import ModelKind, ModelSpec
+from .params import PaperParams
 
-#: Stop reasons a run can end with.
-STOP_REASONS = (
-    "completed",  # the trajectory ran to its end
-    "time_cap",  # the simulated time reached t_max first
-    "joint_speed",  # a joint rate exceeded the threshold
-    "uav_translation",  # the UAV's horizontal translation exceeded the threshold
-    "ee_error",  # the EE position error exceeded the threshold
-    "singular",  # J J^T became singular
-    "joint_limit",  # a joint position or velocity limit could not be respected
-    "diverged",  # non-finite state or the UAV tilted past the divergence limit
-)
+__all__ = ["METRIC_KEYS", "STOP_REASONS", "Metrics", "Result", "RunMeta", "quat_to_matrix"]
+
+#: Stop reasons a run can end with (the values of :class:`~pinuam.enums.StopReason`).
+STOP_REASONS = StopReason.values()
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The metrics of one run (``pinuam simulate --json``), SI units with the unit in the name.
+
+    Attributes:
+        max_rotation_rad: Largest tilt of the UAV from the vertical [rad].
+        max_translation_right_m: Largest UAV displacement along +x from the start [m].
+        max_translation_left_m: Largest UAV displacement along -x from the start [m].
+        max_torque_Nm: Largest horizontal torque of the arm on the UAV at its CoG [N·m].
+        max_ee_error_m: Largest EE position error [m].
+        max_joint_speed_radps: Largest joint rate [rad/s].
+        stop_reason: Why the run ended (:class:`~pinuam.enums.StopReason`).
+        sim_time_s: Simulated time [s].
+        wall_time_s: Wall-clock time of the loop [s].
+    """
+
+    max_rotation_rad: float
+    max_translation_right_m: float
+    max_translation_left_m: float
+    max_torque_Nm: float
+    max_ee_error_m: float
+    max_joint_speed_radps: float
+    stop_reason: str
+    sim_time_s: float
+    wall_time_s: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The metrics as a dict in :data:`METRIC_KEYS` order (JSON and CSV)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @property
+    def max_translation_m(self) -> float:
+        """The larger of the two horizontal displacements [m]."""
+        return max(self.max_translation_right_m, self.max_translation_left_m)
+
 
 #: Metric keys printed by ``pinuam simulate --json`` (a public contract).
-METRIC_KEYS = (
-    "max_rotation_rad",
-    "max_translation_right_m",
-    "max_translation_left_m",
-    "max_torque_Nm",
-    "max_ee_error_m",
-    "max_joint_speed_radps",
-    "stop_reason",
-    "sim_time_s",
-    "wall_time_s",
-)
+METRIC_KEYS = tuple(f.name for f in fields(Metrics))
+
+_PLANAR_NAME = re.compile(r"planar-(\d+)dof$")
+
+
+def _legacy_model(d: dict[str, Any]) -> ModelSpec | None:
+    """The model of a result saved before ``meta.model`` existed (name, params, robot)."""
+    from .robots import ROBOTS
+
+    name, params = str(d.get("robot", "")), d.get("params")
+    if params:
+        p = PaperParams(**params)
+        return ModelSpec(kind=ModelKind.GENERATED, name=name, ee_frame="ee", params=p,
+                         is_planar=True, source="generated")
+    m = _PLANAR_NAME.match(name)
+    if m:
+        p = PaperParams(n_dof=int(m.group(1)))
+        return ModelSpec(kind=ModelKind.GENERATED, name=name, ee_frame="ee", params=p,
+                         is_planar=True, source="generated")
+    if name in ROBOTS:
+        return ModelSpec(kind=ModelKind.EXAMPLE_ROBOT_DATA, name=name,
+                         ee_frame=ROBOTS[name].ee_frame, robot=name,
+                         source=f"example-robot-data:{name}")
+    return None
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunMeta:
+    """What a run was: model, controller, trajectory and options (round-trips through JSON).
+
+    Attributes:
+        model: The model's :class:`~pinuam.model.ModelSpec` (``None`` only for old
+            files of a custom model); viewers rebuild the model from it.
+        controller: Registry name of the IK controller.
+        controller_spec: Its full description (limits, objective, ...).
+        trajectory: Trajectory name.
+        trajectory_spec: Its parameters (``Trajectory.describe()``).
+        stages: Start and end times of the trajectory's stages [s].
+        plant: The plant that advanced the state (:class:`~pinuam.enums.PlantKind`).
+        dt: Time step [s].
+        k0: Null-space weight of eq. 11 (0 when unused).
+        gradient: How the objective's gradient was computed.
+        eq17: The eq. 17 variant.
+        ee_gain: EE position feedback [1/s].
+        planar: Planar problem (x, z task).
+        task_axes: Axes of the EE position task.
+        q0: Initial joint angles [rad].
+        pinuam_version: The version that ran it.
+    """
+
+    model: ModelSpec | None
+    controller: str
+    trajectory: str
+    dt: float
+    controller_spec: dict[str, Any] = field(default_factory=dict)
+    trajectory_spec: dict[str, Any] = field(default_factory=dict)
+    stages: tuple[tuple[float, float], ...] = ()
+    plant: str = "paper"
+    k0: float = 0.0
+    gradient: str = "analytic"
+    eq17: str = "full"
+    ee_gain: float = 0.0
+    planar: bool = True
+    task_axes: tuple[int, ...] = (0, 2)
+    q0: tuple[float, ...] = ()
+    pinuam_version: str = ""
+
+    @property
+    def robot(self) -> str:
+        """The model's display name."""
+        return self.model.name if self.model is not None else ""
+
+    @property
+    def n_dof(self) -> int:
+        """Number of arm joints."""
+        return len(self.q0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict, with the flat keys of earlier versions kept for readers."""
+        d = asdict(self)
+        d["model"] = self.model.to_dict() if self.model is not None else None
+        d["stages"] = [list(s) for s in self.stages]
+        d["task_axes"] = list(self.task_axes)
+        d["q0"] = list(self.q0)
+        params = self.model.params if self.model is not None else None
+        d.update(
+            n_dof=self.n_dof,
+            robot=self.robot,
+            robot_source=self.model.source if self.model is not None else "",
+            params=params.to_dict() if params is not None else None,
+        )
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RunMeta:
+        """Read :meth:`to_dict` back, including files written before the typed meta."""
+        model = ModelSpec.from_dict(d["model"]) if d.get("model") else _legacy_model(d)
+        names = {f.name for f in fields(cls)}
+        kw = {k: v for k, v in d.items() if k in names and k != "model"}
+        kw["stages"] = tuple(tuple(float(x) for x in s) for s in kw.get("stages", ()))
+        kw["task_axes"] = tuple(int(a) for a in kw.get("task_axes", (0, 2)))
+        kw["q0"] = tuple(float(x) for x in kw.get("q0", ()))
+        kw.setdefault("controller", "run")
+        kw.setdefault("trajectory", "trajectory")
+        kw.setdefault("dt", float("nan"))
+        return cls(model=model, **kw)
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
@@ -79,9 +210,16 @@ def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
     )
 
 
-@dataclass
+@dataclass(repr=False)
 class Result:
-    """Time series and metrics of one run (see the module docstring for the rows)."""
+    """Time series and metrics of one run (see the module docstring for the rows).
+
+    Attributes:
+        meta: What the run was (:class:`RunMeta`).
+        stop_reason: Why it ended (:class:`~pinuam.enums.StopReason`).
+        wall_time_s: Wall-clock time of the loop [s].
+        extras: Further per-row arrays a plant recorded (saved under their keys).
+    """
 
     t: np.ndarray
     W_p_B: np.ndarray
@@ -96,8 +234,17 @@ class Result:
     B_w_arm: np.ndarray
     B_p_G: np.ndarray
     stop_reason: str
-    meta: dict = field(default_factory=dict)
+    meta: RunMeta
     wall_time_s: float = float("nan")
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """A one-line summary: what ran, how long, and how it ended."""
+        m = self.meta
+        return (
+            f"Result({m.robot!r}, {m.trajectory!r}, {m.controller!r}, rows={len(self.t)}, "
+            f"t={float(self.t[-1]):.3g} s, stop_reason={str(self.stop_reason)!r})"
+        )
 
     # ------------------------------------------------------------------ derived series
     @property
@@ -107,7 +254,10 @@ class Result:
 
     @property
     def dt(self) -> float:
-        return float(self.meta.get("dt", self.t[1] - self.t[0] if len(self.t) > 1 else 0.0))
+        """Time step [s]."""
+        if math.isfinite(self.meta.dt):
+            return float(self.meta.dt)
+        return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 0.0
 
     @property
     def W_R_B(self) -> np.ndarray:
@@ -153,30 +303,31 @@ class Result:
         return np.hypot(d[:, 0], d[:, 1])
 
     # ------------------------------------------------------------------ metrics
-    def metrics(self) -> dict:
-        """The metrics of ``pinuam simulate --json`` (keys :data:`METRIC_KEYS`, SI units)."""
+    def metrics(self) -> Metrics:
+        """The metrics of ``pinuam simulate --json`` (:class:`Metrics`, SI units)."""
         dx = self.translation
         horizontal = self.B_w_arm[:, 3:5]
-        return {
-            "max_rotation_rad": float(np.max(self.tilt)),
-            "max_translation_right_m": float(max(0.0, np.max(dx))),
-            "max_translation_left_m": float(max(0.0, -np.min(dx))),
-            "max_torque_Nm": float(np.max(np.hypot(horizontal[:, 0], horizontal[:, 1]))),
-            "max_ee_error_m": float(np.max(self.ee_error)),
-            "max_joint_speed_radps": float(np.max(np.abs(self.qd))) if self.qd.size else 0.0,
-            "stop_reason": self.stop_reason,
-            "sim_time_s": float(self.t[-1]),
-            "wall_time_s": float(self.wall_time_s),
-        }
+        return Metrics(
+            max_rotation_rad=float(np.max(self.tilt)),
+            max_translation_right_m=float(max(0.0, np.max(dx))),
+            max_translation_left_m=float(max(0.0, -np.min(dx))),
+            max_torque_Nm=float(np.max(np.hypot(horizontal[:, 0], horizontal[:, 1]))),
+            max_ee_error_m=float(np.max(self.ee_error)),
+            max_joint_speed_radps=float(np.max(np.abs(self.qd))) if self.qd.size else 0.0,
+            stop_reason=str(self.stop_reason),
+            sim_time_s=float(self.t[-1]),
+            wall_time_s=float(self.wall_time_s),
+        )
 
     def summary(self) -> str:
-        m = self.metrics()
-        return "\n".join(f"{k:>26}: {v}" for k, v in m.items())
+        """The metrics, one per line."""
+        return "\n".join(f"{k:>26}: {v}" for k, v in self.metrics().as_dict().items())
 
     # ------------------------------------------------------------------ persistence
-    def arrays(self) -> dict:
-        """All arrays of the ``.npz`` schema."""
+    def arrays(self) -> dict[str, np.ndarray]:
+        """All arrays of the ``.npz`` schema (plus the plant's :attr:`extras`)."""
         return {
+            **self.extras,
             "t": self.t,
             "base": self.base,
             "q": self.q,
@@ -206,8 +357,8 @@ class Result:
             path = (
                 path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
             )
-        meta = dict(self.meta)
-        meta.update(stop_reason=self.stop_reason, wall_time_s=self.wall_time_s)
+        meta = self.meta.to_dict()
+        meta.update(stop_reason=str(self.stop_reason), wall_time_s=self.wall_time_s)
         with atomic_output(path, suffix=".tmp.npz") as tmp:
             np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **self.arrays())
         return path
@@ -223,24 +374,34 @@ class Result:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"result file not found: {path}")
-        keys = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE",
-                "W_p_EE_des", "U", "B_w_arm", "B_p_G")
+        keys = _FIELD_KEYS
         try:
             with np.load(path, allow_pickle=False) as z:
                 missing = [k for k in ("meta", *keys) if k not in z.files]
                 if missing:
                     raise ValueError(f"no {', '.join(missing)}")
                 meta = json.loads(str(z["meta"]))
-                fields = {k: z[k] for k in keys}
+                arrays = {k: z[k] for k in keys}
+                extras = {k: z[k] for k in z.files if k not in _SAVED_KEYS}
         except (ValueError, OSError, EOFError, AttributeError, zipfile.BadZipFile) as exc:
             # AttributeError: np.load gave a plain array (a .npy), not an archive
             reason = " ".join(str(exc).split()) or type(exc).__name__
             if "pickle" in reason or isinstance(exc, AttributeError):
                 reason = "not an .npz archive"
             raise ValueError(f"{path} is not a pinuam result file ({reason})") from None
+        stop = meta.pop("stop_reason", "completed")
+        wall = meta.pop("wall_time_s", None)
         return cls(
-            **fields,
-            stop_reason=meta.pop("stop_reason", "completed"),
-            wall_time_s=float(meta.pop("wall_time_s", float("nan"))),
-            meta=meta,
+            **arrays,
+            stop_reason=StopReason(stop) if stop in STOP_REASONS else stop,
+            wall_time_s=float("nan") if wall is None else float(wall),
+            meta=RunMeta.from_dict(meta),
+            extras=extras,
         )
+
+
+#: Result fields stored under their own names in the ``.npz``.
+_FIELD_KEYS = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE", "W_p_EE_des",
+               "U", "B_w_arm", "B_p_G")
+#: Every key the ``.npz`` schema defines (anything else is a plant's extra array).
+_SAVED_KEYS = frozenset(("meta", "base", "ee", "ee_des", "torque", *_FIELD_KEYS))

@@ -36,10 +36,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .control.registry import USES_OBJECTIVE, canonical_controller
 from .errors import ParameterError, PinuamError, require_nonnegative, require_positive
 from .executors import cached_uam, choose_executor, run_tasks
 from .params import PAPER_DT, PAPER_K0, PaperParams
 from .result import METRIC_KEYS
+from .sim import simulate
+from .trajectories import get_trajectory
 from .workspace import write_text_atomic
 
 #: Parameter columns of a sweep row, in order (SI units).
@@ -99,9 +102,6 @@ class SweepGrid:
     link_length: tuple = (_BASE.l_link,)
 
     def __post_init__(self) -> None:
-        from .control.ik import make_controller
-        from .trajectories import get_trajectory
-
         def norm(name, values, fn):
             vals = _as_tuple(values)
             if not vals:
@@ -111,7 +111,7 @@ class SweepGrid:
         norm("k0", self.k0, lambda v: require_nonnegative("k0", v))
         norm("dof", self.dof, _check_dof)
         norm("trajectory", self.trajectory, lambda v: get_trajectory(v).name)
-        norm("controller", self.controller, lambda v: make_controller(v).name)
+        norm("controller", self.controller, canonical_controller)
         norm("dt", self.dt, lambda v: require_positive("dt", v, "s"))
         norm("link_mass", self.link_mass, lambda v: require_positive("link mass", v, "kg"))
         norm("link_length", self.link_length,
@@ -174,15 +174,16 @@ def row_key(row: dict) -> tuple:
 # ---------------------------------------------------------------------- worker
 def _run_point(payload: dict) -> dict:
     """One sweep run in a worker; never raises (a failure is a row)."""
-    from .sim import simulate
-
     point = payload["point"]
     row: dict[str, Any] = dict(point)
     try:
         uam = cached_uam(payload["spec"])
-        res = simulate(uam, point["trajectory"], point["controller"], dt=point["dt_s"],
-                       k0=point["k0"], t_max=point["t_max_s"])
-        row.update(res.metrics())
+        # k0 is the null-space weight: a controller without a null-space term has none
+        name = canonical_controller(point["controller"])
+        k0 = point["k0"] if name in USES_OBJECTIVE else None
+        res = simulate(uam, point["trajectory"], name, dt=point["dt_s"], k0=k0,
+                       t_max=point["t_max_s"])
+        row.update(res.metrics().as_dict())
     except Exception as exc:
         row.update(dict.fromkeys(METRIC_KEYS))
         row["stop_reason"] = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"

@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from .enums import normalize_name
 from .errors import TrajectoryError, require_positive
 
 #: Acceleration time of the paper's line stages [s].
@@ -42,8 +44,13 @@ class Trajectory:
         """Displacement and velocity at the times ``t`` (1-D array) → two (N, 3) arrays."""
         raise NotImplementedError
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The trajectory's parameters, JSON-ready (recorded in the result)."""
         return {"trajectory": self.name, "duration_s": self.duration}
+
+    def stages(self) -> list[tuple[float, float]]:
+        """Start and end times of the trajectory's stages [s] (one stage by default)."""
+        return [(0.0, float(self.duration))]
 
 
 def trapezoid(t: np.ndarray, distance: float, duration: float, ta: float):
@@ -148,6 +155,12 @@ class Waypoints(Trajectory):
             "stages_s": list(self.durations),
         }
 
+    def stages(self) -> list[tuple[float, float]]:
+        """Each straight stage's start and end times [s]."""
+        ends = np.cumsum(self.durations)
+        starts = np.concatenate([[0.0], ends[:-1]])
+        return [(float(a), float(b)) for a, b in zip(starts, ends, strict=True)]
+
 
 @dataclass
 class Circle(Trajectory):
@@ -163,14 +176,14 @@ class Circle(Trajectory):
     Args:
         diameter: [m] (paper: 0.14).
         duration: Total time [s] (paper: 15).
-        stages: Number of equal arcs (paper: 2).
+        n_stages: Number of equal arcs (paper: 2).
         ta: Acceleration time of each stage [s].
         turns: Number of full turns.
     """
 
     diameter: float = 0.14
     duration: float = 15.0
-    stages: int = 2
+    n_stages: int = 2
     ta: float = PAPER_TA
     turns: float = 1.0
     name: str = "circle"
@@ -179,21 +192,21 @@ class Circle(Trajectory):
         require_positive("diameter", self.diameter, "m")
         require_positive("duration", self.duration, "s")
         require_positive("turns", self.turns)
-        if int(self.stages) != self.stages or self.stages < 1:
-            raise TrajectoryError(f"stages must be a positive integer, got {self.stages}")
-        self.stages = int(self.stages)
+        if int(self.n_stages) != self.n_stages or self.n_stages < 1:
+            raise TrajectoryError(f"n_stages must be a positive integer, got {self.n_stages}")
+        self.n_stages = int(self.n_stages)
         self.ta = require_positive("ta", self.ta, "s")
-        if self.duration / self.stages <= 2 * self.ta:
+        if self.duration / self.n_stages <= 2 * self.ta:
             raise TrajectoryError("each circle stage must last more than twice ta")
 
     def sample(self, t):
         t = np.asarray(t, dtype=float)
         r = 0.5 * self.diameter
-        T = self.duration / self.stages
-        arc = 2 * math.pi * self.turns / self.stages  # angle per stage [rad]
+        T = self.duration / self.n_stages
+        arc = 2 * math.pi * self.turns / self.n_stages  # angle per stage [rad]
         theta = np.zeros(t.size)
         thetad = np.zeros(t.size)
-        for i in range(self.stages):
+        for i in range(self.n_stages):
             s, sd = trapezoid(t - i * T, arc, T, self.ta)
             theta += s
             thetad += sd
@@ -208,9 +221,14 @@ class Circle(Trajectory):
             "trajectory": self.name,
             "duration_s": self.duration,
             "diameter_m": self.diameter,
-            "stages": self.stages,
+            "stages": self.n_stages,
             "ta_s": self.ta,
         }
+
+    def stages(self) -> list[tuple[float, float]]:
+        """The equal arcs' start and end times [s]."""
+        T = self.duration / self.n_stages
+        return [(i * T, (i + 1) * T) for i in range(self.n_stages)]
 
 
 @dataclass
@@ -268,6 +286,10 @@ class Ray(Trajectory):
             "speed_mps": self.speed,
         }
 
+    def stages(self) -> list[tuple[float, float]]:
+        """One open-ended stage."""
+        return [(0.0, math.inf)]
+
 
 def horizontal_line(amplitude: float = 0.1, stages=PAPER_STAGES, ta: float = PAPER_TA) -> Waypoints:
     """Trajectory 1: right ``+amplitude``, left to ``-amplitude``, back to the start (x in W)."""
@@ -288,7 +310,7 @@ def circle(
     diameter: float = 0.14, duration: float = 15.0, stages: int = 2, ta: float = PAPER_TA
 ) -> Circle:
     """Trajectory 3: circle of ``diameter`` from its bottom point (see :class:`Circle`)."""
-    return Circle(diameter=diameter, duration=duration, stages=stages, ta=ta)
+    return Circle(diameter=diameter, duration=duration, n_stages=stages, ta=ta)
 
 
 #: The paper's trajectories by name.
@@ -307,7 +329,7 @@ def get_trajectory(name) -> Trajectory:
     """
     if isinstance(name, Trajectory):
         return name
-    key = str(name).strip().lower().replace("_", "-").replace(" ", "-")
+    key = normalize_name(name)
     if key not in TRAJECTORIES:
         raise TrajectoryError(
             f"unknown trajectory {name!r}; choose one of: {', '.join(TRAJECTORIES)}"

@@ -33,11 +33,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ControllerError, ParameterError, require_positive
+from .control.registry import USES_OBJECTIVE, canonical_controller
+from .errors import ControllerError, ParameterError, require_nonnegative, require_positive
 from .executors import cached_uam, choose_executor, run_tasks
 from .fileio import output_mode, write_text_atomic  # noqa: F401 (re-exported)
+from .model import UAM, ModelSpec
 from .params import PAPER_K0
-from .result import STOP_REASONS
+from .result import STOP_REASONS, Result
+from .sim import StopCriteria, default_dt, simulate
 from .trajectories import PAPER_TA, Ray
 
 #: Section 5 thresholds: joint speed [rad/s], UAV horizontal translation [m], EE error [m].
@@ -166,7 +169,7 @@ class WorkspaceScan:
         wall_time_s: Wall time of the whole scan [s].
         executor: ``"serial"``, ``"process"`` or ``"dask"``.
         workers: Worker processes used (1 for serial; requested count for Dask).
-        spec: :meth:`pinuam.UAM.spec` of the model (to redraw it).
+        spec: The model's :class:`~pinuam.model.ModelSpec` (to redraw it).
     """
 
     robot: str
@@ -177,7 +180,7 @@ class WorkspaceScan:
     wall_time_s: float = float("nan")
     executor: str = "serial"
     workers: int = 1
-    spec: dict = field(default_factory=dict, repr=False, compare=False)
+    spec: ModelSpec | None = field(default=None, repr=False, compare=False)
 
     # ------------------------------------------------------------------ arrays
     @property
@@ -303,13 +306,13 @@ def ray_angles(rays: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- worker
-def _simulate_ray(uam, settings: ScanSettings, angle: float):
-    from .sim import StopCriteria, simulate  # local: workers import the loop on first use
-
+def _simulate_ray(uam: UAM, settings: ScanSettings, angle: float) -> tuple[Ray, Result]:
+    """One ray of the scan on ``uam``."""
     stop = StopCriteria(settings.max_joint_speed, settings.max_uav_translation,
                         settings.max_ee_error)
     ray = Ray(direction=angle, ta=settings.ta, speed=settings.speed)
-    return ray, simulate(uam, ray, settings.controller, dt=settings.dt, k0=settings.k0,
+    k0 = settings.k0 if settings.controller in USES_OBJECTIVE else None
+    return ray, simulate(uam, ray, settings.controller, dt=settings.dt, k0=k0,
                          q0=np.array(settings.q0), t_max=settings.t_cap, stop=stop,
                          eq17=settings.eq17)
 
@@ -323,12 +326,12 @@ def _ray_task(payload: dict) -> dict:
         uam = cached_uam(payload["spec"])
         ray, res = _simulate_ray(uam, settings, angle)
         p = res.W_p_EE[-1]
-        m = res.metrics()
+        m = res.metrics().as_dict()
         return {
             "index": index, "angle_rad": angle,
             "direction": tuple(float(x) for x in ray.unit),
             "stop_point": tuple(float(x) for x in p),
-            "stop_reason": res.stop_reason,
+            "stop_reason": str(res.stop_reason),
             "stop_time_s": float(res.t[-1]),
             "distance_m": float(np.linalg.norm(p - res.W_p_EE[0])),
             "uav_translation_m": float(res.horizontal_translation[-1]),
@@ -407,9 +410,6 @@ def scan(
         ControllerError: unknown controller, or one that needs a redundant arm.
         PinuamError: Dask missing or the scheduler unreachable.
     """
-    from .control.ik import make_controller
-    from .sim import StopCriteria, simulate
-
     if angles is None:
         if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or rays < 1:
             raise ParameterError(f"rays must be a positive integer, got {rays!r}")
@@ -422,7 +422,8 @@ def scan(
             )
     if not isinstance(controller, str):
         raise ControllerError("scan() takes a controller name (it is shipped to worker processes)")
-    controller = make_controller(controller, k0=k0).name
+    controller = canonical_controller(controller)
+    k0 = require_nonnegative("k0", k0)
     t_cap = require_positive("t_cap", t_cap, "s")
     ta = require_positive("ta", ta, "s")
     if speed is not None and acceleration is not None:
@@ -434,18 +435,16 @@ def scan(
     kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
                               n_tasks=len(angle_list))
     if dt is None:
-        from .sim import default_dt
-
         dt = default_dt(uam)
     # one step on the caller's model validates the rest (controller vs DOF, dt, k0, q0)
-    probe = simulate(uam, ray0, controller, dt=dt, k0=k0, q0=q0, t_max=dt, stop=stop,
-                     eq17=eq17)
+    probe = simulate(uam, ray0, controller, dt=dt, k0=k0 if controller in USES_OBJECTIVE else None,
+                     q0=q0, t_max=dt, stop=stop, eq17=eq17)
     settings = ScanSettings(
         controller=controller, dt=float(dt), k0=float(k0), t_cap=t_cap,
         max_joint_speed=float(stop.max_joint_speed),
         max_uav_translation=float(stop.max_uav_translation),
         max_ee_error=float(stop.max_ee_error), ta=ta, speed=float(ray0.speed),
-        q0=tuple(float(x) for x in probe.meta["q0"]), eq17=str(probe.meta["eq17"]),
+        q0=probe.meta.q0, eq17=probe.meta.eq17,
     )
     spec = uam.spec()
     ee_start = tuple(float(x) for x in probe.W_p_EE[0])

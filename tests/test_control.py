@@ -7,7 +7,7 @@ import pytest
 
 from pinuam import ControllerError, HoverGains, PIDGains
 from pinuam.control import CogOffset, HoverController, NullSpace, Pseudoinverse, make_controller
-from pinuam.control.ik import pseudoinverse, solve_gram
+from pinuam.control.linalg import pseudoinverse, solve_gram
 
 
 class Kin:
@@ -16,6 +16,7 @@ class Kin:
 
 def kin_for(J, p_G=None, J_G=None):
     k = Kin()
+    k.k = 1
     k.B_J_task = J
     k.B_p_G = p_G if p_G is not None else np.zeros(3)
     k.B_J_G = J_G if J_G is not None else np.zeros((3, J.shape[1]))
@@ -81,9 +82,13 @@ def test_nullspace_is_eq10():
     np.testing.assert_allclose(J @ qd, v, atol=1e-10)  # the task is untouched
 
 
-def test_singular_jacobian_returns_none():
+def test_singular_jacobian_raises_singular_task():
+    from pinuam.errors import SingularTask, StopSimulation
+
     J = np.array([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0]])
-    assert Pseudoinverse().joint_velocity(kin_for(J), np.ones(2)) is None
+    with pytest.raises(SingularTask) as info:
+        Pseudoinverse().joint_velocity(kin_for(J), np.ones(2))
+    assert isinstance(info.value, StopSimulation) and info.value.reason == "singular"
 
 
 def test_make_controller_names():
@@ -102,6 +107,7 @@ def test_finite_difference_gradient_matches_analytic(uam4):
 
     q_arm = np.array([0.3, -0.5, 0.8, 0.1])
     k = Kin()
+    k.k = 1
     k.q_arm = q_arm
     k.B_p_G, k.B_J_G = dyn.arm_cog(uam4, uam4.configuration(q_arm))
     fd = CogOffset(gradient="finite-difference", uam=uam4, epsilon=1e-7).gradient(k)
@@ -112,7 +118,7 @@ def test_finite_difference_gradient_matches_analytic(uam4):
 
 @pytest.mark.parametrize("m, n", [(2, 3), (2, 4), (2, 8), (3, 5)])
 def test_min_norm_solution_equals_eq10_with_numpy(m, n):
-    from pinuam.control.ik import min_norm_solution
+    from pinuam.control.linalg import min_norm_solution
 
     rng = np.random.default_rng(m * 10 + n)
     J = rng.normal(size=(m, n))

@@ -25,9 +25,9 @@ def test_planar_uam_through_the_3d_path_gives_the_planar_numbers(n, trajectory, 
     uam = UAM.planar(n)
     planar = simulate(uam, trajectory, controller)
     spatial = simulate(uam, trajectory, controller, planar=False, task_axes=(0, 2))
-    assert spatial.meta["planar"] is False and planar.meta["planar"] is True
+    assert spatial.meta.planar is False and planar.meta.planar is True
     assert spatial.stop_reason == planar.stop_reason == "completed"
-    a, b = planar.metrics(), spatial.metrics()
+    a, b = planar.metrics().as_dict(), spatial.metrics().as_dict()
     for key in METRICS:
         assert b[key] == pytest.approx(a[key], rel=1e-6, abs=1e-12), key
     # the states agree to round-off: roll and yaw loops see zero, y_G is zero

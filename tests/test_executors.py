@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import subprocess
@@ -67,7 +68,7 @@ def test_a_raising_task_propagates_and_the_pool_shuts_down():
 def test_cached_uam_once_per_thread(uam3):
     spec = uam3.spec()
     a = executors.cached_uam(spec)
-    assert executors.cached_uam(dict(spec)) is a
+    assert executors.cached_uam(dataclasses.replace(spec)) is a  # equal spec: a cache hit
     assert a.n_dof == 3 and a is not uam3
     other = []
     t = threading.Thread(target=lambda: other.append(executors.cached_uam(spec)))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -9,7 +11,6 @@ import pytest
 from pinuam import UAM, ControllerError, HoverGains, PIDGains, simulate
 from pinuam.control import CogOffset, GeneralizedJacobian, make_controller, step_kinematics
 from pinuam.dynamics import partition
-from pinuam.sim import StepKinematics
 
 PAPER_CASES = [(n, t) for n in (3, 4) for t in ("horizontal-line", "tilted-line", "circle")]
 
@@ -87,13 +88,13 @@ def test_generalized_jacobian_tracks_better_than_the_pseudoinverse(n, trajectory
     pinv = simulate(uam, trajectory, "pseudoinverse")
     gj = simulate(uam, trajectory, "generalized-jacobian")
     assert gj.stop_reason == pinv.stop_reason == "completed"
-    assert gj.metrics()["max_ee_error_m"] < 0.5 * pinv.metrics()["max_ee_error_m"]
+    assert gj.metrics().as_dict()["max_ee_error_m"] < 0.5 * pinv.metrics().as_dict()["max_ee_error_m"]
     # and with the null-space term on top, against eq. 10-11
     ns = simulate(uam, trajectory, "nullspace")
     gjn = simulate(uam, trajectory, "generalized-jacobian-nullspace")
-    assert gjn.metrics()["max_ee_error_m"] < 0.5 * ns.metrics()["max_ee_error_m"]
+    assert gjn.metrics().as_dict()["max_ee_error_m"] < 0.5 * ns.metrics().as_dict()["max_ee_error_m"]
     # the CoG objective still works through the generalized null space
-    left = lambda r: r.metrics()["max_translation_left_m"]  # noqa: E731
+    left = lambda r: r.metrics().as_dict()["max_translation_left_m"]  # noqa: E731
     assert left(gjn) < 0.6 * left(pinv)
 
 
@@ -106,10 +107,7 @@ def test_the_controller_resets_between_runs(uam3):
 
 def test_control_drift_uses_the_loops_control_wrench(uam4):
     base = step_kinematics(uam4, np.array([0.3, -1.3, 2.0, -1.2]), task_axes=(0, 2))
-    kin = StepKinematics()
-    for name in StepKinematics.__slots__:
-        if name != "B_f_ctrl":
-            setattr(kin, name, getattr(base, name))
+    kin = dataclasses.replace(base)
     g_b = pin.computeGeneralizedGravity(uam4.model, uam4.model.createData(), kin.q)[:6]
     delta = np.array([0.0, 0.0, 0.0, 0.0, 0.05, 0.0])  # 0.05 N m more pitch torque
     kin.B_f_ctrl = g_b + delta

@@ -122,7 +122,7 @@ def test_tight_limits_are_never_exceeded(make, qd_max):
     assert r.stop_reason in ("time_cap", "joint_limit")
     assert np.all(np.abs(r.qd) <= qd_max + 1e-12)
     assert np.all(r.q >= lim.q_lower - 1e-12) and np.all(r.q <= lim.q_upper + 1e-12)
-    assert r.metrics()["max_ee_error_m"] < 1e-3  # the rows kept are on track
+    assert r.metrics().as_dict()["max_ee_error_m"] < 1e-3  # the rows kept are on track
 
 
 def test_a_task_the_limits_forbid_stops_with_joint_limit(tight):
@@ -133,7 +133,7 @@ def test_a_task_the_limits_forbid_stops_with_joint_limit(tight):
     assert r.stop_reason == "joint_limit"
     assert 0 < r.t[-1] < 3.95  # during the first stage
     assert np.all(np.abs(r.qd) <= 0.02 + 1e-12)
-    assert r.metrics()["max_ee_error_m"] < 1e-3  # rows kept up to the stop are on track
+    assert r.metrics().as_dict()["max_ee_error_m"] < 1e-3  # rows kept up to the stop are on track
 
 
 def test_starting_outside_the_limits_is_a_clear_error(tight):

@@ -12,7 +12,7 @@ from pinuam.urdf import write_planar_uam_urdf
 
 
 def test_planar_model_knows_its_parts(uam4):
-    assert uam4.n_dof == 4 and uam4.planar
+    assert uam4.n_dof == 4 and uam4.is_planar
     assert uam4.base_link == "uav" and uam4.ee_frame == "ee"
     assert [uam4.model.names[j] for j in uam4.arm_joint_ids] == [f"joint_{i}" for i in range(1, 5)]
     assert uam4.m_base == pytest.approx(4.2)

@@ -165,7 +165,7 @@ def test_weighted_sum_is_linear_in_its_terms(hextilt):
         WeightedSum([])
     with pytest.raises(ControllerError, match="finite"):
         WeightedSum([(np.nan, cog)])
-    with pytest.raises(ControllerError, match="not an objective"):
+    with pytest.raises(ControllerError, match="not an Objective"):
         WeightedSum([(1.0, "cog")])
 
 
@@ -187,7 +187,7 @@ def test_a_pluggable_objective_acts_through_the_null_space(uam4):
     man = Manipulability()
     r0 = simulate(uam4, "horizontal-line", "pseudoinverse", t_max=4.0)
     r1 = simulate(uam4, "horizontal-line", NullSpace(man, k0=20.0), t_max=4.0)
-    assert r1.stop_reason == "time_cap" and r1.metrics()["max_ee_error_m"] < 1e-3
+    assert r1.stop_reason == "time_cap" and r1.metrics().as_dict()["max_ee_error_m"] < 1e-3
 
     def w_end(r):
         return man.value(step_kinematics(uam4, r.q[-1], task_axes=(0, 2)))

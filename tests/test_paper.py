@@ -26,7 +26,7 @@ def displacement(m):
 
 @pytest.fixture(scope="module")
 def metrics(paper_results):
-    return {k: r.metrics() for k, r in paper_results.items()}
+    return {k: r.metrics().as_dict() for k, r in paper_results.items()}
 
 
 def test_all_cases_complete(metrics):

@@ -12,7 +12,8 @@ import pinuam
 from pinuam import UAM, ControllerError, ModelError, simulate
 from pinuam.cli import main
 from pinuam.params import PaperParams
-from pinuam.posture import MIN_INVERSE_CONDITION, _body_kinematics, balanced_posture
+from pinuam.kinematics import BodyKinematics
+from pinuam.posture import MIN_INVERSE_CONDITION, balanced_posture
 from pinuam.robots import ROBOTS, robot_spec, robot_urdf_path, spec_of
 from pinuam.trajectories import Waypoints
 from pinuam.urdf import write_planar_uam_urdf
@@ -67,7 +68,8 @@ def test_balanced_posture_follows_the_paper(name):
     uam = UAM.from_example_robot_data(name)
     spec = robot_spec(name)
     q = balanced_posture(uam)
-    p_ee, J_ee, p_G, _ = _body_kinematics(uam, uam.model.createData(), q)
+    f = BodyKinematics(uam).frame(q)
+    p_ee, J_ee, p_G = f.B_r_EE, f.B_J_full[:3, 6:], f.B_p_G
     assert abs(p_G[0]) < 1e-10  # arm CoG under the UAV CoG (eq. 14)
     assert np.all(q > uam.q_lower + 0.3) and np.all(q < uam.q_upper - 0.3)  # limit margin
     sv = np.linalg.svd(J_ee[list(spec.task_axes)], compute_uv=False)
@@ -89,7 +91,7 @@ def test_the_y_balance_of_the_hextilt_is_out_of_reach():
     with pytest.raises(ModelError, match="no initial posture|joint limits"):
         balanced_posture(uam, cog_axes=(0, 1))
     q = balanced_posture(uam)
-    _, _, p_G, _ = _body_kinematics(uam, uam.model.createData(), q)
+    p_G = BodyKinematics(uam).frame(q).B_p_G
     assert abs(p_G[0]) < 1e-10 and abs(p_G[1]) > 1e-3
     assert np.all(q > uam.q_lower) and np.all(q < uam.q_upper)
 
@@ -133,7 +135,7 @@ def test_hextilt_null_space_lowers_the_base_displacement_on_a_3d_line(hextilt):
     pinv = simulate(hextilt, line, "pseudoinverse", dt=dt)
     null = simulate(hextilt, line, "nullspace", dt=dt)
     for r in (pinv, null):
-        assert r.stop_reason == "completed" and r.metrics()["max_ee_error_m"] < 1e-3
+        assert r.stop_reason == "completed" and r.metrics().as_dict()["max_ee_error_m"] < 1e-3
         assert np.ptp(r.W_p_EE[:, 1]) == pytest.approx(0.03, abs=1e-3)  # it moved along y
     assert arm_induced(null) < 0.6 * arm_induced(pinv)
 
@@ -155,7 +157,7 @@ def test_robot_time_step_is_the_library_default():
     assert default_dt(hextilt) == 5e-4
     assert default_dt(UAM.planar(3)) == 2e-3
     r = pinuam.simulate(hextilt, "horizontal-line", "nullspace", t_max=0.01)
-    assert r.meta["dt"] == 5e-4 and r.n_steps == 20
+    assert r.meta.dt == 5e-4 and r.n_steps == 20
 
 
 def test_planar_flag_on_a_3d_robot_keeps_its_roll_loop():

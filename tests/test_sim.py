@@ -60,10 +60,10 @@ def test_same_inputs_give_bit_identical_results(uam4):
 
 
 def test_analytic_and_finite_difference_gradients_agree(uam4):
-    a = pinuam.simulate(uam4, "horizontal-line", "nullspace").metrics()
+    a = pinuam.simulate(uam4, "horizontal-line", "nullspace").metrics().as_dict()
     b = pinuam.simulate(
         uam4, "horizontal-line", "nullspace", gradient="finite-difference"
-    ).metrics()
+    ).metrics().as_dict()
     for key in METRIC_KEYS[:6]:
         assert b[key] == pytest.approx(a[key], rel=1e-3), key
 
@@ -76,7 +76,7 @@ def test_k0_zero_is_the_pseudoinverse(uam3):
 
 def test_nullspace_keeps_the_task(uam4):
     r = pinuam.simulate(uam4, "circle", "nullspace")
-    assert r.metrics()["max_ee_error_m"] < 1e-3
+    assert r.metrics().as_dict()["max_ee_error_m"] < 1e-3
     assert abs(r.B_p_G[:, 0]).max() < 0.01  # the arm CoG stays near the UAV's vertical
 
 
@@ -169,7 +169,7 @@ def test_save_and_load_roundtrip(tmp_path, uam3):
         assert key in meta
     assert meta["n_dof"] == 3 and meta["controller"] == "nullspace" and meta["k0"] == 2e3
     back = Result.load(path)
-    assert back.metrics()["max_torque_Nm"] == r.metrics()["max_torque_Nm"]
+    assert back.metrics().as_dict()["max_torque_Nm"] == r.metrics().as_dict()["max_torque_Nm"]
     assert back.stop_reason == r.stop_reason
     assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]  # no temporary left behind
     from pinuam.fileio import output_mode
@@ -233,8 +233,8 @@ def test_float_eq17_equals_the_jacobian_form(uam4):
 
 
 def test_ee_gain_feedback_reduces_the_error(uam4):
-    a = pinuam.simulate(uam4, "circle", "pseudoinverse").metrics()["max_ee_error_m"]
-    b = pinuam.simulate(uam4, "circle", "pseudoinverse", ee_gain=5.0).metrics()["max_ee_error_m"]
+    a = pinuam.simulate(uam4, "circle", "pseudoinverse").metrics().as_dict()["max_ee_error_m"]
+    b = pinuam.simulate(uam4, "circle", "pseudoinverse", ee_gain=5.0).metrics().as_dict()["max_ee_error_m"]
     assert b < 0.5 * a
 
 

@@ -7,6 +7,7 @@ import json
 import math
 import sys
 
+from ..errors import ParameterError
 from ..model import UAM
 
 
@@ -16,9 +17,11 @@ def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> Non
     g.add_argument(
         "--dof",
         type=int,
-        default=default_dof,
-        help=f"arm joints of the generated planar UAM (default {default_dof})",
+        default=None,
+        help=f"arm joints of the generated planar UAM (default {default_dof}; not with "
+        "--robot or --urdf)",
     )
+    p.set_defaults(default_dof=default_dof)
     g.add_argument(
         "--robot",
         help="an example-robot-data aerial manipulator, "
@@ -37,15 +40,30 @@ def add_executor_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
-def uam_from_args(args) -> UAM:
-    """The UAM selected by :func:`add_robot_arguments`."""
-    if getattr(args, "urdf", None):
+def uam_from_args(args: argparse.Namespace) -> UAM:
+    """The UAM selected by :func:`add_robot_arguments`.
+
+    Raises:
+        ParameterError: ``--dof`` beside ``--robot`` or ``--urdf``, ``--urdf`` and
+            ``--robot`` together, ``--urdf`` without ``--ee``, or ``--ee`` alone.
+    """
+    urdf, robot, dof = getattr(args, "urdf", None), getattr(args, "robot", None), args.dof
+    if urdf and robot:
+        raise ParameterError("give --robot or --urdf, not both")
+    if dof is not None and (urdf or robot):
+        raise ParameterError(
+            f"--dof is for the generated planar UAM; {'--urdf' if urdf else '--robot'} sets "
+            "its own joints"
+        )
+    if urdf:
         if not args.ee:
-            raise ValueError("--urdf needs --ee FRAME (the end-effector frame name)")
-        return UAM.from_urdf(args.urdf, args.ee)
-    if getattr(args, "robot", None):
-        return UAM.from_example_robot_data(args.robot, args.ee)
-    return UAM.planar(args.dof)
+            raise ParameterError("--urdf needs --ee FRAME (the end-effector frame name)")
+        return UAM.from_urdf(urdf, args.ee)
+    if robot:
+        return UAM.from_example_robot_data(robot, args.ee)
+    if getattr(args, "ee", None):
+        raise ParameterError("--ee goes with --robot or --urdf")
+    return UAM.planar(dof if dof is not None else getattr(args, "default_dof", 4))
 
 
 def json_safe(obj):

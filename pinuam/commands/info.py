@@ -25,7 +25,7 @@ def run(args) -> int:
                 "name": uam.name,
                 "source": uam.source,
                 "n_dof": uam.n_dof,
-                "planar": uam.planar,
+                "planar": uam.is_planar,
                 "nq": uam.model.nq,
                 "nv": uam.model.nv,
                 "ee_frame": uam.ee_frame,

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 
-from ..control.ik import CONTROLLERS, make_controller
 from ..control.limits import JointLimits
-from ..control.objectives import OBJECTIVES, CogOffset, make_objective
+from ..control.objectives import OBJECTIVES, make_objective
+from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
+from ..enums import Eq17Variant, GradientMode
 from ..errors import ParameterError
 from ..fileio import check_output_path
-from ..sim import EQ17_VARIANTS, simulate
+from ..sim import simulate
+from ..sim.setup import build_controller
 from ..trajectories import TRAJECTORIES
 from .common import add_robot_arguments, parse_list, print_json, uam_from_args
 
@@ -37,7 +40,8 @@ def parse_task_axes(text: str) -> tuple:
     return tuple(sorted(axes))
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``simulate`` subcommand."""
     p = sub.add_parser("simulate", help="simulate one trajectory")
     add_robot_arguments(p)
     p.add_argument(
@@ -52,9 +56,10 @@ def register(sub) -> None:
     p.add_argument("--dt", type=float, default=None,
                    help="time step [s] (default 2e-3; the robot's for --robot, e.g. 5e-4 for "
                    "the hextilt)")
-    p.add_argument("--k0", type=float, default=2e3, help="null-space weight (default 2e3)")
-    p.add_argument("--gradient", default="analytic", choices=("analytic", "finite-difference"),
-                   help="CoG gradient of the default objective (eq. 15 = finite-difference)")
+    p.add_argument("--k0", type=float, default=None,
+                   help="null-space weight of the null-space controllers (default 2e3)")
+    p.add_argument("--gradient", default=None, choices=GradientMode.values(),
+                   help="CoG gradient (default analytic; eq. 15 = finite-difference)")
     p.add_argument(
         "--objective", default=None,
         help=f"secondary objective: {', '.join(OBJECTIVES)}, or weighted, e.g. "
@@ -63,7 +68,7 @@ def register(sub) -> None:
     p.add_argument(
         "--eq17",
         default="full",
-        choices=EQ17_VARIANTS,
+        choices=Eq17Variant.values(),
         help="eq. 17 variant (reproduction study; default the paper's)",
     )
     g = p.add_argument_group("3D path and task")
@@ -93,39 +98,36 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run one simulation from the parsed arguments; 0 on success."""
     if args.output:
         check_output_path(args.output, "--output")
     uam = uam_from_args(args)
-    planar = uam.planar if args.planar is None else args.planar
+    planar = uam.is_planar if args.planar is None else args.planar
     task_axes = parse_task_axes(args.task_axes) if args.task_axes is not None else None
+    name = canonical_controller(args.controller)
+    objective = None
     if args.objective is not None:
-        objective = make_objective(args.objective, uam, planar=planar, gradient=args.gradient)
-    else:  # the default of pinuam.simulate
-        objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=args.gradient, uam=uam)
+        if name not in USES_OBJECTIVE:
+            raise ParameterError(f"--objective needs a null-space controller, not {name}")
+        objective = make_objective(args.objective, uam, planar=planar,
+                                   gradient=args.gradient or GradientMode.ANALYTIC)
     limits = None
     if args.limits or args.qd_max is not None:
         limits = JointLimits.from_uam(uam, qd_max=args.qd_max, margin=args.q_margin)
-    ctrl = make_controller(args.controller, k0=args.k0, objective=objective, limits=limits)
+    elif args.q_margin:
+        raise ParameterError("--q-margin needs --limits (or --qd-max)")
+    ctrl = build_controller(uam, name, planar=planar, k0=args.k0, objective=objective,
+                            gradient=None if objective is not None else args.gradient,
+                            limits=limits)
     q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
-    result = simulate(
-        uam,
-        args.trajectory,
-        ctrl,
-        dt=args.dt,
-        k0=args.k0,
-        q0=q0,
-        gradient=args.gradient,
-        eq17=args.eq17,
-        t_max=args.t_max,
-        planar=planar,
-        task_axes=task_axes,
-    )
+    result = simulate(uam, args.trajectory, ctrl, dt=args.dt, q0=q0, eq17=args.eq17,
+                      t_max=args.t_max, planar=planar, task_axes=task_axes)
     if args.output:
         path = result.save(args.output)
         print(f"wrote {path}", file=sys.stderr)
     if args.json:
-        print_json(result.metrics())
+        print_json(result.metrics().as_dict())
     else:
-        print(f"{uam.name} · {args.trajectory} · {result.meta['controller']}")
+        print(f"{uam.name} · {args.trajectory} · {result.meta.controller}")
         print(result.summary())
     return 0

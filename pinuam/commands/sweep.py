@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..control.ik import CONTROLLERS
+from ..control.registry import CONTROLLERS
 from ..executors import ProgressBar
 from ..sweep import grid_from_strings, run_sweep
 from .common import add_executor_arguments, print_json

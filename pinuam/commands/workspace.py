@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 import sys
 
-from ..control.ik import CONTROLLERS
+from ..control.registry import CONTROLLERS
 from ..executors import ProgressBar
 from ..fileio import check_output_path
-from ..sim import EQ17_VARIANTS
+from ..enums import Eq17Variant
 from ..workspace import (
     DEFAULT_T_CAP,
     PAPER_RAYS,
@@ -61,7 +61,7 @@ def register(sub) -> None:
                        help="ray speed after the acceleration [m/s] (default 0.0316)")
     speed.add_argument("--acceleration", type=float, default=None,
                        help="ray acceleration [m/s^2] (speed = acceleration * ta)")
-    p.add_argument("--eq17", default="full", choices=EQ17_VARIANTS,
+    p.add_argument("--eq17", default="full", choices=Eq17Variant.values(),
                    help="eq. 17 variant (reproduction study; default the paper's)")
     add_executor_arguments(p)
     p.add_argument("--plot", metavar="FILE", help="write the Figure 19-like plot (PNG/SVG/PDF)")

@@ -1,6 +1,7 @@
 """Secondary objectives w(q) for the null-space term (eq. 11, 13-15).
 
-An objective maps the per-step kinematics (:class:`pinuam.sim.StepKinematics`)
+An objective (:class:`~pinuam.control.base.Objective`) maps the per-step kinematics
+(:class:`pinuam.kinematics.StepKinematics`)
 to the gradient ``dw/dq`` (n) that eq. 11 scales by ``k0``; ``value`` gives ``w``.
 Objectives are *maximised* (the paper's convention).
 
@@ -24,27 +25,57 @@ from __future__ import annotations
 import math
 import weakref
 from collections.abc import Callable, Sequence
-from typing import Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..enums import GradientMode, normalize_name, parse_enum
 from ..errors import ControllerError
+from ..kinematics import BodyKinematics, StepKinematics, rows_as_axes
+from .base import Objective
+
+if TYPE_CHECKING:
+    from ..model import UAM
+
+__all__ = [
+    "OBJECTIVES",
+    "CogOffset",
+    "JointLimitDistance",
+    "Manipulability",
+    "Objective",
+    "UserObjective",
+    "WeightedSum",
+    "body_kinematics",
+    "finite_difference_gradient",
+    "make_objective",
+    "position_jacobian_derivatives",
+    "step_kinematics",
+]
+
+_BODY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-class Objective(Protocol):
-    """What the null-space controller needs from a secondary objective."""
+def body_kinematics(uam: UAM, task_axes: tuple[int, ...] = (0, 1, 2)) -> BodyKinematics:
+    """A :class:`~pinuam.kinematics.BodyKinematics` of ``uam`` kept for objectives and tests.
 
-    name: str
+    One per model and task (never the loop's own): objectives that re-evaluate the
+    kinematics at perturbed angles (finite differences) share it.
+    """
+    per_uam = _BODY.get(uam)
+    if per_uam is None:
+        per_uam = _BODY[uam] = {}
+    key = tuple(int(a) for a in task_axes)
+    if key not in per_uam:
+        per_uam[key] = BodyKinematics(uam, key)
+    return per_uam[key]
 
-    def value(self, kin) -> float:
-        """w(q) at the current kinematics."""
 
-    def gradient(self, kin) -> np.ndarray:
-        """dw/dq (n,) at the current kinematics [1/rad for w in m² → m²/rad]."""
+def _gradient_mode(gradient: str | GradientMode) -> GradientMode:
+    return parse_enum(GradientMode, gradient, "gradient", ControllerError)
 
 
-class CogOffset:
-    """Eq. 13: ``w = -(x_G,man)^2`` (planar) or ``-(x_G^2 + y_G^2)`` (3D).
+class CogOffset(Objective):
+    r"""Eq. 13: ``w = -(x_G,man)^2`` (planar) or ``-(x_G^2 + y_G^2)`` (3D).
 
     ``x_G,man`` is the arm-only CoG relative to the UAV CoG in the UAV body
     frame (eq. 14) — not the whole-robot CoM — so that ``k0 = 2e3`` keeps the
@@ -53,8 +84,8 @@ class CogOffset:
 
     .. math::
 
-        \\frac{\\partial w}{\\partial q} =
-        -2 \\sum_a p_{G,a}\\, \\frac{\\partial p_{G,a}}{\\partial q}
+        \frac{\partial w}{\partial q} =
+        -2 \sum_a p_{G,a}\, \frac{\partial p_{G,a}}{\partial q}
 
     Args:
         axes: Body axes whose CoG offset is penalised: ``(0,)`` planar, ``(0, 1)`` 3D.
@@ -66,145 +97,98 @@ class CogOffset:
 
     name = "cog"
 
-    def __init__(self, axes=(0,), gradient: str = "analytic", uam=None, epsilon: float = 1e-6):
+    def __init__(
+        self,
+        axes: tuple[int, ...] = (0,),
+        gradient: str | GradientMode = GradientMode.ANALYTIC,
+        uam: UAM | None = None,
+        epsilon: float = 1e-6,
+    ) -> None:
+        """Create the objective (the finite-difference model comes from ``uam`` or reset)."""
         self.axes = tuple(int(a) for a in axes)
         if not self.axes or any(a not in (0, 1, 2) for a in self.axes):
             raise ControllerError(f"CoG objective axes must be a subset of (0, 1, 2), got {axes}")
-        if gradient not in ("analytic", "finite-difference"):
-            raise ControllerError(
-                f"unknown gradient {gradient!r}; use 'analytic' or 'finite-difference'"
-            )
-        if gradient == "finite-difference":
-            if uam is None:
-                raise ControllerError("the finite-difference CoG gradient needs the uam")
-            if not epsilon > 0:
-                raise ControllerError(f"epsilon must be positive, got {epsilon}")
-            self._fd = _CogEvaluator(uam)
-        self.mode = gradient
-        self.epsilon = float(epsilon)
+        self.mode = _gradient_mode(gradient)
+        self.epsilon = _check_epsilon(epsilon)
+        self._body = body_kinematics(uam) if uam is not None else None
         self._single = self.axes[0] if len(self.axes) == 1 else None
+        self._fd = self.mode is GradientMode.FINITE_DIFFERENCE
 
-    def value(self, kin) -> float:
+    def reset(self, kin: StepKinematics) -> None:
+        """Bind the finite-difference evaluator to the run's model."""
+        if self._fd and (self._body is None or self._body.uam is not kin.uam):
+            self._body = body_kinematics(kin.uam)
+
+    def value(self, kin: StepKinematics) -> float:
+        """``w = -sum_a B_p_G[a]^2`` (eq. 13) [m²]."""
         p = kin.B_p_G
         return -float(sum(p[a] * p[a] for a in self.axes))
 
-    def gradient(self, kin) -> np.ndarray:
-        if self.mode == "finite-difference":
-            return self._fd_gradient(kin.q_arm)
+    def gradient(self, kin: StepKinematics) -> np.ndarray:
+        """``dw/dq`` (n) [m²/rad]: analytic, or eq. 15's forward difference."""
+        if self._fd:
+            return self._fd_gradient(np.array(kin.q_arm), kin)
         a = self._single
         if a is not None:  # planar fast path of the same formula
             return (-2.0 * kin.B_p_G[a]) * kin.B_J_G[a]
         return -2.0 * (kin.B_p_G[list(self.axes)] @ kin.B_J_G[list(self.axes)])
 
-    def scaled_gradient(self, kin, scale: float) -> np.ndarray:
+    def scaled_gradient(self, kin: StepKinematics, scale: float) -> np.ndarray:
         """``scale * dw/dq`` with the scale folded into the scalar (one array op, hot loop)."""
         a = self._single
-        if a is not None and self.mode == "analytic":
+        if a is not None and not self._fd:
             return (-2.0 * scale * kin.B_p_G[a]) * kin.B_J_G[a]
         return scale * self.gradient(kin)
 
-    def _w(self, q_arm) -> float:
-        p = self._fd.cog(q_arm)
+    def _w(self, body: BodyKinematics, q_arm: np.ndarray) -> float:
+        p = body.cog(q_arm)
         return -float(sum(p[a] * p[a] for a in self.axes))
 
-    def _fd_gradient(self, q_arm) -> np.ndarray:
+    def _fd_gradient(self, q_arm: np.ndarray, kin: StepKinematics) -> np.ndarray:
         # eq. 15: forward difference, one coordinate at a time
-        w0 = self._w(q_arm)
+        body = self._body if self._body is not None else body_kinematics(kin.uam)
+        w0 = self._w(body, q_arm)
         g = np.empty(q_arm.size)
         for i in range(q_arm.size):
             qp = q_arm.copy()
             qp[i] += self.epsilon
-            g[i] = (self._w(qp) - w0) / self.epsilon
+            g[i] = (self._w(body, qp) - w0) / self.epsilon
         return g
 
-
-class _CogEvaluator:
-    """Arm CoG in the body frame for given joint angles (base pose irrelevant)."""
-
-    def __init__(self, uam):
-        import pinocchio as pin
-
-        self._pin = pin
-        self.uam = uam
-        self.data = uam.model.createData()
-        self.q = pin.neutral(uam.model)
-
-    def cog(self, q_arm) -> np.ndarray:
-        pin = self._pin
-        self.q[7:] = q_arm
-        pin.jacobianSubtreeCenterOfMass(self.uam.model, self.data, self.q, self.uam.arm_root_joint)
-        # base at identity: world = body coordinates; data.com[j] is in WORLD here
-        return self.data.com[self.uam.arm_root_joint] - self.uam.B_p_CoGbase
+    def describe(self) -> dict[str, Any]:
+        """Name, axes and gradient mode."""
+        return {"objective": self.name, "axes": list(self.axes), "gradient": str(self.mode)}
 
 
-def step_kinematics(uam, q_arm, *, task_axes=(0, 1, 2), W_R_B=None, W_p_B=(0.0, 0.0, 0.0),
-                    B_nu_B=None, qd=None, dt: float = 2e-3, k: int = 1):
-    """The :class:`pinuam.sim.StepKinematics` the loop would hand over at ``q_arm``.
+def step_kinematics(
+    uam: UAM,
+    q_arm: np.ndarray,
+    *,
+    task_axes: tuple[int, ...] = (0, 1, 2),
+    W_R_B: np.ndarray | None = None,
+    W_p_B: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
+    B_nu_B: np.ndarray | None = None,
+    qd: np.ndarray | None = None,
+    dt: float = 2e-3,
+    k: int = 1,
+) -> StepKinematics:
+    """The :class:`~pinuam.kinematics.StepKinematics` the loop would hand over at ``q_arm``.
 
-    Body-frame quantities are computed with the base at the identity (as in the
-    loop); the base pose and twist only fill :attr:`W_R_B`, ``q`` and ``v``.
-
-    Args:
-        uam: The model.
-        q_arm: Joint angles (n) [rad].
-        task_axes: Body axes of the EE position task (its rows of ``B_J_task``).
-        W_R_B: Base orientation (identity by default); W_p_B: base position [m].
-        B_nu_B: Base twist in B (6) [m/s, rad/s]; qd: joint rates (n) [rad/s].
-        dt: Time step [s]; k: step index.
+    A shortcut for ``BodyKinematics(uam, task_axes).at(q_arm, ...)`` (see
+    :meth:`pinuam.kinematics.BodyKinematics.at` for the arguments).
     """
-    import pinocchio as pin
-
-    from ..sim import StepKinematics  # late import: the loop imports this module
-
-    model = uam.model
-    data = _private_data(uam)
-    q_arm = np.asarray(q_arm, dtype=float).reshape(-1)
-    q_body = pin.neutral(model)
-    q_body[7:] = q_arm
-    pin.computeJointJacobians(model, data, q_body)
-    B_J_full = pin.getFrameJacobian(model, data, uam.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
-    B_r_EE = pin.updateFramePlacement(model, data, uam.ee_frame_id).translation.copy()
-    J_G = pin.jacobianSubtreeCenterOfMass(model, data, uam.arm_root_joint)
-    kin = StepKinematics()
-    R = np.eye(3) if W_R_B is None else np.asarray(W_R_B, dtype=float)
-    kin.W_R_B = R
-    kin.B_J_full = B_J_full.copy()
-    rows = list(task_axes)
-    kin.B_J_task = kin.B_J_full[:3, 6:][rows]
-    kin.B_r_EE = B_r_EE
-    kin.B_p_G = data.com[uam.arm_root_joint] - uam.B_p_CoGbase
-    kin.B_J_G = J_G[:, 6:].copy()
-    kin.uam = uam
-    kin.q = uam.configuration(q_arm, W_p_B, R)
-    v = np.zeros(model.nv)
-    if B_nu_B is not None:
-        v[:6] = B_nu_B
-    if qd is not None:
-        v[6:] = qd
-    kin.v = v
-    kin.dt = float(dt)
-    kin.task_rows = rows
-    kin.k = int(k)
-    return kin
+    return body_kinematics(uam, task_axes).at(
+        q_arm, W_R_B=W_R_B, W_p_B=W_p_B, B_nu_B=B_nu_B, qd=qd, dt=dt, k=k
+    )
 
 
-_DATA: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+def finite_difference_gradient(
+    fun: Callable[[np.ndarray], float], q_arm: np.ndarray, epsilon: float = 1e-6
+) -> np.ndarray:
+    r"""Central finite-difference gradient of ``fun(q)`` at ``q_arm`` (n).
 
-
-def _private_data(uam):
-    """A Pinocchio data of ``uam.model`` kept for objectives (never the loop's ``uam.data``)."""
-    data = _DATA.get(uam)
-    if data is None:
-        data = _DATA[uam] = uam.model.createData()
-    return data
-
-
-def finite_difference_gradient(fun: Callable[[np.ndarray], float], q_arm,
-                               epsilon: float = 1e-6) -> np.ndarray:
-    """Central finite-difference gradient of ``fun(q)`` at ``q_arm`` (n).
-
-    .. math:: \\frac{\\partial w}{\\partial q_i} \\approx
-              \\frac{w(q + \\epsilon e_i) - w(q - \\epsilon e_i)}{2\\epsilon}
+    .. math:: \frac{\partial w}{\partial q_i} \approx
+              \frac{w(q + \epsilon e_i) - w(q - \epsilon e_i)}{2\epsilon}
 
     (truncation error ``O(epsilon^2)``; eq. 15 is the forward-difference version).
     """
@@ -225,15 +209,15 @@ def _check_epsilon(epsilon: float) -> float:
     return float(epsilon)
 
 
-class JointLimitDistance:
-    """Distance from the middle of the joint ranges (Liégeois 1977), to be maximised.
+class JointLimitDistance(Objective):
+    r"""Distance from the middle of the joint ranges (Liégeois 1977), to be maximised.
 
     .. math::
 
-        w(q) = -\\frac{1}{2n} \\sum_i \\left(\\frac{q_i - \\bar q_i}{q_{M,i} - q_{m,i}}\\right)^2,
-        \\qquad
-        \\frac{\\partial w}{\\partial q_i} = -\\frac{1}{n}\\,
-        \\frac{q_i - \\bar q_i}{(q_{M,i} - q_{m,i})^2}
+        w(q) = -\frac{1}{2n} \sum_i \left(\frac{q_i - \bar q_i}{q_{M,i} - q_{m,i}}\right)^2,
+        \qquad
+        \frac{\partial w}{\partial q_i} = -\frac{1}{n}\,
+        \frac{q_i - \bar q_i}{(q_{M,i} - q_{m,i})^2}
 
     with ``q_bar`` the middle of ``[q_m, q_M]``. Joints without finite limits do
     not contribute. ``w`` is dimensionless; its gradient is in 1/rad (scale it
@@ -249,7 +233,14 @@ class JointLimitDistance:
 
     name = "joint-limits"
 
-    def __init__(self, q_lower=None, q_upper=None, *, uam=None) -> None:
+    def __init__(
+        self,
+        q_lower: np.ndarray | None = None,
+        q_upper: np.ndarray | None = None,
+        *,
+        uam: UAM | None = None,
+    ) -> None:
+        """Create the objective from explicit limits or the URDF limits of ``uam``."""
         if q_lower is None or q_upper is None:
             if uam is None:
                 raise ControllerError("JointLimitDistance needs q_lower and q_upper, or a uam")
@@ -269,24 +260,26 @@ class JointLimitDistance:
         # d w / d q_i = -c_i (q_i - q_mid_i), zero for unlimited joints
         self._c = np.where(finite, 1.0 / (lo.size * span * span), 0.0)
 
-    def value(self, kin) -> float:
+    def value(self, kin: StepKinematics) -> float:
+        """``w(q)`` (dimensionless)."""
         d = kin.q_arm - self.q_mid
         return -0.5 * float(np.sum(self._c * d * d))
 
-    def gradient(self, kin) -> np.ndarray:
+    def gradient(self, kin: StepKinematics) -> np.ndarray:
+        """``dw/dq`` (n) [1/rad]."""
         return -self._c * (kin.q_arm - self.q_mid)
 
 
-class Manipulability:
-    """Yoshikawa's manipulability of the EE position task, to be maximised (away from
+class Manipulability(Objective):
+    r"""Yoshikawa's manipulability of the EE position task, to be maximised (away from
     singularities).
 
     .. math::
 
-        w(q) = \\sqrt{\\det(J J^T)}, \\qquad
-        \\frac{\\partial w}{\\partial q_i} = w\\,
-        \\operatorname{tr}\\left((J J^T)^{-1} J\\,
-        \\left(\\frac{\\partial J}{\\partial q_i}\\right)^T\\right)
+        w(q) = \sqrt{\det(J J^T)}, \qquad
+        \frac{\partial w}{\partial q_i} = w\,
+        \operatorname{tr}\left((J J^T)^{-1} J\,
+        \left(\frac{\partial J}{\partial q_i}\right)^T\right)
 
     with ``J = kin.B_J_task`` (m x n, body frame, [m/rad]); ``w`` is in m^m. The
     analytic derivative of a Jacobian column of a serial chain (1-DoF joints,
@@ -294,9 +287,9 @@ class Manipulability:
 
     .. math::
 
-        \\frac{\\partial v_j}{\\partial q_i} =
-        \\begin{cases} \\omega_i \\times v_j & i \\le j \\\\
-                        \\omega_j \\times v_i & i > j \\end{cases}
+        \frac{\partial v_j}{\partial q_i} =
+        \begin{cases} \omega_i \times v_j & i \le j \\
+                        \omega_j \times v_i & i > j \end{cases}
 
     (the first: joint i rotates the distal part carrying column j; the second:
     joint i only moves the EE point along ``v_i``).
@@ -310,32 +303,38 @@ class Manipulability:
 
     name = "manipulability"
 
-    def __init__(self, gradient: str = "analytic", *, uam=None, epsilon: float = 1e-6) -> None:
-        if gradient not in ("analytic", "finite-difference"):
-            raise ControllerError(
-                f"unknown gradient {gradient!r}; use 'analytic' or 'finite-difference'"
-            )
-        if gradient == "finite-difference" and uam is None:
-            raise ControllerError("the finite-difference manipulability gradient needs the uam")
-        self.mode = gradient
+    def __init__(
+        self,
+        gradient: str | GradientMode = GradientMode.ANALYTIC,
+        *,
+        uam: UAM | None = None,
+        epsilon: float = 1e-6,
+    ) -> None:
+        """Create the objective (the finite-difference model comes from ``uam`` or reset)."""
+        self.mode = _gradient_mode(gradient)
         self.uam = uam
         self.epsilon = _check_epsilon(epsilon)
+
+    def reset(self, kin: StepKinematics) -> None:
+        """Bind the finite-difference evaluator to the run's model."""
+        self.uam = kin.uam
 
     @staticmethod
     def _w(J: np.ndarray) -> float:
         d = float(np.linalg.det(J @ J.T))
         return math.sqrt(d) if d > 0 else 0.0
 
-    def value(self, kin) -> float:
+    def value(self, kin: StepKinematics) -> float:
+        """``w = sqrt(det(J J^T))`` [m^m]."""
         return self._w(kin.B_J_task)
 
-    def gradient(self, kin) -> np.ndarray:
-        if self.mode == "finite-difference":
-            rows = kin.task_rows
-            uam = self.uam
+    def gradient(self, kin: StepKinematics) -> np.ndarray:
+        """``dw/dq`` (n): analytic (class docstring) or central differences."""
+        if self.mode is GradientMode.FINITE_DIFFERENCE:
+            body = body_kinematics(self.uam or kin.uam, tuple(rows_as_axes(kin.task_rows)))
 
-            def w_of(q):
-                return self._w(step_kinematics(uam, q, task_axes=_axes(rows)).B_J_task)
+            def w_of(q: np.ndarray) -> float:
+                return self._w(body.frame(q).B_J_full[:3, 6:][body.rows])
 
             return finite_difference_gradient(w_of, kin.q_arm, self.epsilon)
         J = kin.B_J_task
@@ -344,12 +343,12 @@ class Manipulability:
         if w == 0.0:
             return np.zeros(J.shape[1])
         K = np.linalg.solve(A, J)  # (J J^T)^-1 J, m x n
-        D = position_jacobian_derivatives(kin.B_J_full[:, 6:])[:, _axes(kin.task_rows)]
+        D = position_jacobian_derivatives(kin.B_J_full[:, 6:])[:, rows_as_axes(kin.task_rows)]
         return w * np.einsum("aj,iaj->i", K, D)
 
 
 def position_jacobian_derivatives(J6: np.ndarray) -> np.ndarray:
-    """``dJ_v / dq_i`` (n, 3, n) of a serial chain of 1-DoF joints, from its 6 x n Jacobian.
+    r"""``dJ_v / dq_i`` (n, 3, n) of a serial chain of 1-DoF joints, from its 6 x n Jacobian.
 
     ``J6`` holds, per joint column j, the EE point's linear velocity ``v_j``
     (rows 0-2) and the angular velocity ``omega_j`` (rows 3-5), in one fixed frame
@@ -357,9 +356,9 @@ def position_jacobian_derivatives(J6: np.ndarray) -> np.ndarray:
 
     .. math::
 
-        \\frac{\\partial v_j}{\\partial q_i} =
-        \\begin{cases} \\omega_i \\times v_j & i \\le j \\\\
-                        \\omega_j \\times v_i & i > j \\end{cases}
+        \frac{\partial v_j}{\partial q_i} =
+        \begin{cases} \omega_i \times v_j & i \le j \\
+                        \omega_j \times v_i & i > j \end{cases}
 
     Returns:
         ``D`` with ``D[i, :, j] = d v_j / d q_i`` [m/rad²].
@@ -372,14 +371,7 @@ def position_jacobian_derivatives(J6: np.ndarray) -> np.ndarray:
     return D.transpose(0, 2, 1)
 
 
-def _axes(rows) -> list:
-    """Task rows (a slice or index list) as a list of axes."""
-    if isinstance(rows, slice):
-        return list(range(3))[rows]
-    return [int(r) for r in rows]
-
-
-class UserObjective:
+class UserObjective(Objective):
     """A user objective ``w(q)`` of the joint angles, with its gradient.
 
     Args:
@@ -393,9 +385,15 @@ class UserObjective:
         ControllerError: ``fun`` or ``grad`` not callable, bad ``epsilon``.
     """
 
-    def __init__(self, fun: Callable[[np.ndarray], float],
-                 grad: Callable[[np.ndarray], np.ndarray] | None = None, *,
-                 epsilon: float = 1e-6, name: str = "user") -> None:
+    def __init__(
+        self,
+        fun: Callable[[np.ndarray], float],
+        grad: Callable[[np.ndarray], np.ndarray] | None = None,
+        *,
+        epsilon: float = 1e-6,
+        name: str = "user",
+    ) -> None:
+        """Wrap ``fun`` (and ``grad``) as an objective."""
         if not callable(fun) or (grad is not None and not callable(grad)):
             raise ControllerError("UserObjective needs a callable fun(q) and optional grad(q)")
         self.fun = fun
@@ -403,10 +401,12 @@ class UserObjective:
         self.epsilon = _check_epsilon(epsilon)
         self.name = str(name)
 
-    def value(self, kin) -> float:
+    def value(self, kin: StepKinematics) -> float:
+        """``fun(q_arm)``."""
         return float(self.fun(np.array(kin.q_arm)))
 
-    def gradient(self, kin) -> np.ndarray:
+    def gradient(self, kin: StepKinematics) -> np.ndarray:
+        """``grad(q_arm)``, or central finite differences of ``fun``."""
         q = np.array(kin.q_arm)
         if self.grad is None:
             return finite_difference_gradient(self.fun, q, self.epsilon)
@@ -418,7 +418,7 @@ class UserObjective:
         return g
 
 
-class WeightedSum:
+class WeightedSum(Objective):
     """``w(q) = sum_i c_i w_i(q)`` of objectives, with the matching gradient.
 
     Example: ``WeightedSum([(1.0, CogOffset(axes=(0, 1))), (0.003, JointLimitDistance(uam=uam))])``.
@@ -427,33 +427,44 @@ class WeightedSum:
         terms: ``(weight, objective)`` pairs; weights finite (negative ones minimise).
 
     Raises:
-        ControllerError: empty, non-finite weight, or an item without value/gradient.
+        ControllerError: empty, non-finite weight, or an item that is not an
+            :class:`~pinuam.control.base.Objective`.
     """
 
-    def __init__(self, terms: Sequence) -> None:
-        terms = [(float(c), o) for c, o in terms]
-        if not terms:
+    def __init__(self, terms: Sequence[tuple[float, Objective]]) -> None:
+        """Create the sum of ``(weight, objective)`` terms."""
+        pairs = [(float(c), o) for c, o in terms]
+        if not pairs:
             raise ControllerError("WeightedSum needs at least one (weight, objective) term")
-        for c, o in terms:
+        for c, o in pairs:
             if not math.isfinite(c):
                 raise ControllerError(f"objective weight must be finite, got {c}")
-            if not (hasattr(o, "value") and hasattr(o, "gradient")):
-                raise ControllerError(f"{o!r} is not an objective (value/gradient)")
-        self.terms = terms
-        self.name = " + ".join(f"{c:g}*{getattr(o, 'name', 'w')}" for c, o in terms)
+            if not isinstance(o, Objective):
+                raise ControllerError(
+                    f"{o!r} is not an Objective (subclass pinuam.control.Objective)"
+                )
+        self.terms = pairs
+        self.name = " + ".join(f"{c:g}*{o.name}" for c, o in pairs)
 
-    def value(self, kin) -> float:
+    def reset(self, kin: StepKinematics) -> None:
+        """Reset every term."""
+        for _, o in self.terms:
+            o.reset(kin)
+
+    def value(self, kin: StepKinematics) -> float:
+        """``sum_i c_i w_i(q)``."""
         return float(sum(c * o.value(kin) for c, o in self.terms))
 
-    def gradient(self, kin) -> np.ndarray:
-        g = None
+    def gradient(self, kin: StepKinematics) -> np.ndarray:
+        """``sum_i c_i dw_i/dq`` (n)."""
+        g = np.zeros(kin.q_arm.size)
         for c, o in self.terms:
-            gi = c * np.asarray(o.gradient(kin), dtype=float)
-            g = gi if g is None else g + gi
+            g += c * np.asarray(o.gradient(kin), dtype=float)
         return g
 
 
-OBJECTIVES = {
+#: Objectives by CLI name.
+OBJECTIVES: dict[str, type[Objective]] = {
     "cog": CogOffset,
     "joint-limits": JointLimitDistance,
     "manipulability": Manipulability,
@@ -461,7 +472,11 @@ OBJECTIVES = {
 
 
 def make_objective(
-    spec: str, uam, *, planar: bool = False, gradient: str = "analytic"
+    spec: str,
+    uam: UAM | None = None,
+    *,
+    planar: bool = False,
+    gradient: str | GradientMode = GradientMode.ANALYTIC,
 ) -> Objective:
     """An objective from a CLI spec such as ``"cog"`` or ``"cog:1,joint-limits:0.1"``.
 
@@ -478,7 +493,7 @@ def make_objective(
         if not item:
             continue
         name, _, weight = item.partition(":")
-        name = name.strip().lower().replace("_", "-")
+        name = normalize_name(name)
         if name == "cog":
             obj = CogOffset(axes=(0,) if planar else (0, 1), gradient=gradient, uam=uam)
         elif name == "joint-limits":

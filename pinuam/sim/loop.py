@@ -1,0 +1,221 @@
+r"""The simulation loop of Section 3.2 (steps 1-5), as a short orchestrator.
+
+At every step ``k`` (``t_k = k dt``), from the state ``k-1``:
+
+1. the secondary objective's gradient at ``q_{k-1}`` gives ``qd0`` (eq. 11);
+2. the desired inertial EE velocity becomes the velocity relative to the base, in body
+   axes (eq. 17, :mod:`pinuam.sim.step`);
+3. the IK (eq. 18) with the body-frame Jacobian ``J_{k-1}`` gives ``qd_k``;
+4. the hover PID gives ``U1, U2`` from the state ``k-1`` (eq. 4-5), the control part of
+   ``F_b`` (eq. 19). Step 4 depends on the state ``k-1`` only, so the loop runs it
+   before the IK and hands its wrench to controllers that predict the base
+   (``kin.B_f_ctrl``);
+5. the plant advances the state (:class:`~pinuam.sim.plant.PaperPlant`: eq. 16/20 and
+   semi-implicit Euler, with the joints integrated from ``qd_k``).
+
+The base twist is kept in the LOCAL frame (Pinocchio's free flyer); the inertial
+quantities of the paper are recovered in :class:`~pinuam.result.Result`. Body-frame
+kinematics come from :class:`~pinuam.kinematics.BodyKinematics`; the base pose enters
+through its rotation ``R`` alone. The start is a trimmed hover.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..control.base import IKController, Objective
+from ..control.uav import HoverController
+from ..enums import GradientMode, StopReason
+from ..errors import ParameterError, StopSimulation
+from ..kinematics import BodyKinematics, StepKinematics
+from ..model import UAM
+from ..params import HoverGains
+from ..result import Result, RunMeta
+from ..trajectories import Trajectory, get_trajectory
+from .options import SimOptions, StopCriteria
+from .plant import PaperPlant, Plant
+from .recorder import Recorder
+from .setup import RunPlan, build_controller, build_uav, check_redundancy, initial_posture, plan_run
+from .step import Eq17Fn, StopChecks, make_eq17
+
+__all__ = ["simulate"]
+
+
+@dataclass
+class _Run:
+    """The parts of one run that the loop drives (built by :func:`simulate`)."""
+
+    plan: RunPlan
+    body: BodyKinematics
+    kin: StepKinematics
+    ctrl: IKController
+    uav: HoverController
+    plant: Plant
+    rec: Recorder
+    eq17: Eq17Fn
+    stops: StopChecks
+
+
+def _loop(run: _Run, q: np.ndarray, v: np.ndarray) -> tuple[StopReason, int]:
+    """Steps 1..N of Section 3.2; returns the stop reason and the last recorded row."""
+    body, kin, ctrl, uav, plant, rec = run.body, run.kin, run.ctrl, run.uav, run.plant, run.rec
+    eq17, stops, dt, rows = run.eq17, run.stops, run.plan.dt, run.body.rows
+    Q, V, A, F, EE, PG = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl, rec.B_r_EE, rec.B_p_G
+    f_ctrl = kin.B_f_ctrl
+    assert f_ctrl is not None
+    check_speed = stops.check_speed
+    for k in range(1, run.plan.n_steps + 1):
+        body.update(kin, q, k)  # kinematics of the state k-1, in B
+        EE[k - 1] = kin.B_r_EE
+        PG[k - 1] = kin.B_p_G
+        R_l = kin.W_R_B.tolist()
+        reason = stops.before_step(kin, R_l, k - 1)
+        if reason is not None:
+            return reason, k - 1
+        v_l = v.tolist()
+        B_v_e = eq17(k, kin, R_l, v_l)  # step 2: eq. 17
+        # step 4 (state k-1 only, so it may come first): hover PID, eq. 4-5 -> eq. 19
+        W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
+        f_ctrl[2:] = uav.update(q[2], W_zdot, R_l, v_l[3:6], dt)
+        try:  # steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
+            qd = ctrl.joint_velocity(kin, B_v_e[rows])
+        except StopSimulation as stop:
+            return StopReason(stop.reason), k - 1
+        q, a_b = plant.step(k, q, v, qd, f_ctrl)  # step 5
+        Q[k] = q
+        V[k] = v
+        A[k] = a_b
+        F[k] = f_ctrl
+        if check_speed and stops.joint_speed_exceeded(qd):
+            return StopReason.JOINT_SPEED, k
+    last = run.plan.n_steps
+    return (run.plan.end_reason if np.all(np.isfinite(Q[last])) else StopReason.DIVERGED), last
+
+
+def _options(options: SimOptions | None, given: dict[str, Any]) -> SimOptions:
+    """``options``, or the options made from the keyword arguments (not both)."""
+    given = {k: v for k, v in given.items() if v is not None}
+    if options is None:
+        return SimOptions(**given)
+    if not isinstance(options, SimOptions):
+        raise ParameterError(f"options must be a SimOptions, got {type(options).__name__}")
+    if given:
+        raise ParameterError(
+            f"{', '.join(sorted(given))} given beside options=; put them in the SimOptions"
+        )
+    return options
+
+
+def simulate(
+    uam: UAM,
+    trajectory: str | Trajectory = "horizontal-line",
+    controller: str | IKController = "nullspace",
+    *,
+    options: SimOptions | None = None,
+    plant: Plant | None = None,
+    q0: np.ndarray | None = None,
+    k0: float | None = None,
+    objective: Objective | None = None,
+    gradient: str | GradientMode | None = None,
+    gains: HoverGains | None = None,
+    uav: HoverController | None = None,
+    dt: float | None = None,
+    t_max: float | None = None,
+    stop: StopCriteria | None = None,
+    eq17: str | None = None,
+    ee_gain: float | None = None,
+    planar: bool | None = None,
+    task_axes: tuple[int, ...] | None = None,
+    trim: bool | None = None,
+) -> Result:
+    """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
+
+    Args:
+        uam: The aerial manipulator.
+        trajectory: A name (``horizontal-line``, ``tilted-line``, ``circle``) or a
+            :class:`~pinuam.trajectories.Trajectory`; it is placed at the initial EE.
+        controller: A name (``pseudoinverse``, eq. 9; ``nullspace``, eq. 10-11;
+            ``generalized-jacobian[-nullspace]``) or an :class:`IKController`.
+        options: The run's :class:`SimOptions`; or give its fields (``dt``, ``t_max``,
+            ``stop``, ``eq17``, ``ee_gain``, ``planar``, ``task_axes``, ``trim``) as
+            keywords, documented there.
+        plant: What advances the state; default the paper's
+            (:class:`~pinuam.sim.plant.PaperPlant`).
+        q0: Initial joint angles [rad]; default the paper's posture (generated UAMs)
+            or :func:`~pinuam.posture.balanced_posture`.
+        k0: Null-space weight of eq. 11 for a controller given by name (paper: 2e3).
+        objective: Secondary objective for a controller given by name (default the CoG
+            objective of eq. 13).
+        gradient: ``"analytic"`` or ``"finite-difference"`` (eq. 15) for the default
+            CoG objective.
+        gains: Hover PID gains (Table 3 by default).
+        uav: A hover controller of your own, used as given (not reset).
+        dt, t_max, stop, eq17, ee_gain, planar, task_axes, trim: see :class:`SimOptions`.
+
+    Raises:
+        ParameterError: a bad option, or options given twice.
+        ControllerError: unknown names, or an option that does not apply.
+        TrajectoryError: unknown trajectory.
+    """
+    opts = _options(options, dict(dt=dt, t_max=t_max, stop=stop, eq17=eq17, ee_gain=ee_gain,
+                                  planar=planar, task_axes=task_axes, trim=trim))
+    traj = get_trajectory(trajectory)
+    plan = plan_run(uam, traj, opts)
+    ctrl = build_controller(uam, controller, planar=plan.planar, k0=k0, objective=objective,
+                            gradient=gradient)
+    check_redundancy(uam, ctrl, plan.task_axes)
+    q_arm0 = initial_posture(uam, q0, plan.planar, plan.task_axes)
+    q = uam.configuration(q_arm0)
+    v = np.zeros(uam.model.nv)
+    body = BodyKinematics(uam, plan.task_axes)
+    W_dp_des, W_v_des = traj.sample(plan.t)
+    W_p_des = body.frame(q_arm0).B_r_EE + W_dp_des  # base at the origin: B_r_EE = W_p_EE
+    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav)
+    kin = StepKinematics(uam=uam, dt=plan.dt, task_rows=body.rows, q=q, v=v,
+                         B_f_ctrl=np.zeros(6))
+    body.update(kin, q, 0)
+    ctrl.reset(kin)
+    plant = plant if plant is not None else PaperPlant()
+    plant.reset(uam, q, plan.dt, plan.n_steps)
+    rec = Recorder(uam, plan.n_steps)
+    f0 = np.array([0.0, 0.0, hover.hover_thrust, *hover.tau_trim])
+    rec.first_row(q, v, plant.initial_acceleration(q, v, f0), f0)
+    run = _Run(plan, body, kin, ctrl, hover, plant, rec,
+               make_eq17(opts.eq17, opts.ee_gain, W_v_des, W_p_des),
+               StopChecks(opts.stop, W_p_des, q[:3]))
+    wall0 = time.perf_counter()
+    reason, last = _loop(run, q, v)
+    wall = time.perf_counter() - wall0
+    meta = _meta(uam, traj, ctrl, plant, opts, plan, q_arm0)
+    return rec.result(last, body, plan.t, W_p_des, stop_reason=reason, meta=meta,
+                      wall_time_s=wall, extras=plant.records(last))
+
+
+def _meta(uam: UAM, traj: Trajectory, ctrl: IKController, plant: Plant, opts: SimOptions,
+          plan: RunPlan, q_arm0: np.ndarray) -> RunMeta:
+    """The :class:`RunMeta` of a run (stages clipped to the simulated time)."""
+    T = float(plan.t[-1])
+    obj = ctrl.objective if ctrl.uses_objective else None
+    return RunMeta(
+        model=uam.spec(),
+        controller=ctrl.name,
+        controller_spec=ctrl.describe(),
+        trajectory=traj.name,
+        trajectory_spec=traj.describe(),
+        stages=tuple((a, min(b, T)) for a, b in traj.stages() if a < T),
+        plant=str(plant.kind),
+        dt=plan.dt,
+        k0=float(ctrl.k0) if ctrl.uses_objective else 0.0,
+        gradient=str(getattr(obj, "mode", GradientMode.ANALYTIC)),
+        eq17=str(opts.eq17),
+        ee_gain=opts.ee_gain,
+        planar=plan.planar,
+        task_axes=plan.task_axes,
+        q0=tuple(float(x) for x in q_arm0),
+        pinuam_version=__version__,
+    )

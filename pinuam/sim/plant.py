@@ -1,0 +1,117 @@
+r"""The plant: what advances the state from the joint command and the control wrench.
+
+A :class:`Plant` is reset once per run and then stepped by the loop: it takes the IK's
+joint-rate command ``qd_k`` and the UAV controller's wrench ``B_f_ctrl`` and returns the
+next state, recording whatever it did. The loop knows nothing else about it, so a plant
+with rotors, servos and full forward dynamics plugs in behind the same two methods.
+
+:class:`PaperPlant` is the paper's Section 3.2 scheme (steps 3 and 5) and the default:
+
+* the joints follow the command exactly: ``q_k = q_{k-1} + qd_k dt`` and
+  ``qdd_k = (qd_k - qd_{k-1}) / dt``;
+* the base follows eq. 16/20 at ``(x_b,k-1, q_k)``, ``(nu_b,k-1, qd_k)``:
+  ``a_b = H_b^{-1} (F_ctrl - rnea(q, v, [0, qdd_k])_b)``, one CRBA and one RNEA
+  (gravity inside Pinocchio's RNEA, counted once);
+* semi-implicit Euler: ``nu_b,k = nu_b,k-1 + a_b dt``, then the base pose by
+  Pinocchio's ``integrate`` (the exact SE(3) exponential of ``nu_b,k dt``).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from ..enums import PlantKind
+
+if TYPE_CHECKING:
+    from ..model import UAM
+
+__all__ = ["PaperPlant", "Plant"]
+
+
+class Plant(ABC):
+    """Advances the UAM's state one control step at a time.
+
+    State convention: Pinocchio's ``q`` (``[W_p_B, quat xyzw, q_arm]``) and ``v``
+    (``[B_v_B, B_omega_B, qd]``, the base twist LOCAL in B).
+    """
+
+    #: Which plant this is (recorded in the result).
+    kind: PlantKind
+
+    @abstractmethod
+    def reset(self, uam: UAM, q0: np.ndarray, dt: float, n_steps: int) -> None:
+        """Start a run of ``n_steps`` steps of ``dt`` [s] from configuration ``q0`` at rest."""
+
+    @abstractmethod
+    def initial_acceleration(self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray) -> np.ndarray:
+        """The base acceleration (6, LOCAL, in B) of the initial state under ``B_f_ctrl``."""
+
+    @abstractmethod
+    def step(
+        self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance from the state ``k-1`` to the state ``k``.
+
+        Args:
+            k: Step index (1..N).
+            q: Configuration ``k-1`` (not modified).
+            v: Velocity ``k-1``; advanced **in place** to the velocity ``k``.
+            qd_cmd: The IK's joint-rate command of step ``k`` (n) [rad/s].
+            B_f_ctrl: The UAV controller's wrench on the base at its origin, in B (6)
+                [N, N·m].
+
+        Returns:
+            ``(q_k, B_a_B)``: the new configuration and the base acceleration of the step
+            (6, Pinocchio's LOCAL spatial acceleration in B) [m/s², rad/s²].
+        """
+
+    def records(self, last: int) -> dict[str, np.ndarray]:
+        """Extra per-row arrays for the result, rows ``0..last`` (none by default)."""
+        return {}
+
+
+class PaperPlant(Plant):
+    """The Section 3.2 scheme: prescribed joints, eq. 16 base, semi-implicit Euler."""
+
+    kind = PlantKind.PAPER
+
+    def reset(self, uam: UAM, q0: np.ndarray, dt: float, n_steps: int) -> None:
+        """Bind the model and allocate the step's work arrays."""
+        self.model, self.data = uam.model, uam.model.createData()
+        self.dt = float(dt)
+        n = uam.n_dof
+        self._a = np.zeros(self.model.nv)
+        self._a_arm = self._a[6:]
+        self._q_dyn = np.array(q0, dtype=float)  # (x_b,k-1, q_k): the configuration of step 5
+        self._q_dyn_arm = self._q_dyn[7:]
+        self._qd_prev = np.zeros(n)
+
+    def initial_acceleration(self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray) -> np.ndarray:
+        """Eq. 16 at the initial state with no joint acceleration."""
+        M = pin.crba(self.model, self.data, q)
+        zero = np.zeros(self.model.nv)
+        return np.linalg.solve(M[:6, :6], B_f_ctrl - pin.rnea(self.model, self.data, q, v, zero)[:6])
+
+    def step(
+        self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Steps 3 and 5 of Section 3.2 (module docstring)."""
+        dt = self.dt
+        self._a_arm[:] = (qd_cmd - self._qd_prev) / dt  # qdd_k
+        self._qd_prev = qd_cmd
+        v[6:] = qd_cmd
+        q_dyn = self._q_dyn
+        q_dyn[:] = q
+        self._q_dyn_arm += qd_cmd * dt
+        # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
+        # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 us vs 4 us)
+        pin.crba(self.model, self.data, q_dyn)
+        a_b = self.data.Ycrb[1].inverse() @ (
+            B_f_ctrl - pin.rnea(self.model, self.data, q_dyn, v, self._a)[:6]
+        )
+        v[:6] += a_b * dt
+        return pin.integrate(self.model, q, v * dt), a_b

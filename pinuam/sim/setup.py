@@ -1,0 +1,218 @@
+"""Everything a run needs before its first step, resolved and checked at the boundary.
+
+Options that do not apply raise a :class:`~pinuam.errors.ControllerError` or
+:class:`~pinuam.errors.ParameterError` naming the conflict instead of being ignored: a
+``k0``, ``objective`` or ``gradient`` given beside a ready-made controller, ``gains``
+or ``trim`` beside a ready-made UAV controller.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..control.base import IKController, Objective
+from ..control.limits import JointLimits
+from ..control.objectives import CogOffset
+from ..control.registry import USES_OBJECTIVE, canonical_controller, make_controller
+from ..control.uav import HoverController
+from ..enums import GradientMode, StopReason, parse_enum
+from ..errors import ControllerError, ParameterError
+from ..model import UAM
+from ..params import PAPER_DT, PAPER_K0, HoverGains
+from ..posture import balanced_posture, default_task_axes, paper_posture
+from ..robots import spec_of
+from ..trajectories import Trajectory
+from .options import SimOptions
+
+__all__ = [
+    "RunPlan",
+    "build_controller",
+    "build_uav",
+    "check_redundancy",
+    "default_dt",
+    "initial_posture",
+    "plan_run",
+]
+
+
+def default_dt(uam: UAM) -> float:
+    """The time step a UAM runs at by default [s].
+
+    The paper's 2 ms, except for a robot whose :class:`~pinuam.robots.RobotSpec` asks
+    for less (the hextilt: its small inertia puts the explicit attitude damping of
+    Table 3 at its stability edge at 2 ms; see ``docs/controllers.md``).
+    """
+    spec = spec_of(uam)
+    return float(spec.dt) if spec is not None else PAPER_DT
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """The resolved timing and task of one run.
+
+    Attributes:
+        dt: Time step [s].
+        n_steps: Number of loop steps N (rows 0..N).
+        t: Sample times (N+1) [s].
+        planar: Planar problem.
+        task_axes: Axes of the EE position task.
+        end_reason: The stop reason when the loop runs to its last step.
+    """
+
+    dt: float
+    n_steps: int
+    t: np.ndarray
+    planar: bool
+    task_axes: tuple[int, ...]
+    end_reason: StopReason
+
+
+def plan_run(uam: UAM, traj: Trajectory, options: SimOptions) -> RunPlan:
+    """Resolve the robot defaults of ``options`` for ``uam`` and ``traj``.
+
+    Raises:
+        ParameterError: open-ended trajectory without ``t_max``, or ``dt`` longer than
+            the time to simulate.
+    """
+    dt = default_dt(uam) if options.dt is None else float(options.dt)
+    T = traj.duration if options.t_max is None else min(traj.duration, options.t_max)
+    if not math.isfinite(T):
+        raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
+    n_steps = int(round(T / dt))
+    if n_steps < 1:
+        raise ParameterError(f"dt = {dt} s is longer than the {T} s to simulate")
+    planar = uam.is_planar if options.planar is None else options.planar
+    axes = options.task_axes
+    if axes is None:
+        axes = (0, 2) if planar else tuple(default_task_axes(uam))
+    end = StopReason.COMPLETED if T == traj.duration else StopReason.TIME_CAP
+    return RunPlan(dt, n_steps, np.arange(n_steps + 1) * dt, planar, tuple(axes), end)
+
+
+def build_controller(
+    uam: UAM,
+    controller: str | IKController,
+    *,
+    planar: bool,
+    k0: float | None = None,
+    objective: Objective | None = None,
+    gradient: str | GradientMode | None = None,
+    limits: JointLimits | None = None,
+) -> IKController:
+    """The run's IK controller from a name or an instance, with its default objective.
+
+    A name gets the paper's weight ``k0`` (2e3) and, when it takes one, the CoG
+    objective of eq. 13 (x only when ``planar``, else x and y) with ``gradient``.
+
+    Raises:
+        ControllerError: ``k0``, ``objective``, ``gradient`` or ``limits`` beside a
+            controller instance (configure the instance instead), ``gradient`` beside an
+            objective, or ``k0``/``objective``/``gradient`` for a controller without a
+            null-space term.
+    """
+    if isinstance(controller, IKController):
+        named = (("k0", k0), ("objective", objective), ("gradient", gradient), ("limits", limits))
+        given = [n for n, v in named if v is not None]
+        if given:
+            raise ControllerError(
+                f"{', '.join(given)} given beside the {controller.name} controller instance; "
+                "set them on the instance (or pass the controller by name)"
+            )
+        return controller
+    key = canonical_controller(controller)
+    if objective is not None and gradient is not None:
+        raise ControllerError("gradient given beside an objective; set it on the objective")
+    extra = [n for n, v in (("k0", k0), ("objective", objective), ("gradient", gradient))
+             if v is not None]
+    if key not in USES_OBJECTIVE and extra:
+        raise ControllerError(
+            f"the {key} controller has no null-space term, so {', '.join(extra)} would be "
+            f"ignored; use one of: {', '.join(sorted(USES_OBJECTIVE))}"
+        )
+    if objective is None and key in USES_OBJECTIVE:
+        mode = parse_enum(GradientMode, gradient or GradientMode.ANALYTIC, "gradient",
+                          ControllerError)
+        objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=mode, uam=uam)
+    return make_controller(
+        key, k0=PAPER_K0 if k0 is None else k0, objective=objective, limits=limits
+    )
+
+
+def check_redundancy(uam: UAM, ctrl: IKController, task_axes: tuple[int, ...]) -> None:
+    """Raise :class:`ControllerError` when the arm cannot do what the controller asks.
+
+    A controller with a secondary objective needs more joints than task axes; every
+    controller needs at least as many.
+    """
+    m = len(task_axes)
+    if ctrl.uses_objective and uam.n_dof <= m:
+        axes = "".join("xyz"[a] for a in task_axes)
+        raise ControllerError(
+            f"{uam.name}: the {ctrl.name} controller needs a redundant arm, but its "
+            f"{uam.n_dof} joints are not redundant for the {m}-D task ({axes}); use "
+            "pseudoinverse or generalized-jacobian"
+        )
+    if uam.n_dof < m:
+        raise ControllerError(f"{uam.name}: {uam.n_dof} joints cannot track a {m}-D position task")
+
+
+def initial_posture(
+    uam: UAM, q0: np.ndarray | None, planar: bool, task_axes: tuple[int, ...]
+) -> np.ndarray:
+    """The initial joint angles [rad]: ``q0``, else the paper's or a balanced posture.
+
+    Raises:
+        ParameterError: ``q0`` has the wrong size or is not finite.
+    """
+    if q0 is None:
+        if uam.params is not None:
+            return paper_posture(uam)
+        return balanced_posture(uam, task_axes=task_axes, cog_axes=(0,) if planar else None)
+    q_arm0 = np.asarray(q0, dtype=float).reshape(-1)
+    if q_arm0.size != uam.n_dof or not np.all(np.isfinite(q_arm0)):
+        raise ParameterError(f"q0 must hold {uam.n_dof} finite joint angles, got {q0!r}")
+    return q_arm0
+
+
+def build_uav(
+    uam: UAM,
+    q: np.ndarray,
+    *,
+    planar: bool,
+    trim: bool | None,
+    gains: HoverGains | None,
+    uav: HoverController | None,
+) -> HoverController:
+    """The hover PID of the run (eq. 4-5), trimmed for the initial posture.
+
+    At rest the base rows need ``f_ctrl = g_b`` (generalized gravity, in B): with
+    ``trim`` the attitude loops hold its torque. The planar (z, pitch) PID runs only
+    for a model that cannot leave its xz plane; a 3D robot run with ``planar=True``
+    keeps its roll and yaw loops (planar = task and objective only).
+
+    Raises:
+        ControllerError: ``uav`` is not a HoverController, or ``gains``/``trim`` are
+            given beside it (a ready-made controller is used as given).
+    """
+    if uav is not None:
+        if not isinstance(uav, HoverController):
+            raise ControllerError(f"uav must be a HoverController, got {type(uav).__name__}")
+        given = [n for n, v in (("gains", gains), ("trim", trim)) if v is not None]
+        if given:
+            raise ControllerError(
+                f"{', '.join(given)} given beside a HoverController instance (uav=); set them "
+                "on the instance"
+            )
+        return uav
+    g_b0 = pin.computeGeneralizedGravity(uam.model, uam.model.createData(), q)[:6]
+    tau_trim = g_b0[3:6] if (trim is None or trim) else np.zeros(3)
+    planar_uav = planar and uam.is_planar
+    if planar_uav:
+        tau_trim = np.array([0.0, tau_trim[1], 0.0])
+    return HoverController(
+        uam.m_total, uam.gravity, gains, planar=planar_uav, z_ref=q[2], B_tau_trim=tau_trim
+    )
