@@ -13,6 +13,28 @@ from .errors import ParameterError, require_nonnegative, require_positive
 #: Standard gravity used throughout [m/s²].
 GRAVITY = 9.81
 
+#: Radius of the solid cylinder that gives a link's axial inertia ``m r² / 2`` [m].
+LINK_RADIUS = 0.02
+
+#: The principal inertias derived from the others when not given (``None``).
+DERIVED_INERTIAS = ("I_uav_xx", "I_uav_zz", "I_link_xx", "I_link_zz")
+
+
+def _sum_or_none(a: float, b: float) -> float | None:
+    """``a + b``, or ``None`` if either is not a number (left to the validation to report)."""
+    try:
+        return float(a) + float(b)
+    except (TypeError, ValueError):
+        return None
+
+
+def _cylinder_axial(mass: float) -> float | None:
+    """Axial moment ``m r² / 2`` of a solid cylinder of radius :data:`LINK_RADIUS` [kg·m²]."""
+    try:
+        return float(mass) * LINK_RADIUS**2 / 2
+    except (TypeError, ValueError):
+        return None
+
 
 @dataclass(frozen=True)
 class PaperParams:
@@ -21,21 +43,30 @@ class PaperParams:
     The inertia tensors are not all given in the paper; the choices are
     documented per field. Links are identical (the paper's assumption).
 
+    The principal inertias the paper does not give default to ``None`` and are then
+    derived in ``__post_init__`` from the given ones by the rules below, so that
+    ``PaperParams(I_uav_yy=0.25)`` has ``I_uav_xx = 0.25`` and ``I_uav_zz = 0.5``.
+    A value given explicitly is kept as given. :meth:`with_` re-derives the
+    inertias that were derived (unless they are among its changes); the values
+    themselves are always plain floats (:meth:`to_dict`).
+
     Attributes:
         n_dof: Number of arm joints (>= 2).
         m_uav: Mass of the UAV base [kg] (Table 1: 4.2).
         I_uav_yy: UAV moment of inertia about the body y axis [kg·m²] (Table 1: 0.4097).
         I_uav_xx: UAV moment of inertia about body x [kg·m²]; not in the paper: the
-            octocopter is taken as symmetric, ``I_xx = I_yy``.
+            octocopter is taken as symmetric, ``I_xx = I_yy`` unless given.
         I_uav_zz: UAV moment of inertia about body z [kg·m²]; not in the paper: a flat
-            frame obeys the perpendicular-axis theorem, ``I_zz = I_xx + I_yy``.
+            frame obeys the perpendicular-axis theorem, ``I_zz = I_xx + I_yy`` unless
+            given (0.8194 by default).
         m_link: Mass of one link with its actuator [kg] (Table 1: 0.625).
         I_link_yy: Link moment of inertia about its CoG, joint axis y [kg·m²]
             (Table 1: 2.99e-4).
         I_link_xx: Link transverse moment about x through its CoG [kg·m²]; not in the
-            paper: axisymmetric link, equal to ``I_link_yy``.
+            paper: axisymmetric link, equal to ``I_link_yy`` unless given.
         I_link_zz: Link moment about its own axis [kg·m²]; not in the paper: a solid
-            cylinder of radius 20 mm, ``m r² / 2`` = 1.25e-4.
+            cylinder of radius :data:`LINK_RADIUS` = 20 mm, ``m_link r² / 2`` unless
+            given (1.25e-4 for the default 0.625 kg).
         l_link: Link length, joint to joint [m] (Table 1: 0.13).
         a_link_cog: Distance from joint i to the CoG of link i [m] (Table 1: 0.117).
         x0: Joint 1 position along the UAV body x axis [m] (Table 1: 0).
@@ -48,12 +79,14 @@ class PaperParams:
     n_dof: int = 4
     m_uav: float = 4.2
     I_uav_yy: float = 0.4097
-    I_uav_xx: float = 0.4097
-    I_uav_zz: float = 0.8194
+    # ``None`` (the default) is replaced by the derived float in __post_init__, so the
+    # attributes are typed float for every reader of a constructed PaperParams.
+    I_uav_xx: float = None  # type: ignore[assignment]
+    I_uav_zz: float = None  # type: ignore[assignment]
     m_link: float = 0.625
     I_link_yy: float = 2.99e-4
-    I_link_xx: float = 2.99e-4
-    I_link_zz: float = 1.25e-4
+    I_link_xx: float = None  # type: ignore[assignment]
+    I_link_zz: float = None  # type: ignore[assignment]
     l_link: float = 0.13
     a_link_cog: float = 0.117
     x0: float = 0.0
@@ -62,11 +95,17 @@ class PaperParams:
     joint_velocity_limit: float = 10.0
 
     def __post_init__(self) -> None:
+        """Derive the unspecified principal inertias, then validate every field.
+
+        Raises:
+            ParameterError: With a one-line message naming the offending field.
+        """
+        self._derive_inertias()
         if isinstance(self.n_dof, bool) or not isinstance(self.n_dof, int) or self.n_dof < 2:
             raise ParameterError(f"n_dof must be an integer >= 2, got {self.n_dof!r}")
         require_positive("m_uav", self.m_uav, "kg")
         require_positive("m_link", self.m_link, "kg")
-        for name in ("I_uav_xx", "I_uav_yy", "I_uav_zz", "I_link_xx", "I_link_yy", "I_link_zz"):
+        for name in ("I_uav_yy", "I_uav_xx", "I_uav_zz", "I_link_yy", "I_link_xx", "I_link_zz"):
             require_positive(name, getattr(self, name), "kg·m²")
         require_positive("l_link", self.l_link, "m")
         require_nonnegative("a_link_cog", self.a_link_cog)
@@ -84,15 +123,41 @@ class PaperParams:
                 raise ParameterError(f"{name} must be a finite number [m], got {v!r}")
         require_positive("joint_limit", self.joint_limit, "rad")
         require_positive("joint_velocity_limit", self.joint_velocity_limit, "rad/s")
-        # triangle inequality of the principal moments: a physical rigid body
-        for who, (a, b, c) in (
-            ("UAV", (self.I_uav_xx, self.I_uav_yy, self.I_uav_zz)),
-            ("link", (self.I_link_xx, self.I_link_yy, self.I_link_zz)),
+        self._check_triangle_inequality()
+
+    def _derive_inertias(self) -> None:
+        """Fill the ``None`` principal inertias by the documented rules (frozen-safe)."""
+        derived = tuple(n for n in DERIVED_INERTIAS if getattr(self, n) is None)
+        # not a dataclass field: kept out of __eq__, repr, to_dict() and the constructor
+        object.__setattr__(self, "_derived", derived)
+        if "I_uav_xx" in derived:
+            object.__setattr__(self, "I_uav_xx", self.I_uav_yy)
+        if "I_uav_zz" in derived:
+            object.__setattr__(self, "I_uav_zz", _sum_or_none(self.I_uav_xx, self.I_uav_yy))
+        if "I_link_xx" in derived:
+            object.__setattr__(self, "I_link_xx", self.I_link_yy)
+        if "I_link_zz" in derived:
+            object.__setattr__(self, "I_link_zz", _cylinder_axial(self.m_link))
+
+    def _check_triangle_inequality(self) -> None:
+        """Raise :class:`ParameterError` unless the principal moments fit a rigid body."""
+        for who, names in (
+            ("UAV", ("I_uav_xx", "I_uav_yy", "I_uav_zz")),
+            ("link", ("I_link_xx", "I_link_yy", "I_link_zz")),
         ):
+            a, b, c = (float(getattr(self, n)) for n in names)
             if a + b < c * (1 - 1e-12) or a + c < b * (1 - 1e-12) or b + c < a * (1 - 1e-12):
+                rules = [n for n in names if n in self.derived_inertias]
+                hint = f" (derived: {', '.join(rules)}; give explicit values)" if rules else ""
                 raise ParameterError(
-                    f"{who} principal inertias ({a}, {b}, {c}) violate the triangle inequality"
+                    f"{who} principal inertias ({a:.6g}, {b:.6g}, {c:.6g}) violate the "
+                    f"triangle inequality{hint}"
                 )
+
+    @property
+    def derived_inertias(self) -> tuple[str, ...]:
+        """Names of the principal inertias derived by the documented rules (not given)."""
+        return getattr(self, "_derived", ())
 
     @property
     def m_man(self) -> float:
@@ -109,12 +174,28 @@ class PaperParams:
         """Arm length from joint 1 to the tip when stretched [m]."""
         return self.n_dof * self.l_link
 
-    def with_(self, **changes) -> PaperParams:
-        """Return a copy with ``changes`` applied (validated again)."""
-        return replace(self, **changes)
+    def with_(self, **changes: object) -> PaperParams:
+        """Return a copy with ``changes`` applied (validated again).
+
+        The principal inertias that were derived are derived again from the new
+        values unless ``changes`` sets them, so ``PaperParams().with_(I_uav_yy=0.25)``
+        equals ``PaperParams(I_uav_yy=0.25)``; explicitly given ones are kept.
+
+        Args:
+            **changes: Field names and their new values.
+
+        Returns:
+            The new, validated parameters.
+        """
+        rederive = {n: None for n in self.derived_inertias if n not in changes}
+        return replace(self, **rederive, **changes)  # type: ignore[arg-type]
 
     def to_dict(self) -> dict:
-        """Plain dict of the fields (JSON-serialisable)."""
+        """Plain dict of the fields with every inertia resolved (JSON-serialisable).
+
+        Returns:
+            ``{field: value}``; ``PaperParams(**p.to_dict()) == p``.
+        """
         return asdict(self)
 
 

@@ -79,8 +79,10 @@ ROBOTS: dict[str, RobotSpec] = {
             dt_note=(
                 "The loop's explicit attitude damping is stable for kD dt < 2 I: with Table 3's "
                 "kD = 3 N m s/rad and the hextilt's yaw inertia (3.4e-3 kg m2 with the arm) "
-                "2 ms is at the limit already, and the generalized Jacobian, which holds the "
-                "arm still in the world, leaves the PID a lighter base (unstable at 1 ms); "
+                "2 ms is at the limit already. The generalized Jacobian, which holds the arm "
+                "still in the world, leaves the PID a lighter base: on the horizontal line it "
+                "completes at 1 ms and 2 ms alone (EE error 0.017 / 0.036 mm), but with the "
+                "null-space term it diverges (at 13.76 s with 1 ms, at 2.96 s with 2 ms); "
                 "0.5 ms is stable for every controller"
             ),
         ),

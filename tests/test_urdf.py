@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -9,7 +11,13 @@ import yourdfpy
 
 from pinuam import PaperParams, ParameterError
 from pinuam.cli import main
-from pinuam.urdf import committed_urdf_name, planar_uam_robot, planar_uam_urdf
+from pinuam.urdf import (
+    GENERATED_HEADER,
+    _xml_comment,
+    committed_urdf_name,
+    planar_uam_robot,
+    planar_uam_urdf,
+)
 
 REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
 
@@ -95,3 +103,34 @@ def test_bad_parameters_give_one_line_errors(kwargs, word):
     with pytest.raises(ParameterError) as exc:
         PaperParams(**kwargs)
     assert word in str(exc.value) and "\n" not in str(exc.value)
+
+
+COMMITTED_URDFS = sorted((REPO / "urdf").glob("*.urdf"))
+
+
+def test_there_are_committed_urdfs():
+    assert [p.name for p in COMMITTED_URDFS] == [committed_urdf_name(n) for n in (3, 4)]
+
+
+@pytest.mark.parametrize("path", COMMITTED_URDFS, ids=lambda p: p.name)
+def test_committed_urdf_is_well_formed_xml(path):
+    # the standard library's parser is strict about comments: no "--" inside one
+    root = ET.parse(path).getroot()
+    assert root.tag == "robot" and root.get("name") == path.stem
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 7])
+def test_generated_urdf_is_well_formed_xml(n):
+    text = planar_uam_urdf(n_dof=n)
+    root = ET.fromstring(text.encode())  # bytes: the text carries an encoding declaration
+    assert root.get("name") == f"uam_planar_{n}dof"
+    assert len(root.findall("joint")) == n + 1
+    assert text.splitlines()[1] == f"<!-- {GENERATED_HEADER} -->"
+
+
+def test_header_comment_is_legal_xml():
+    assert "--" not in GENERATED_HEADER and not GENERATED_HEADER.endswith("-")
+    with pytest.raises(ValueError, match="--"):
+        _xml_comment("pinuam urdf --dof N")
+    with pytest.raises(ValueError):
+        _xml_comment("ends with a dash -")
