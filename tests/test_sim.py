@@ -293,5 +293,5 @@ def test_user_hover_controller_with_preset_integrators(uam3):
     assert r.U[1, 0] > uam3.m_total * 9.81  # the preset integrator acts from step 1
     assert r.W_p_B[-1, 2] > 0  # and lifts the UAV
     assert uav.int_z != -0.01  # updated in place
-    with pytest.raises(ControllerError, match="HoverController"):
+    with pytest.raises(ControllerError, match="UAVController"):
         pinuam.simulate(uam3, STILL, "nullspace", t_max=0.1, uav="pid")

@@ -15,7 +15,7 @@ import pytest
 from PIL import Image
 
 import pinuam
-from pinuam.viz import meshcat_view as mv
+from pinuam.viz import meshcat as mv
 
 pytestmark = [
     pytest.mark.browser,
@@ -53,13 +53,14 @@ def empty_png(tmp_path_factory):
     d = tmp_path_factory.mktemp("empty")
     vis = mv.offline_visualizer()
     layout = mv.SceneLayout(("x",), np.zeros((1, 3)), np.zeros(3), np.array([2.9, 1.3, 1.0]))
-    mv._frame_camera(vis, layout, floor=-0.6)
+    mv.frame_camera(vis, layout, floor=-0.6)
     html = mv.write_html(vis.static_html(), d / "empty.html")
     return mv.screenshot(html, d / "empty.png")
 
 
 def test_static_strobe_page_draws_the_ghosts(runs, uam4, tmp_path, empty_png):
-    html = mv.write_html(mv.strobe_html(runs, uam4, n_ghosts=8), tmp_path / "strobe.html")
+    page = mv.strobe_html(runs, uam4, mv.StrobeStyle(n_ghosts=8))
+    html = mv.write_html(page, tmp_path / "strobe.html")
     png = mv.screenshot(html, tmp_path / "strobe.png")
     assert png.stat().st_size > 5000
     assert Image.open(png).size == (800, 600)
@@ -76,7 +77,8 @@ def test_static_strobe_page_draws_the_ghosts(runs, uam4, tmp_path, empty_png):
 
 
 def test_static_animation_page_draws_the_moving_robot(runs, uam4, tmp_path, empty_png):
-    html = mv.write_html(mv.animation_html(runs, uam4, fps=25), tmp_path / "anim.html")
+    page = mv.animation_html(runs, uam4, mv.AnimationStyle(fps=25))
+    html = mv.write_html(page, tmp_path / "anim.html")
     png = mv.screenshot(html, tmp_path / "anim.png")
     blue, empty = robot_blue_pixels(png), robot_blue_pixels(empty_png)
     assert empty < 300

@@ -17,8 +17,11 @@ import umsgpack
 import pinuam
 from pinuam.errors import ModelError, ParameterError
 from pinuam.result import Result
-from pinuam.viz import meshcat_view as mv
-from pinuam.viz._common import ghost_indices, stage_bounds
+from pinuam.viz import meshcat as mv
+from pinuam.viz._common import ghost_indices
+from pinuam.viz.meshcat import AnimationStyle, Layout, StrobeStyle
+from pinuam.viz.runs import run_stages
+from pinuam.viz.style import rgb_int
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +47,25 @@ def synthetic_result(uam, q_start, q_end, n=51, duration=2.0, controller="pseudo
                   qd=np.gradient(q, t, axis=0), W_p_EE=ee, W_p_EE_des=ee.copy(),
                   U=np.zeros((n, 4)), B_w_arm=z6.copy(), B_p_G=z3.copy(),
                   stop_reason="completed",
-                  meta={"robot": uam.name, "controller": controller, "dt": float(t[1] - t[0])})
+                  meta=run_meta({"robot": uam.name, "controller": controller,
+                                 "dt": float(t[1] - t[0])}))
+
+
+def run_meta(d: dict):
+    """``d`` as the results' meta: the typed ``RunMeta`` when pinuam has it, else the dict."""
+    try:
+        from pinuam.result import RunMeta
+    except ImportError:
+        return d
+    return RunMeta.from_dict(d)
+
+
+def with_custom_robot(r: Result, name: str = "my-arm") -> Result:
+    """``r`` as if run with a robot that cannot be rebuilt from its name."""
+    if isinstance(r.meta, dict):
+        return Result(**{**r.__dict__, "meta": {**r.meta, "robot": name, "params": None}})
+    d = {**r.meta.to_dict(), "model": None, "robot": name, "params": None}
+    return Result(**{**r.__dict__, "meta": run_meta(d)})
 
 
 def scene_commands(vis) -> dict[str, list[dict]]:
@@ -86,7 +107,7 @@ def test_ghost_indices_are_evenly_spaced_and_exclude_the_final_row(circle_runs):
 
 def test_stage_bounds_follow_table_2(uam3):
     r = pinuam.simulate(uam3, "horizontal-line", "nullspace", t_max=5.0)
-    bounds = stage_bounds(r)
+    bounds = run_stages(r)
     assert bounds[0] == pytest.approx((0.0, 3.95))
     assert bounds[1][0] == pytest.approx(3.95) and bounds[1][1] == pytest.approx(5.0)
 
@@ -94,7 +115,7 @@ def test_stage_bounds_follow_table_2(uam3):
 # ---------------------------------------------------------------------------- strobe
 def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4):
     vis = mv.offline_visualizer()
-    layout = mv.draw_strobe(vis, circle_runs, uam4, n_ghosts=5)
+    layout = mv.draw_strobe(vis, circle_runs, uam4, StrobeStyle(n_ghosts=5))
     cmds = scene_commands(vis)
     [obj_cmd] = cmds["/meshcat/pinuam/strobe"]
     scene = obj_cmd["object"]
@@ -115,7 +136,7 @@ def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4)
             for part in children(g):
                 m = materials[part["material"]]
                 assert m["transparent"] and m["opacity"] == pytest.approx(mv.GHOST_RGBA[3])
-                assert m["color"] == mv._hex(mv.GHOST_RGBA)
+                assert m["color"] == rgb_int(mv.GHOST_RGBA)
         assert any(materials[p["material"]]["opacity"] == 1.0 for p in children(final))
     # geometry is shared by all ghosts: one entry per visual part, 4 marker sizes, 2 lines
     # and a label plane per run
@@ -133,7 +154,7 @@ def test_ghost_markers_sit_on_the_simulated_joints(uam4):
     q0 = np.array([0.3, -1.6, 2.6, -1.6])
     r = synthetic_result(uam4, q0, q0 + 0.4)
     vis = mv.offline_visualizer()
-    mv.draw_strobe(vis, r, uam4, n_ghosts=2, labels=False, camera=False)
+    mv.draw_strobe(vis, r, uam4, StrobeStyle(n_ghosts=2), Layout(labels=False, camera=False))
     scene = scene_commands(vis)["/meshcat/pinuam/strobe"][0]["object"]["object"]
     markers = [c for c in children(children(scene)[0]) if c["name"].startswith("markers")]
     ee_marks = [next(m for m in children(g) if m["name"] == "ee_0") for g in markers]
@@ -143,7 +164,7 @@ def test_ghost_markers_sit_on_the_simulated_joints(uam4):
 
 
 def test_strobe_page_is_self_contained(circle_runs, uam4, tmp_path):
-    html = mv.strobe_html(circle_runs, uam4, n_ghosts=8)
+    html = mv.strobe_html(circle_runs, uam4, StrobeStyle(n_ghosts=8))
     assert "MeshCat.Viewer" in html and "http://" not in html.split("<script>")[0]
     # three.js is inlined, and no command loads anything but data: URLs
     assert html.count("<script src") == 0
@@ -159,13 +180,13 @@ def test_mesh_robot_ghosts_use_our_material_and_embed_each_mesh_once():
     uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
     q0 = np.array([0.0, 0.6, -0.9, 0.5, 0.0])
     r = synthetic_result(uam, q0, q0 + 0.3)
-    small = mv.strobe_html(r, uam, n_ghosts=1)
-    large = mv.strobe_html(r, uam, n_ghosts=9)
+    small = mv.strobe_html(r, uam, StrobeStyle(n_ghosts=1))
+    large = mv.strobe_html(r, uam, StrobeStyle(n_ghosts=9))
     # 8 more ghosts cost a few kB, not 8 more copies of the ~3 MB of .dae meshes
     assert len(large) - len(small) < 60_000
     assert len(large) < 3.5e6
     vis = mv.offline_visualizer()
-    mv.draw_strobe(vis, r, uam, n_ghosts=3)
+    mv.draw_strobe(vis, r, uam, StrobeStyle(n_ghosts=3))
     scene = scene_commands(vis)["/meshcat/pinuam/strobe"][0]["object"]
     assert not any(g["type"].startswith("_meshfile") for g in scene["geometries"])
     meshes = [g for g in scene["geometries"] if g["type"] == "BufferGeometry"
@@ -180,21 +201,23 @@ def test_mesh_robot_ghosts_use_our_material_and_embed_each_mesh_once():
 def test_strobe_rejects_bad_input(circle_runs, uam3):
     vis = mv.offline_visualizer()
     with pytest.raises(ParameterError, match="RGBA"):
-        mv.draw_strobe(vis, circle_runs, ghost_rgba=(1, 0, 0))
+        mv.draw_strobe(vis, circle_runs, style=StrobeStyle(ghost_rgba=(1, 0, 0)))
     with pytest.raises(ModelError, match="4 joint angles per row but planar-3dof"):
         mv.draw_strobe(vis, circle_runs, uam3)
     with pytest.raises(ValueError, match="no result"):
         mv.draw_strobe(vis, [])
     r = circle_runs["nullspace"]
-    custom = Result(**{**r.__dict__, "meta": {**r.meta, "robot": "my-arm", "params": None}})
-    with pytest.raises(ModelError, match="cannot rebuild robot 'my-arm'"):
+    custom = with_custom_robot(r)
+    # a typed meta without a model no longer knows the robot's name
+    name = "'my-arm'" if isinstance(custom.meta, dict) else ""
+    with pytest.raises(ModelError, match=f"cannot rebuild robot {name}"):
         mv.draw_strobe(vis, custom)
 
 
 # ---------------------------------------------------------------------------- animation
 def test_animation_runs_on_the_real_time_base(circle_runs, uam4):
     vis = mv.offline_visualizer()
-    mv.draw_animation(vis, circle_runs, uam4, fps=20)
+    mv.draw_animation(vis, circle_runs, uam4, AnimationStyle(fps=20))
     cmds = scene_commands(vis)
     [anim] = [c for c in cmds[""] if c["type"] == "set_animation"]
     clips = anim["animations"]
@@ -213,7 +236,7 @@ def test_animation_runs_on_the_real_time_base(circle_runs, uam4):
     row = int(np.argmin(np.abs(r.t - 2.0)))
     assert np.allclose(pos["keys"][k]["value"], r.W_p_B[row], atol=1e-6)
     with pytest.raises(ParameterError, match="fps"):
-        mv.draw_animation(vis, circle_runs, uam4, fps=0)
+        mv.draw_animation(vis, circle_runs, uam4, AnimationStyle(fps=0))
 
 
 def test_draw_pose_accepts_arm_angles_or_full_configuration(uam4):

@@ -142,11 +142,12 @@ def test_cli_bad_input_is_one_line_error(argv, message, tmp_path, monkeypatch, c
 def test_custom_params_result_rebuilds_its_own_arm(tmp_path):
     import pinuam
     from pinuam import PaperParams, Result
-    from pinuam.viz._common import check_result_matches, uam_for_result
+    from pinuam.viz._common import check_result_matches
+    from pinuam.viz.runs import run_uam
 
     p = PaperParams(n_dof=3, l_link=0.2, a_link_cog=0.1)
     res = pinuam.simulate(pinuam.UAM.planar(3, p), "horizontal-line", "nullspace", t_max=0.2)
     back = Result.load(res.save(tmp_path / "r.npz"))
-    uam = uam_for_result(back)
+    uam = run_uam(back)
     assert uam.params == p
     check_result_matches(uam, back)

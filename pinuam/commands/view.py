@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..control.registry import USES_OBJECTIVE
 from ..errors import ControllerError, ParameterError
 from ..result import Result
 from ..sim import simulate
@@ -17,16 +18,35 @@ from .common import add_robot_arguments, uam_from_args
 def add_run_arguments(p) -> None:
     """Where the runs come from: a simulation (robot, trajectory) or saved ``.npz`` files."""
     add_robot_arguments(p)
-    p.add_argument("--trajectory", default="horizontal-line",
-                   help=f"one of {', '.join(TRAJECTORIES)} (default horizontal-line)")
-    p.add_argument("--result", nargs="+", metavar="NPZ",
-                   help="saved run(s) (pinuam simulate -o) instead of simulating; the robot "
-                   "comes from the file unless --robot/--urdf is given")
-    p.add_argument("--controller", default="both",
-                   help="pseudoinverse | nullspace | both (default both, side by side)")
-    p.add_argument("--dt", type=float, default=None,
-                   help="time step [s] (default: the robot's, 2e-3 for the paper's arms)")
-    p.add_argument("--k0", type=float, default=2e3, help="null-space weight (default 2e3)")
+    p.add_argument(
+        "--trajectory",
+        default="horizontal-line",
+        help=f"one of {', '.join(TRAJECTORIES)} (default horizontal-line)",
+    )
+    p.add_argument(
+        "--result",
+        nargs="+",
+        metavar="NPZ",
+        help="saved run(s) (pinuam simulate -o) instead of simulating; the robot "
+        "comes from the file unless --robot/--urdf is given",
+    )
+    p.add_argument(
+        "--controller",
+        default="both",
+        help="pseudoinverse | nullspace | both (default both, side by side)",
+    )
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        help="time step [s] (default: the robot's, 2e-3 for the paper's arms)",
+    )
+    p.add_argument(
+        "--k0",
+        type=float,
+        default=None,
+        help="null-space weight of the null-space controllers (default 2e3)",
+    )
     p.add_argument("--t-max", type=float, default=None, help="simulated-time cap [s]")
 
 
@@ -37,7 +57,7 @@ def runs_from_args(args):
         ControllerError: unknown ``--controller``, or no saved run of that controller.
         FileNotFoundError: a ``--result`` file does not exist.
     """
-    from ..viz._common import controller_choice
+    from ..viz.runs import controller_choice, run_controller
 
     wanted = controller_choice(args.controller)
     explicit_robot = bool(getattr(args, "robot", None) or getattr(args, "urdf", None))
@@ -45,9 +65,9 @@ def runs_from_args(args):
         runs = {}
         for f in args.result:
             r = Result.load(f)
-            if args.controller != "both" and r.meta.get("controller") not in wanted:
+            if args.controller != "both" and run_controller(r) not in wanted:
                 continue
-            label = str(r.meta.get("controller", Path(f).stem))
+            label = run_controller(r, Path(f).stem)
             if label in runs:
                 label = f"{label}-{Path(f).stem}"
             runs[label] = r
@@ -55,28 +75,53 @@ def runs_from_args(args):
             raise ControllerError(f"none of the --result files was run with {args.controller}")
         return (uam_from_args(args) if explicit_robot else None), runs
     uam = uam_from_args(args)
-    runs = {c: simulate(uam, args.trajectory, c, dt=args.dt, k0=args.k0, t_max=args.t_max)
-            for c in wanted}
+    runs = {
+        c: simulate(
+            uam,
+            args.trajectory,
+            c,
+            dt=args.dt,
+            t_max=args.t_max,
+            k0=args.k0 if c in USES_OBJECTIVE else None,
+        )
+        for c in wanted
+    }
     return uam, runs
 
 
 def register(sub) -> None:
+    """Add the ``view`` sub-command to the CLI's sub-parsers ``sub``."""
     p = sub.add_parser(
-        "view", help="meshcat stroboscopic view / animation (static HTML or a live server)",
+        "view",
+        help="meshcat stroboscopic view / animation (static HTML or a live server)",
         description="Stroboscopic view (default) or animation of runs in meshcat. --html writes "
-        "a self-contained page that works offline; --open serves it on loopback until Ctrl+C.")
+        "a self-contained page that works offline; --open serves it on loopback until Ctrl+C.",
+    )
     add_run_arguments(p)
-    p.add_argument("--strobe", type=int, default=None, metavar="N",
-                   help="ghosts per run (default 8; with --animate: ghosts behind the robot, "
-                   "default 0)")
-    p.add_argument("--animate", action="store_true",
-                   help="animate the runs on their real time base instead")
+    p.add_argument(
+        "--strobe",
+        type=int,
+        default=None,
+        metavar="N",
+        help="ghosts per run (default 8; with --animate: ghosts behind the robot, default 0)",
+    )
+    p.add_argument(
+        "--animate", action="store_true", help="animate the runs on their real time base instead"
+    )
     p.add_argument("--fps", type=float, default=30.0, help="animation key frames per second")
     p.add_argument("--html", metavar="FILE", help="write a self-contained HTML page")
-    p.add_argument("--open", action="store_true",
-                   help="serve the scene live on 127.0.0.1 and print its URL (Ctrl+C stops)")
-    p.add_argument("--timeout", type=float, default=None, metavar="S",
-                   help="with --open: stop serving after S seconds (default: until Ctrl+C)")
+    p.add_argument(
+        "--open",
+        action="store_true",
+        help="serve the scene live on 127.0.0.1 and print its URL (Ctrl+C stops)",
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="with --open: stop serving after S seconds (default: until Ctrl+C)",
+    )
     p.set_defaults(func=run)
 
 
@@ -89,7 +134,9 @@ def _raise_stop(signum, frame):  # noqa: ARG001 - signal handler signature
 
 
 def run(args) -> int:
-    from ..viz import meshcat_view as mv
+    """Run ``pinuam view``: write the page and/or serve it live; the exit code."""
+    from ..viz import meshcat as mv
+    from ..viz.runs import run_robot, run_trajectory
 
     if args.strobe is not None and args.strobe < 0:
         raise ParameterError(f"--strobe must be >= 0, got {args.strobe}")
@@ -103,16 +150,17 @@ def run(args) -> int:
 
     def draw(vis) -> None:
         if args.animate:
-            mv.draw_animation(vis, runs, uam, fps=args.fps, n_ghosts=args.strobe or 0)
+            style = mv.AnimationStyle(fps=args.fps, n_ghosts=args.strobe or 0)
+            mv.draw_animation(vis, runs, uam, style)
         else:
-            mv.draw_strobe(vis, runs, uam, n_ghosts=8 if args.strobe is None else args.strobe)
+            n_ghosts = 8 if args.strobe is None else args.strobe
+            mv.draw_strobe(vis, runs, uam, mv.StrobeStyle(n_ghosts=n_ghosts))
 
     html_path = args.html
     if not html_path and not args.open:
         first = next(iter(runs.values()))
         kind = "animation" if args.animate else "strobe"
-        html_path = (f"{kind}_{first.meta.get('trajectory', 'run')}_"
-                     f"{first.meta.get('robot', 'uam')}.html")
+        html_path = f"{kind}_{run_trajectory(first, 'run')}_{run_robot(first, 'uam')}.html"
     if html_path:
         vis = mv.offline_visualizer()
         draw(vis)
@@ -126,7 +174,7 @@ def run(args) -> int:
 
 def _serve(draw, timeout: float | None) -> int:
     """Serve live until Ctrl+C, SIGTERM/SIGHUP or ``timeout``; always stop the server."""
-    from ..viz.meshcat_view import LiveViewer
+    from ..viz.meshcat import LiveViewer
 
     previous = {s: signal.signal(s, _raise_stop) for s in (signal.SIGTERM, signal.SIGHUP)}
     viewer = None
@@ -134,9 +182,12 @@ def _serve(draw, timeout: float | None) -> int:
         viewer = LiveViewer()
         draw(viewer.vis)
         print(viewer.url, flush=True)
-        print(f"serving meshcat on {viewer.url} (server pid {viewer.pid}); "
-              + ("Ctrl+C to stop" if timeout is None else f"for {timeout:g} s"),
-              file=sys.stderr, flush=True)
+        print(
+            f"serving meshcat on {viewer.url} (server pid {viewer.pid}); "
+            + ("Ctrl+C to stop" if timeout is None else f"for {timeout:g} s"),
+            file=sys.stderr,
+            flush=True,
+        )
         deadline = None if timeout is None else time.monotonic() + timeout
         while viewer.running and (deadline is None or time.monotonic() < deadline):
             time.sleep(0.1)

@@ -20,7 +20,7 @@ from .objectives import (
     step_kinematics,
 )
 from .registry import CONTROLLERS, canonical_controller, make_controller
-from .uav import HoverController
+from .uav import HoverController, UAVController
 
 __all__ = [
     "CONTROLLERS",
@@ -34,6 +34,7 @@ __all__ = [
     "NullSpace",
     "Objective",
     "Pseudoinverse",
+    "UAVController",
     "UserObjective",
     "WeightedSum",
     "canonical_controller",

@@ -14,12 +14,46 @@ right and moves in that direction".
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
+
+import numpy as np
 
 from ..errors import ParameterError
 from ..params import HoverGains
 
+__all__ = ["HoverController", "UAVController"]
 
-class HoverController:
+
+class UAVController(ABC):
+    """The UAV's own controller: the control wrench on the base from the state ``k-1``.
+
+    The loop calls :meth:`command` once per step, before the IK (step 4 of Section 3.2
+    depends on the state ``k-1`` only).
+    """
+
+    #: Thrust that holds the UAM at rest [N] (row 0 of the result).
+    hover_thrust: float = 0.0
+    #: Constant body torque of the trimmed hover [N·m] (row 0 of the result).
+    tau_trim: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @abstractmethod
+    def command(
+        self, q: np.ndarray, v_l: list[float], R_l: list[list[float]], dt: float
+    ) -> tuple[float, float, float, float]:
+        """Advance the controller by ``dt`` and return ``(U1, tau_x, tau_y, tau_z)``.
+
+        Args:
+            q: Pinocchio configuration ``k-1`` (base position in W first).
+            v_l: Pinocchio velocity ``k-1`` as a list (LOCAL base twist in B first).
+            R_l: Base orientation ``W_R_B`` as nested lists.
+            dt: Control period [s].
+
+        Returns:
+            Thrust along +z_B [N] and body torque [N·m].
+        """
+
+
+class HoverController(UAVController):
     """PID on altitude and attitude about hover, with the hover thrust as feed-forward.
 
     .. math::
@@ -61,8 +95,9 @@ class HoverController:
         planar: bool = True,
         z_ref: float = 0.0,
         feedforward: bool = True,
-        B_tau_trim=(0.0, 0.0, 0.0),
+        B_tau_trim: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
     ) -> None:
+        """Create the controller (see the class docstring for the arguments)."""
         self.gains = gains or HoverGains()
         g = self.gains
         # plain floats: this runs every step of the hot loop
@@ -74,13 +109,12 @@ class HoverController:
         self.z_ref = float(z_ref)
         self.hover_thrust = m_total * gravity if feedforward else 0.0
         try:
-            self.tau_trim = tuple(float(x) for x in B_tau_trim)
+            trim = tuple(float(x) for x in B_tau_trim)
         except (TypeError, ValueError):
-            self.tau_trim = ()
-        if len(self.tau_trim) != 3 or not all(math.isfinite(x) for x in self.tau_trim):
-            raise ParameterError(
-                f"B_tau_trim must be 3 finite torques [N·m], got {B_tau_trim!r}"
-            )
+            trim = ()
+        if len(trim) != 3 or not all(math.isfinite(x) for x in trim):
+            raise ParameterError(f"B_tau_trim must be 3 finite torques [N·m], got {B_tau_trim!r}")
+        self.tau_trim = (trim[0], trim[1], trim[2])
         self.reset()
 
     def reset(self, z_ref: float | None = None) -> None:
@@ -92,7 +126,22 @@ class HoverController:
         self.int_pitch = 0.0
         self.int_yaw = 0.0
 
-    def update(self, W_z: float, W_zdot: float, W_R_B, B_omega, dt: float):
+    def command(
+        self, q: np.ndarray, v_l: list[float], R_l: list[list[float]], dt: float
+    ) -> tuple[float, float, float, float]:
+        """Eq. 4-5 from the full state (see :meth:`UAVController.command`)."""
+        # vertical speed in W: the third row of R times the LOCAL linear velocity
+        W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
+        return self.update(q[2], W_zdot, R_l, v_l[3:6], dt)
+
+    def update(
+        self,
+        W_z: float,
+        W_zdot: float,
+        W_R_B: list[list[float]] | np.ndarray,
+        B_omega: list[float] | np.ndarray,
+        dt: float,
+    ) -> tuple[float, float, float, float]:
         """Advance the integrators by ``dt`` and return the control of this sample.
 
         Args:

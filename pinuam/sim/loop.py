@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import __version__
 from ..control.base import IKController, Objective
-from ..control.uav import HoverController
+from ..control.uav import UAVController
 from ..enums import GradientMode, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
@@ -54,7 +54,7 @@ class _Run:
     body: BodyKinematics
     kin: StepKinematics
     ctrl: IKController
-    uav: HoverController
+    uav: UAVController
     plant: Plant
     rec: Recorder
     eq17: Eq17Fn
@@ -80,8 +80,7 @@ def _loop(run: _Run, q: np.ndarray, v: np.ndarray) -> tuple[StopReason, int]:
         v_l = v.tolist()
         B_v_e = eq17(k, kin, R_l, v_l)  # step 2: eq. 17
         # step 4 (state k-1 only, so it may come first): hover PID, eq. 4-5 -> eq. 19
-        W_zdot = R_l[2][0] * v_l[0] + R_l[2][1] * v_l[1] + R_l[2][2] * v_l[2]
-        f_ctrl[2:] = uav.update(q[2], W_zdot, R_l, v_l[3:6], dt)
+        f_ctrl[2:] = uav.command(q, v_l, R_l, dt)
         try:  # steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
             qd = ctrl.joint_velocity(kin, B_v_e[rows])
         except StopSimulation as stop:
@@ -123,7 +122,7 @@ def simulate(
     objective: Objective | None = None,
     gradient: str | GradientMode | None = None,
     gains: HoverGains | None = None,
-    uav: HoverController | None = None,
+    uav: UAVController | None = None,
     dt: float | None = None,
     t_max: float | None = None,
     stop: StopCriteria | None = None,

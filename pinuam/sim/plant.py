@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics import base_acceleration
 from ..enums import PlantKind
 
 if TYPE_CHECKING:
@@ -81,7 +82,7 @@ class PaperPlant(Plant):
 
     def reset(self, uam: UAM, q0: np.ndarray, dt: float, n_steps: int) -> None:
         """Bind the model and allocate the step's work arrays."""
-        self.model, self.data = uam.model, uam.model.createData()
+        self.uam, self.model, self.data = uam, uam.model, uam.model.createData()
         self.dt = float(dt)
         n = uam.n_dof
         self._a = np.zeros(self.model.nv)
@@ -92,9 +93,7 @@ class PaperPlant(Plant):
 
     def initial_acceleration(self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray) -> np.ndarray:
         """Eq. 16 at the initial state with no joint acceleration."""
-        M = pin.crba(self.model, self.data, q)
-        zero = np.zeros(self.model.nv)
-        return np.linalg.solve(M[:6, :6], B_f_ctrl - pin.rnea(self.model, self.data, q, v, zero)[:6])
+        return base_acceleration(self.uam, q, v, np.zeros(self.uam.n_dof), B_f_ctrl)
 
     def step(
         self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray

@@ -18,7 +18,7 @@ from ..control.base import IKController, Objective
 from ..control.limits import JointLimits
 from ..control.objectives import CogOffset
 from ..control.registry import USES_OBJECTIVE, canonical_controller, make_controller
-from ..control.uav import HoverController
+from ..control.uav import HoverController, UAVController
 from ..enums import GradientMode, StopReason, parse_enum
 from ..errors import ControllerError, ParameterError
 from ..model import UAM
@@ -185,8 +185,8 @@ def build_uav(
     planar: bool,
     trim: bool | None,
     gains: HoverGains | None,
-    uav: HoverController | None,
-) -> HoverController:
+    uav: UAVController | None,
+) -> UAVController:
     """The hover PID of the run (eq. 4-5), trimmed for the initial posture.
 
     At rest the base rows need ``f_ctrl = g_b`` (generalized gravity, in B): with
@@ -199,12 +199,12 @@ def build_uav(
             given beside it (a ready-made controller is used as given).
     """
     if uav is not None:
-        if not isinstance(uav, HoverController):
-            raise ControllerError(f"uav must be a HoverController, got {type(uav).__name__}")
+        if not isinstance(uav, UAVController):
+            raise ControllerError(f"uav must be a UAVController, got {type(uav).__name__}")
         given = [n for n, v in (("gains", gains), ("trim", trim)) if v is not None]
         if given:
             raise ControllerError(
-                f"{', '.join(given)} given beside a HoverController instance (uav=); set them "
+                f"{', '.join(given)} given beside a UAV controller instance (uav=); set them "
                 "on the instance"
             )
         return uav

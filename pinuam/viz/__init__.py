@@ -1,2 +1,4 @@
-"""Figures and viewers. Import the submodules explicitly (``pinuam.viz.workspace_plot``);
-this package imports nothing heavy (no matplotlib, no meshcat) on its own."""
+"""Figures and viewers. Import the submodules explicitly (``pinuam.viz.workspace_plot``).
+
+This package imports nothing heavy (no matplotlib, no meshcat) on its own.
+"""

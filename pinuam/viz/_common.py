@@ -1,80 +1,19 @@
-"""Helpers shared by the meshcat views and the matplotlib figures (numpy and Pinocchio only).
+"""Geometry shared by the meshcat views and the matplotlib figures (numpy and Pinocchio only).
 
-Everything here is in the inertial frame W (z up) in metres unless stated otherwise.
+Everything here is in the inertial frame W (z up) in metres unless stated otherwise. What a
+run says about itself (robot, controller, stages) is :mod:`pinuam.viz.runs`'s.
 """
 
 from __future__ import annotations
 
-import re
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ControllerError, ModelError
+from ..errors import ModelError
 from ..model import UAM
 from ..result import Result
-
-#: The two IK controllers of the paper, in the paper's column order (left, right).
-CONTROLLERS = ("pseudoinverse", "nullspace")
-
-#: Long labels of the controllers, as the paper's captions name them.
-CONTROLLER_LABELS = {
-    "pseudoinverse": "minimum joint velocities (eq. 9)",
-    "nullspace": "gradient projection (eq. 10-15)",
-}
-
-#: What the drawing functions accept: one result, a list, or a dict ``label -> Result``.
-Results = Result | Sequence[Result] | Mapping[str, Result]
-
-_PLANAR_NAME = re.compile(r"^planar-(\d+)dof$")
-
-
-def controller_choice(name: str) -> tuple[str, ...]:
-    """``"both"`` → both controllers, else the one named.
-
-    Raises:
-        ControllerError: ``name`` is not ``pseudoinverse``, ``nullspace`` or ``both``.
-    """
-    key = str(name).strip().lower()
-    if key == "both":
-        return CONTROLLERS
-    if key not in CONTROLLERS:
-        raise ControllerError(
-            f"unknown controller {name!r}; choose one of: {', '.join(CONTROLLERS)}, both"
-        )
-    return (key,)
-
-
-def uam_for_result(result: Result) -> UAM:
-    """Rebuild the UAM a result was computed with, from ``result.meta['robot']``.
-
-    Recorded ``meta['params']`` (generated planar UAMs) rebuild that exact arm;
-    otherwise ``"planar-<n>dof"`` gives :meth:`UAM.planar(n) <pinuam.model.UAM.planar>` with
-    the Table 1 parameters and an example-robot-data name gives that robot.
-
-    Raises:
-        ModelError: the result names a robot that cannot be rebuilt from its name (a
-            custom URDF or custom parameters): pass the UAM explicitly instead.
-    """
-    from ..robots import ROBOTS
-
-    name = str(result.meta.get("robot", ""))
-    params = result.meta.get("params")
-    if params:  # a generated planar UAM records its PaperParams
-        from ..params import PaperParams
-
-        return UAM.planar(int(params["n_dof"]), PaperParams(**params))
-    m = _PLANAR_NAME.match(name)
-    if m:
-        return UAM.planar(int(m.group(1)))
-    if name in ROBOTS:
-        return UAM.from_example_robot_data(name)
-    raise ModelError(
-        f"cannot rebuild robot {name!r} of this result from its name; pass the UAM "
-        "(CLI: --urdf FILE --ee FRAME)"
-    )
 
 
 def check_result_matches(uam: UAM, result: Result, tol: float = 1e-4) -> None:
@@ -105,38 +44,6 @@ def configuration(result: Result, k: int) -> np.ndarray:
     return np.concatenate([result.W_p_B[k], result.W_quat_B[k], result.q[k]])
 
 
-def label_results(results: Results) -> list[tuple[str, Result]]:
-    """Normalise one result, a sequence of results or a mapping ``label -> result``.
-
-    Labels default to ``result.meta['controller']`` (made unique with a suffix).
-
-    Raises:
-        ValueError: no result given, or an item is not a :class:`Result`.
-    """
-    if isinstance(results, Result):
-        items = [(None, results)]
-    elif isinstance(results, Mapping):
-        items = [(str(k), v) for k, v in results.items()]
-    elif isinstance(results, Sequence) and not isinstance(results, str | bytes):
-        items = [(None, r) for r in results]
-    else:
-        raise ValueError(f"expected a Result, a list or a dict of results, got {type(results)}")
-    if not items:
-        raise ValueError("no result to draw")
-    out: list[tuple[str, Result]] = []
-    seen: set[str] = set()
-    for label, r in items:
-        if not isinstance(r, Result):
-            raise ValueError(f"expected a pinuam Result, got {type(r).__name__}")
-        base = label or str(r.meta.get("controller", "run"))
-        name, i = base, 2
-        while name in seen:
-            name, i = f"{base}-{i}", i + 1
-        seen.add(name)
-        out.append((name, r))
-    return out
-
-
 def ghost_indices(result: Result, n: int) -> np.ndarray:
     """Rows of ``n`` instants evenly spaced in time from the start, the final row excluded.
 
@@ -153,30 +60,6 @@ def ghost_indices(result: Result, n: int) -> np.ndarray:
         return np.zeros(0, dtype=int)
     times = t[0] + (t[-1] - t[0]) * np.arange(int(n)) / int(n)
     return np.unique(np.clip(np.searchsorted(t, times - 1e-12), 0, t.size - 1))
-
-
-def stage_bounds(result: Result) -> list[tuple[float, float]]:
-    """Start and end times [s] of the trajectory stages (Table 2 stages, circle arcs).
-
-    Read from ``result.meta['trajectory_spec']``; one stage spanning the run when the
-    trajectory has no stages. Stages are clipped to the simulated time (early stops).
-    """
-    spec = result.meta.get("trajectory_spec") or {}
-    t0, t1 = float(result.t[0]), float(result.t[-1])
-    edges: list[float]
-    if spec.get("stages_s"):
-        edges = list(np.concatenate([[0.0], np.cumsum(spec["stages_s"])]))
-    elif isinstance(spec.get("stages"), int) and spec.get("duration_s"):
-        k = int(spec["stages"])
-        edges = list(np.linspace(0.0, float(spec["duration_s"]), k + 1))
-    else:
-        edges = [t0, t1]
-    out = []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        a, b = max(a, t0), min(b, t1)
-        if b > a:
-            out.append((a, b))
-    return out or [(t0, t1)]
 
 
 @dataclass(frozen=True)

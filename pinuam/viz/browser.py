@@ -29,8 +29,10 @@ def find_chromium() -> str | None:
 
 
 def _kill_processes_using(token: str, wait: float = 2.0) -> None:
-    """SIGKILL the live processes whose command line contains ``token`` (a unique folder
-    of ours), and wait until they are gone (zombies of other parents count as gone)."""
+    """SIGKILL the live processes whose command line contains ``token``, and wait.
+
+    ``token`` is a unique folder of ours; zombies of other parents count as gone.
+    """
     proc_dir = Path("/proc")
     if not proc_dir.is_dir():
         return
@@ -58,6 +60,51 @@ def _kill_processes_using(token: str, wait: float = 2.0) -> None:
                 os.kill(pid, signal.SIGKILL)
         time.sleep(0.05)
         pids = matching()
+
+
+#: Headless flags of every screenshot (the profile, size and target are added per call).
+_CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+)
+
+
+def _run_chromium(cmd: list[str], timeout: float) -> bytes:
+    """Run Chromium in its own session with a fresh profile; kill all it started; its stderr."""
+    with tempfile.TemporaryDirectory(prefix="pinuam-chromium-") as profile:
+        cmd = [cmd[0], f"--user-data-dir={profile}", *cmd[1:]]
+        # chromium's crash handlers leave its session; with their database in our profile
+        # folder (XDG_CONFIG_HOME) they are recognisable as ours and reaped below
+        env = dict(
+            os.environ,
+            XDG_CONFIG_HOME=os.path.join(profile, "config"),
+            XDG_CACHE_HOME=os.path.join(profile, "cache"),
+        )
+        proc = subprocess.Popen(
+            cmd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+            env=env,
+        )
+        try:
+            _, err = proc.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            err = b"timed out"
+        finally:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(proc.pid, signal.SIGKILL)  # our own session: chromium's helpers
+            proc.wait()
+            _kill_processes_using(profile)
+    return err or b""
 
 
 def screenshot(
@@ -99,29 +146,8 @@ def screenshot(
     png = Path(png).resolve()
     if png.exists():
         png.unlink()
-    with tempfile.TemporaryDirectory(prefix="pinuam-chromium-") as profile:
-        cmd = [
-            exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--hide-scrollbars", f"--user-data-dir={profile}",
-            f"--virtual-time-budget={int(budget_ms)}", f"--window-size={size[0]},{size[1]}",
-            f"--screenshot={png}", target,
-        ]
-        # chromium's crash handlers leave its session; with their database in our profile
-        # folder (XDG_CONFIG_HOME) they are recognisable as ours and reaped below
-        env = dict(os.environ, XDG_CONFIG_HOME=os.path.join(profile, "config"),
-                   XDG_CACHE_HOME=os.path.join(profile, "cache"))
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, start_new_session=True, env=env)
-        try:
-            _, err = proc.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            err = b"timed out"
-        finally:
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.killpg(proc.pid, signal.SIGKILL)  # our own session: chromium's helpers
-            proc.wait()
-            _kill_processes_using(profile)
+    flags = [f"--virtual-time-budget={int(budget_ms)}", f"--window-size={size[0]},{size[1]}"]
+    err = _run_chromium([exe, *_CHROMIUM_FLAGS, *flags, f"--screenshot={png}", target], timeout)
     if not png.is_file() or png.stat().st_size == 0:
         tail = (err or b"").decode("utf-8", "replace").strip().splitlines()[-1:] or [""]
         raise RuntimeError(f"chromium wrote no screenshot of {target}: {tail[0]}")

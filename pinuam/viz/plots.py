@@ -17,159 +17,128 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
 from ..model import UAM
 from ..result import Result
-from ._common import (
-    CONTROLLER_LABELS,
-    CONTROLLERS,
-    Results,
-    arm_points,
-    check_result_matches,
-    configuration,
-    label_results,
-    stage_bounds,
-    uam_for_result,
-)
-
-#: Paper colours.
-LINK_COLOR = "#1f3fbf"
-UAV_COG_COLOR = "#10a010"
-LINK_COG_COLOR = "#2ecc40"
-EE_COLOR = "#d62728"
-UAV_COLOR = "0.45"
+from ._common import arm_points, configuration
+from .figures import draw_uam_xz, finish, new_figure, save_figure
+from .figures import to_png as to_png  # re-exported
+from .runs import Results, run_labels, run_stages, run_uams
+from .style import CONTROLLERS, EE_COLOR, controller_color, controller_label
+from .style import LINK_COG_COLOR as LINK_COG_COLOR  # re-exported: the paper palette
+from .style import LINK_COLOR as LINK_COLOR
+from .style import UAV_COG_COLOR as UAV_COG_COLOR
+from .style import UAV_COLOR as UAV_COLOR
 
 #: The paper's trajectories and arms, in figure order (Figures 7-18).
 PAPER_TRAJECTORIES = ("horizontal-line", "tilted-line", "circle")
 PAPER_DOFS = (3, 4)
 
 
-def _new_figure(width: float, height: float):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def save_figure(fig, path: str | os.PathLike, dpi: int = 150) -> Path:
-    """Save a figure atomically (format from the suffix, PNG by default) and return the path.
-
-    Raises:
-        FileNotFoundError: the output folder does not exist.
-    """
-    from ..fileio import atomic_output
-
-    path = Path(path)
-    fmt = path.suffix.lstrip(".").lower() or "png"
-    with atomic_output(path, suffix=f".tmp.{fmt}") as tmp:
-        fig.savefig(tmp, dpi=dpi, format=fmt)
-    return path
-
-
-def _finish(fig, title: str | None, path, dpi: int):
-    """Title the figure, save it when ``path`` is given, and return it."""
-    if title:
-        fig.suptitle(title, fontsize=11)
-    if path is not None:
-        save_figure(fig, path, dpi)
-    return fig
-
-
-def to_png(fig, dpi: int = 100) -> bytes:
-    """The figure as PNG bytes (e.g. for ``IPython.display.Image``)."""
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
-
-
-def _uams_for(runs: list[tuple[str, Result]], uam: UAM | None) -> list[UAM]:
-    cache: dict[str, UAM] = {}
-    out = []
-    for _, r in runs:
-        if uam is None:
-            key = str(r.meta.get("robot", ""))
-            if key not in cache:
-                cache[key] = uam_for_result(r)
-            u = cache[key]
-        else:
-            u = uam
-        check_result_matches(u, r)
-        out.append(u)
-    return out
-
-
-def _title(label: str) -> str:
-    return CONTROLLER_LABELS.get(label, label)
-
-
-# ============================================================================ the arm in xz
-def draw_uam_xz(ax, uam: UAM, q_full: np.ndarray, *, alpha: float = 1.0, legend: bool = False,
-                uav: bool = True, zorder: float = 3.0, ee_label: str = "EE") -> dict:
-    """Draw one configuration in the W xz plane, the paper's way.
-
-    UAV CoG large green marker, joints black circles, links blue lines, link CoGs green
-    markers, EE red marker; the UAV is a grey bar along its body x axis (shows phi) and
-    the mount from the UAV CoG to joint 1 a dashed grey line.
-
-    Args:
-        ax: A matplotlib ``Axes``.
-        uam: The UAM.
-        q_full: Full Pinocchio configuration (size ``nq``).
-        alpha: Opacity of the drawing.
-        legend: Label the artists for a legend.
-        uav: Draw the UAV bar.
-        zorder: Base z-order.
-        ee_label: Legend label of the EE marker.
-
-    Returns:
-        The drawn points (x, z) [m]: ``uav_cog`` (2,), ``joints`` (n, 2), ``link_cogs``
-        (n, 2), ``ee`` (2,).
-    """
-    pts = arm_points(uam, q_full)
-    xz = [0, 2]
-    lab = (lambda s: s) if legend else (lambda s: None)
-    if uav:
-        quat = np.asarray(q_full[3:7], float)
-        from ..result import quat_to_matrix
-
-        R = quat_to_matrix(quat[None, :])[0]
-        half = 0.5 * _uav_span(uam)
-        ends = np.array([pts.uav_cog - half * R[:, 0], pts.uav_cog + half * R[:, 0]])
-        ax.plot(ends[:, 0], ends[:, 2], "-", color=UAV_COLOR, lw=3.0, alpha=alpha,
-                solid_capstyle="butt", zorder=zorder - 0.5, label=lab("UAV"))
-    chain = pts.chain
-    ax.plot([pts.uav_cog[0], chain[0, 0]], [pts.uav_cog[2], chain[0, 2]], "--", color="0.5",
-            lw=1.0, alpha=alpha, zorder=zorder)
-    ax.plot(chain[:, 0], chain[:, 2], "-", color=LINK_COLOR, lw=2.0, alpha=alpha,
-            zorder=zorder, label=lab("links"))
-    ax.plot(pts.joints[:, 0], pts.joints[:, 2], "o", mfc="white", mec="black", mew=1.3, ms=6,
-            alpha=alpha, zorder=zorder + 0.1, label=lab("joints"))
-    ax.plot(pts.link_cogs[:, 0], pts.link_cogs[:, 2], "o", color=LINK_COG_COLOR, mec="black",
-            mew=0.4, ms=4, alpha=alpha, zorder=zorder + 0.2, label=lab("link CoG"))
-    ax.plot(pts.uav_cog[0], pts.uav_cog[2], "o", color=UAV_COG_COLOR, mec="black", mew=0.6,
-            ms=11, alpha=alpha, zorder=zorder + 0.2, label=lab("UAV CoG"))
-    ax.plot(pts.ee[0], pts.ee[2], "o", color=EE_COLOR, mec="black", mew=0.5, ms=6,
-            alpha=alpha, zorder=zorder + 0.3, label=lab(ee_label))
-    return {"uav_cog": pts.uav_cog[xz], "joints": pts.joints[:, xz],
-            "link_cogs": pts.link_cogs[:, xz], "ee": pts.ee[xz]}
-
-
-def _uav_span(uam: UAM) -> float:
-    """Width of the UAV bar [m]: the base body's box visual (x size) if any, else 0.3 m."""
-    for go in uam.visual_model.geometryObjects:
-        if go.parentJoint == UAM.BASE_JOINT_ID and type(go.geometry).__name__ == "Box":
-            return float(2.0 * go.geometry.halfSide[0])
-    return 0.3
+def _title(ax, label: str, extra: str | None = None, fontsize: float = 9) -> None:
+    """Title a panel with the run's display name, in its controller's colour."""
+    text = controller_label(label) if extra is None else f"{controller_label(label)}\n{extra}"
+    ax.set_title(text, fontsize=fontsize, color=controller_color(label))
 
 
 # ============================================================================ strobe (Fig. 7)
+def _stage_rows(t: np.ndarray, a: float, b: float, per_stage: int) -> np.ndarray:
+    """Rows of ``per_stage`` evenly spaced instants from ``a`` to ``b`` [s]."""
+    rows = np.searchsorted(t, np.linspace(a, b, int(per_stage)) - 1e-9).clip(0, len(t) - 1)
+    return np.unique(rows)
+
+
+def _strobe_limits(runs, uams, panels) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Common x and z limits [m] of the strobe panels: desired paths and every drawn pose."""
+    xs: list[np.ndarray] = [r.W_p_EE_des[:, 0] for _, r in runs]
+    zs: list[np.ndarray] = [r.W_p_EE_des[:, 2] for _, r in runs]
+    for (_, col), rows in panels.items():
+        r, u = runs[col][1], uams[col]
+        for k in rows:
+            pts = arm_points(u, configuration(r, int(k)))
+            allp = np.vstack([pts.uav_cog, pts.joints, pts.ee])
+            xs.append(allp[:, 0])
+            zs.append(allp[:, 2])
+    x, z = np.concatenate(xs), np.concatenate(zs)
+    pad = 0.08 * max(np.ptp(x), np.ptp(z), 0.05)
+    return (x.min() - pad - 0.04, x.max() + pad + 0.04), (z.min() - pad, z.max() + pad)
+
+
+def _strobe_panel(ax, r: Result, u: UAM, bounds, row: int, rows, legend: bool) -> None:
+    """One panel: the stage's desired path, the whole path dotted, the poses at ``rows``."""
+    a, b = bounds[row]
+    t = np.asarray(r.t)
+    sel = (t >= a - 1e-9) & (t <= b + 1e-9)
+    des = r.W_p_EE_des
+    ax.plot(
+        des[sel, 0],
+        des[sel, 2],
+        "-",
+        color=EE_COLOR,
+        lw=0.8,
+        alpha=0.8,
+        zorder=1,
+        label="desired EE path" if row == 0 else None,
+    )
+    ax.plot(des[:, 0], des[:, 2], ":", color=EE_COLOR, lw=0.5, alpha=0.4, zorder=0.5)
+    for i, k in enumerate(rows):
+        alpha = 0.3 + 0.7 * (i + 1) / len(rows)
+        draw_uam_xz(
+            ax,
+            u,
+            configuration(r, int(k)),
+            alpha=alpha,
+            legend=legend and i == len(rows) - 1,
+            zorder=3 + i,
+        )
+    ax.set_aspect("equal", adjustable="box")
+    ax.grid(True, lw=0.4, alpha=0.5)
+
+
+def _strobe_axes(runs, uams, stages, panels, xlim, zlim) -> Any:
+    """The figure of :func:`plot_strobe`, every panel drawn."""
+    n_rows = max(len(s) for s in stages)
+    panel_h = 3.0
+    panel_w = float(np.clip(panel_h * (xlim[1] - xlim[0]) / (zlim[1] - zlim[0]), 1.6, 7.0))
+    fig = new_figure(len(runs) * (panel_w + 0.7) + 0.3, n_rows * (panel_h + 0.5) + 0.9)
+    axes = fig.subplots(n_rows, len(runs), squeeze=False, sharex=True, sharey=True)
+    for col, ((label, r), u, bounds) in enumerate(zip(runs, uams, stages, strict=True)):
+        for row in range(n_rows):
+            ax = axes[row, col]
+            if row >= len(bounds):
+                ax.set_axis_off()
+                continue
+            legend = row == 0 and col == 0
+            _strobe_panel(ax, r, u, bounds, row, panels[(row, col)], legend)
+            a, b = bounds[row]
+            stage = f"stage {row + 1}: {a:.2f}-{b:.2f} s"
+            if row == 0:
+                _title(ax, label, stage)
+            else:
+                ax.set_title(stage, fontsize=9)
+            if row == n_rows - 1 or row == len(bounds) - 1:
+                ax.set_xlabel("x [m] (W)")
+            if col == 0:
+                ax.set_ylabel("z [m] (W)")
+    axes[0, 0].set_xlim(*xlim)
+    axes[0, 0].set_ylim(*zlim)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if handles:
+        fig.legend(
+            handles,
+            labels,
+            loc="outside lower center",
+            ncol=min(4, len(handles)),
+            fontsize=8,
+            frameon=False,
+        )
+    return fig
+
+
 def plot_strobe(
     results: Results,
     uam: UAM | None = None,
@@ -178,7 +147,7 @@ def plot_strobe(
     path: str | os.PathLike | None = None,
     dpi: int = 150,
     title: str | None = None,
-):
+) -> Any:
     """2D stroboscopic figure: one row per trajectory stage, one column per run.
 
     Each panel draws the arm at ``per_stage`` evenly spaced instants of the stage (its
@@ -189,7 +158,8 @@ def plot_strobe(
     Args:
         results: A :class:`~pinuam.result.Result`, a list of them or a dict
             ``label -> Result`` (labels default to the controller names).
-        uam: The UAM of the results; default rebuilt from ``result.meta['robot']``.
+        uam: The UAM of the results; default rebuilt from each result
+            (:func:`~pinuam.viz.runs.run_uam`).
         per_stage: Poses drawn per stage (>= 1).
         path: Save the figure there (PNG/SVG/PDF by suffix) when given.
         dpi: Resolution of the saved file.
@@ -205,69 +175,17 @@ def plot_strobe(
     """
     if int(per_stage) != per_stage or per_stage < 1:
         raise ParameterError(f"per_stage must be a positive integer, got {per_stage!r}")
-    runs = label_results(results)
-    uams = _uams_for(runs, uam)
-    stages = [stage_bounds(r) for _, r in runs]
-    n_rows = max(len(s) for s in stages)
-    # rows drawn per panel, and the common limits (equal aspect, shared axes)
-    panels: dict[tuple[int, int], np.ndarray] = {}
-    xs: list[np.ndarray] = []
-    zs: list[np.ndarray] = []
-    for col, ((_, r), u, bounds) in enumerate(zip(runs, uams, stages, strict=True)):
-        t = np.asarray(r.t)
-        xs.append(r.W_p_EE_des[:, 0])
-        zs.append(r.W_p_EE_des[:, 2])
-        for row, (a, b) in enumerate(bounds):
-            rows = np.unique(np.searchsorted(t, np.linspace(a, b, int(per_stage)) - 1e-9)
-                             .clip(0, len(t) - 1))
-            panels[(row, col)] = rows
-            for k in rows:
-                pts = arm_points(u, configuration(r, int(k)))
-                allp = np.vstack([pts.uav_cog, pts.joints, pts.ee])
-                xs.append(allp[:, 0])
-                zs.append(allp[:, 2])
-    x, z = np.concatenate(xs), np.concatenate(zs)
-    pad = 0.08 * max(np.ptp(x), np.ptp(z), 0.05)
-    xlim = (x.min() - pad - 0.04, x.max() + pad + 0.04)
-    zlim = (z.min() - pad, z.max() + pad)
-    panel_h = 3.0
-    panel_w = float(np.clip(panel_h * (xlim[1] - xlim[0]) / (zlim[1] - zlim[0]), 1.6, 7.0))
-    fig = _new_figure(len(runs) * (panel_w + 0.7) + 0.3, n_rows * (panel_h + 0.5) + 0.9)
-    axes = fig.subplots(n_rows, len(runs), squeeze=False, sharex=True, sharey=True)
-    for col, ((label, r), u, bounds) in enumerate(zip(runs, uams, stages, strict=True)):
-        t = np.asarray(r.t)
-        for row in range(n_rows):
-            ax = axes[row, col]
-            if row >= len(bounds):
-                ax.set_axis_off()
-                continue
-            a, b = bounds[row]
-            sel = (t >= a - 1e-9) & (t <= b + 1e-9)
-            ax.plot(r.W_p_EE_des[sel, 0], r.W_p_EE_des[sel, 2], "-", color=EE_COLOR, lw=0.8,
-                    alpha=0.8, zorder=1, label="desired EE path" if row == 0 else None)
-            ax.plot(r.W_p_EE_des[:, 0], r.W_p_EE_des[:, 2], ":", color=EE_COLOR, lw=0.5,
-                    alpha=0.4, zorder=0.5)
-            rows = panels[(row, col)]
-            for i, k in enumerate(rows):
-                alpha = 0.3 + 0.7 * (i + 1) / len(rows)
-                draw_uam_xz(ax, u, configuration(r, int(k)), alpha=alpha,
-                            legend=(row == 0 and col == 0 and i == len(rows) - 1),
-                            zorder=3 + i)
-            stage = f"stage {row + 1}: {a:.2f}-{b:.2f} s"
-            ax.set_title(f"{_title(label)}\n{stage}" if row == 0 else stage, fontsize=9)
-            ax.set_aspect("equal", adjustable="box")
-            ax.grid(True, lw=0.4, alpha=0.5)
-            if row == n_rows - 1 or row == len(bounds) - 1:
-                ax.set_xlabel("x [m] (W)")
-            if col == 0:
-                ax.set_ylabel("z [m] (W)")
-    axes[0, 0].set_xlim(*xlim)
-    axes[0, 0].set_ylim(*zlim)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncol=min(4, len(handles)),
-                   fontsize=8, frameon=False)
-    return _finish(fig, title, path, dpi)
+    runs = run_labels(results)
+    uams = run_uams(runs, uam)
+    stages = [run_stages(r) for _, r in runs]
+    panels = {
+        (row, col): _stage_rows(np.asarray(r.t), a, b, per_stage)
+        for col, ((_, r), bounds) in enumerate(zip(runs, stages, strict=True))
+        for row, (a, b) in enumerate(bounds)
+    }
+    xlim, zlim = _strobe_limits(runs, uams, panels)
+    fig = _strobe_axes(runs, uams, stages, panels, xlim, zlim)
+    return finish(fig, title, path, dpi)
 
 
 # ============================================================================ time series (Fig. 8)
@@ -277,7 +195,7 @@ def plot_timeseries(
     path: str | os.PathLike | None = None,
     dpi: int = 150,
     title: str | None = None,
-):
+) -> Any:
     """Time plots: joint angles, UAV x, z, phi, arm torque on the UAV, EE error.
 
     One column per run (e.g. minimum joint velocities left, gradient projection right),
@@ -294,7 +212,7 @@ def plot_timeseries(
     Returns:
         The matplotlib ``Figure``.
     """
-    runs = label_results(results)
+    runs = run_labels(results)
     rows = (
         ("joint angles q [rad]", lambda r: (r.q, [f"q{i + 1}" for i in range(r.q.shape[1])])),
         ("UAV x − x₀ [m]", lambda r: (r.W_p_B[:, :1] - r.W_p_B[0, 0], None)),
@@ -303,7 +221,7 @@ def plot_timeseries(
         ("arm torque on UAV [N·m]", lambda r: (r.torque[:, None], None)),
         ("EE error [mm]", lambda r: (1e3 * r.ee_error[:, None], None)),
     )
-    fig = _new_figure(5.2 * len(runs), 1.9 * len(rows) + 0.8)
+    fig = new_figure(5.2 * len(runs), 1.9 * len(rows) + 0.8)
     axes = fig.subplots(len(rows), len(runs), squeeze=False, sharex="col", sharey="row")
     for col, (label, r) in enumerate(runs):
         for row, (ylabel, get) in enumerate(rows):
@@ -316,13 +234,18 @@ def plot_timeseries(
                 ax.set_ylabel(ylabel, fontsize=9)
             if names is not None and col == len(runs) - 1:
                 ax.legend(fontsize=7, loc="best", ncol=2)
-        axes[0, col].set_title(_title(label), fontsize=10)
+        _title(axes[0, col], label, fontsize=10)
         axes[-1, col].set_xlabel("t [s]")
         stop = r.stop_reason
         if stop != "completed":
-            axes[0, col].annotate(f"stopped: {stop}", (0.01, 0.02), xycoords="axes fraction",
-                                  fontsize=7, color="crimson")
-    return _finish(fig, title, path, dpi)
+            axes[0, col].annotate(
+                f"stopped: {stop}",
+                (0.01, 0.02),
+                xycoords="axes fraction",
+                fontsize=7,
+                color="crimson",
+            )
+    return finish(fig, title, path, dpi)
 
 
 # ============================================================================ trajectories (Fig. 4)
@@ -332,7 +255,7 @@ def plot_trajectory(
     *,
     path: str | os.PathLike | None = None,
     dpi: int = 150,
-):
+) -> Any:
     """Figures 4-6: desired EE velocity (top), initial configurations and desired path.
 
     Args:
@@ -349,7 +272,7 @@ def plot_trajectory(
         raise ParameterError(f"trajectory {traj.name!r} is open-ended; give a finite one")
     t = np.linspace(0.0, traj.duration, 1500)
     disp, vel = traj.sample(t)
-    fig = _new_figure(4.4 * max(2, len(dofs)), 7.0)
+    fig = new_figure(4.4 * max(2, len(dofs)), 7.0)
     gs = fig.add_gridspec(2, len(dofs), height_ratios=[1, 1.6])
     ax = fig.add_subplot(gs[0, :])
     ax.plot(t, vel[:, 0], label="v_x")
@@ -366,8 +289,14 @@ def plot_trajectory(
         axq = fig.add_subplot(gs[1, i])
         pts = draw_uam_xz(axq, u, q, legend=(i == 0))
         path_xyz = arm_points(u, q).ee + disp
-        axq.plot(path_xyz[:, 0], path_xyz[:, 2], "-", color=EE_COLOR, lw=1.2,
-                 label="desired path" if i == 0 else None)
+        axq.plot(
+            path_xyz[:, 0],
+            path_xyz[:, 2],
+            "-",
+            color=EE_COLOR,
+            lw=1.2,
+            label="desired path" if i == 0 else None,
+        )
         axq.set_aspect("equal", adjustable="datalim")
         axq.grid(True, lw=0.4, alpha=0.5)
         axq.set_title(f"{n} DOF initial configuration", fontsize=10)
@@ -375,8 +304,9 @@ def plot_trajectory(
         axq.set_ylabel("z [m] (W)")
         del pts
     handles, labels = fig.axes[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(handles), fontsize=8,
-               frameon=False)
+    fig.legend(
+        handles, labels, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False
+    )
     if path is not None:
         save_figure(fig, path, dpi)
     return fig
@@ -392,21 +322,9 @@ def figure_numbers(trajectory: str, dof: int) -> tuple[int, int]:
 
 
 def _run_paper_cases() -> dict[tuple[str, int, str], Result]:
-    try:
-        from ..paper import run_cases
-    except ImportError:  # pragma: no cover - pinuam.paper is part of the package
-        run_cases = None
-    if run_cases is not None:
-        return dict(run_cases())
-    from ..sim import simulate
+    from ..paper import run_cases
 
-    out = {}
-    for d in PAPER_DOFS:
-        u = UAM.planar(d)
-        for tr in PAPER_TRAJECTORIES:
-            for c in CONTROLLERS:
-                out[(tr, d, c)] = simulate(u, tr, c)
-    return out
+    return dict(run_cases())
 
 
 def write_paper_figures(
@@ -445,8 +363,9 @@ def write_paper_figures(
     written: list[Path] = []
     if trajectories:
         for i, tr in enumerate(PAPER_TRAJECTORIES):
-            written.append(save_figure(plot_trajectory(tr), out / f"fig{4 + i:02d}_trajectory_"
-                                       f"{tr}.png", dpi))
+            written.append(
+                save_figure(plot_trajectory(tr), out / f"fig{4 + i:02d}_trajectory_{tr}.png", dpi)
+            )
     models: dict[int, UAM] = {}
     for tr in PAPER_TRAJECTORIES:
         for d in PAPER_DOFS:
@@ -457,10 +376,11 @@ def write_paper_figures(
             n_strobe, n_time = figure_numbers(tr, d)
             caption = f"{tr}, {d} DOF"
             fig = plot_strobe(runs, u, title=f"Figure {n_strobe} · stroboscopic view · {caption}")
-            written.append(save_figure(fig, out / f"fig{n_strobe:02d}_strobe_{tr}_{d}dof.png",
-                                       dpi))
-            fig = plot_timeseries(runs, title=f"Figure {n_time} · joints, UAV motion, torque, "
-                                  f"EE error · {caption}")
-            written.append(save_figure(fig, out / f"fig{n_time:02d}_timeseries_{tr}_{d}dof.png",
-                                       dpi))
+            written.append(save_figure(fig, out / f"fig{n_strobe:02d}_strobe_{tr}_{d}dof.png", dpi))
+            fig = plot_timeseries(
+                runs, title=f"Figure {n_time} · joints, UAV motion, torque, EE error · {caption}"
+            )
+            written.append(
+                save_figure(fig, out / f"fig{n_time:02d}_timeseries_{tr}_{d}dof.png", dpi)
+            )
     return written

@@ -13,37 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
-#: Marker colour per stop reason (Figure 19: green joint speed, red UAV translation,
-#: blue EE error; grey time cap; the extra reasons of pinuam in other colours).
-REASON_COLOURS = {
-    "joint_speed": "#2ca02c",
-    "uav_translation": "#d62728",
-    "ee_error": "#1f77b4",
-    "time_cap": "#7f7f7f",
-    "singular": "#17becf",
-    "diverged": "#000000",
-    "joint_limit": "#ff7f0e",
-    "completed": "#9467bd",
-    "error": "#e377c2",
-}
-#: Legend text per stop reason.
-REASON_LABELS = {
-    "joint_speed": "joint speed",
-    "uav_translation": "UAV translation",
-    "ee_error": "EE error",
-    "time_cap": "time cap",
-    "singular": "singular",
-    "diverged": "diverged",
-    "joint_limit": "joint limit",
-    "completed": "completed",
-    "error": "error",
-}
+from .style import REASON_COLOURS, REASON_LABELS
+
+__all__ = [
+    "REASON_COLOURS",
+    "REASON_LABELS",
+    "draw_uam_xz",
+    "draw_workspace",
+    "plot_workspace",
+    "plot_workspaces",
+]
 
 
 def draw_uam_xz(ax, uam, q_full: np.ndarray, *, legend: bool = True, zorder: float = 3) -> dict:
     """Draw a UAM configuration in the W xz plane (Figure 19's initial configuration).
 
-    The drawing of :func:`pinuam.viz.plots.draw_uam_xz` (the paper's markers: UAV CoG
+    The drawing of :func:`pinuam.viz.figures.draw_uam_xz` (the paper's markers: UAV CoG
     large green, joints black circles, links blue, link CoGs green, EE red), without
     the UAV bar, with legend labels by default.
 
@@ -51,10 +36,17 @@ def draw_uam_xz(ax, uam, q_full: np.ndarray, *, legend: bool = True, zorder: flo
         The drawn points ``(x, z)`` in W [m]: ``uav_cog`` (2,), ``joints`` (n, 2),
         ``link_cogs`` (n, 2), ``ee`` (2,).
     """
-    from .plots import draw_uam_xz as _draw
+    from .figures import draw_uam_xz as _draw
 
-    return _draw(ax, uam, np.asarray(q_full, dtype=float).reshape(-1), legend=legend,
-                 uav=False, zorder=zorder, ee_label="EE start")
+    return _draw(
+        ax,
+        uam,
+        np.asarray(q_full, dtype=float).reshape(-1),
+        legend=legend,
+        uav=False,
+        zorder=zorder,
+        ee_label="EE start",
+    )
 
 
 def _scan_uam(scan, uam=None):
@@ -65,8 +57,9 @@ def _scan_uam(scan, uam=None):
     return cached_uam(scan.spec)
 
 
-def draw_workspace(ax, scan, *, uam=None, polygon: bool = True, title: str | None = None,
-                   legend: bool = True) -> np.ndarray:
+def draw_workspace(
+    ax, scan, *, uam=None, polygon: bool = True, title: str | None = None, legend: bool = True
+) -> np.ndarray:
     """Draw one :class:`~pinuam.workspace.WorkspaceScan` on ``ax`` (Figure 19, one panel).
 
     Args:
@@ -94,27 +87,57 @@ def draw_workspace(ax, scan, *, uam=None, polygon: bool = True, title: str | Non
         sel = np.array([g == reason for g in groups], dtype=bool)
         if not sel.any():
             continue
-        ax.scatter(pts[sel, 0], pts[sel, 2], s=8, color=REASON_COLOURS.get(reason, "#bcbd22"),
-                   label=f"{REASON_LABELS.get(reason, reason)} ({int(sel.sum())})", zorder=2,
-                   linewidths=0)
+        ax.scatter(
+            pts[sel, 0],
+            pts[sel, 2],
+            s=8,
+            color=REASON_COLOURS.get(reason, "#bcbd22"),
+            label=f"{REASON_LABELS.get(reason, reason)} ({int(sel.sum())})",
+            zorder=2,
+            linewidths=0,
+        )
     q_full = uam.configuration(np.array(scan.settings.q0))
     drawn = draw_uam_xz(ax, uam, q_full, legend=legend)
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.set_xlabel("x [m] (W)")
     ax.set_ylabel("z [m] (W)")
-    ax.set_title(title if title is not None else
-                 f"{scan.n_dof} DOF · {scan.settings.controller} · {len(scan.rays)} rays · "
-                 f"area {scan.area_m2 * 1e4:.0f} cm²", fontsize=10)
+    ax.set_title(
+        title
+        if title is not None
+        else f"{scan.n_dof} DOF · {scan.settings.controller} · {len(scan.rays)} rays · "
+        f"area {scan.area_m2 * 1e4:.0f} cm²",
+        fontsize=10,
+    )
     if legend:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, fontsize=7,
-                  frameon=False, markerscale=1.2)
-    every = np.vstack([pts[:, [0, 2]], drawn["joints"], drawn["link_cogs"],
-                       drawn["uav_cog"][None], drawn["ee"][None]])
+        ax.legend(
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.09),
+            ncol=3,
+            fontsize=7,
+            frameon=False,
+            markerscale=1.2,
+        )
+    every = np.vstack(
+        [
+            pts[:, [0, 2]],
+            drawn["joints"],
+            drawn["link_cogs"],
+            drawn["uav_cog"][None],
+            drawn["ee"][None],
+        ]
+    )
     return np.array([every.min(axis=0), every.max(axis=0)])
 
 
-def plot_workspace(scan, path: str | os.PathLike | None = None, *, uam=None,
-                   polygon: bool = True, title: str | None = None, dpi: int = 150):
+def plot_workspace(
+    scan,
+    path: str | os.PathLike | None = None,
+    *,
+    uam=None,
+    polygon: bool = True,
+    title: str | None = None,
+    dpi: int = 150,
+):
     """Figure 19 for one scan; saved to ``path`` (PNG, SVG, PDF by suffix) when given.
 
     Returns:
@@ -123,14 +146,26 @@ def plot_workspace(scan, path: str | os.PathLike | None = None, *, uam=None,
     Raises:
         FileNotFoundError: the output folder does not exist.
     """
-    return plot_workspaces([scan], path, uams=None if uam is None else [uam], polygon=polygon,
-                           titles=None if title is None else [title], dpi=dpi)
+    return plot_workspaces(
+        [scan],
+        path,
+        uams=None if uam is None else [uam],
+        polygon=polygon,
+        titles=None if title is None else [title],
+        dpi=dpi,
+    )
 
 
-def plot_workspaces(scans: Sequence, path: str | os.PathLike | None = None, *,
-                    uams: Sequence | None = None, polygon: bool = True,
-                    titles: Sequence[str] | None = None, dpi: int = 150,
-                    height: float = 6.0):
+def plot_workspaces(
+    scans: Sequence,
+    path: str | os.PathLike | None = None,
+    *,
+    uams: Sequence | None = None,
+    polygon: bool = True,
+    titles: Sequence[str] | None = None,
+    dpi: int = 150,
+    height: float = 6.0,
+):
     """Figure 19 side by side (e.g. 3 DOF left, 4 DOF right), equal scales, shared limits.
 
     Args:
@@ -161,8 +196,13 @@ def plot_workspaces(scans: Sequence, path: str | os.PathLike | None = None, *,
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(scans), squeeze=False)[0]
     bounds = [
-        draw_workspace(ax, scan, uam=None if uams is None else uams[i], polygon=polygon,
-                       title=None if titles is None else titles[i])
+        draw_workspace(
+            ax,
+            scan,
+            uam=None if uams is None else uams[i],
+            polygon=polygon,
+            title=None if titles is None else titles[i],
+        )
         for i, (ax, scan) in enumerate(zip(axes, scans, strict=True))
     ]
     lo = np.min([b[0] for b in bounds], axis=0)
@@ -181,6 +221,6 @@ def plot_workspaces(scans: Sequence, path: str | os.PathLike | None = None, *,
 
 
 def _save_atomic(fig, path: Path, dpi: int) -> None:
-    from .plots import save_figure
+    from .figures import save_figure
 
     save_figure(fig, path, dpi)

@@ -1,0 +1,64 @@
+"""Meshcat views of simulation results: stroboscopic scenes, animations, static HTML.
+
+Like the paper's Figures 7/9/11/13/15/17, a *stroboscopic* scene shows the whole UAM as
+translucent ghosts at ``n`` evenly spaced instants and solid at the final instant, with the
+paper's markers, the actual EE path and the desired path; several runs (e.g. both IK
+controllers) are laid side by side along +x and the camera looks at the xz plane.
+
+The modules, by concern:
+
+* :mod:`~pinuam.viz.meshcat.draw` — the drawing API: :func:`draw_strobe`,
+  :func:`draw_animation`, :func:`draw_pose` (styled by :class:`StrobeStyle` /
+  :class:`AnimationStyle`, placed by :class:`Layout`) and the pages :func:`strobe_html`,
+  :func:`animation_html`;
+* :mod:`~pinuam.viz.meshcat.offline` — :func:`offline_visualizer` records the commands with
+  no server; ``static_html()`` gives a self-contained page that works with no network;
+* :mod:`~pinuam.viz.meshcat.live` — :class:`LiveViewer` starts meshcat's server on loopback
+  and terminates it on :meth:`LiveViewer.close` (meshcat 0.3.2's ``close()`` is broken);
+* :mod:`~pinuam.viz.meshcat.scene` — the shared three.js object tree, run layout, camera;
+* :mod:`~pinuam.viz.meshcat.geometry` — the UAM's visual geometry as three.js JSON.
+
+Colours come from :mod:`pinuam.viz.style`; a run's robot and labels from
+:mod:`pinuam.viz.runs`. Pages are checked in headless Chromium by :mod:`pinuam.viz.browser`.
+Never call meshcat's ``get_image()``: without a connected browser it blocks forever.
+"""
+
+from __future__ import annotations
+
+from ..browser import find_chromium, screenshot
+from ..style import GHOST_RGBA
+from .animation import AnimationStyle, animation_html, draw_animation
+from .draw import (
+    StrobeStyle,
+    draw_pose,
+    draw_strobe,
+    strobe_html,
+)
+from .geometry import robot_parts
+from .live import LiveViewer
+from .offline import OfflineWindow, html_page, iframe_html, offline_visualizer, write_html
+from .scene import ROOT, Layout, SceneLayout, frame_camera
+
+__all__ = [
+    "GHOST_RGBA",
+    "ROOT",
+    "AnimationStyle",
+    "Layout",
+    "LiveViewer",
+    "OfflineWindow",
+    "SceneLayout",
+    "StrobeStyle",
+    "animation_html",
+    "draw_animation",
+    "draw_pose",
+    "draw_strobe",
+    "find_chromium",
+    "frame_camera",
+    "html_page",
+    "iframe_html",
+    "offline_visualizer",
+    "robot_parts",
+    "screenshot",
+    "strobe_html",
+    "write_html",
+]
