@@ -77,6 +77,8 @@ def parse_enum(
     """
     if isinstance(value, cls):
         return value
+    if str(value) in cls.values():
+        return cls(str(value))
     key = normalize_name(value)
     if aliases:
         key = aliases.get(key, key)

@@ -1,5 +1,7 @@
-"""Controllers: the UAV hover PID (eq. 4-5), the arm's inverse kinematics (eq. 9-11),
-the base-aware generalized Jacobian, joint limits and secondary objectives.
+"""Controllers: the UAV's hover PID, the arm's IK, joint limits and objectives.
+
+The hover PID (eq. 4-5), the arm's inverse kinematics (eq. 9-11), the base-aware
+generalized Jacobian, joint limits and secondary objectives.
 
 Write your own by subclassing :class:`IKController` or :class:`Objective`
 (``docs/extending.md``).

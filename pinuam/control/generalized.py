@@ -124,14 +124,11 @@ class GeneralizedJacobian(IKController):
         self.objective = objective
         self.limits = check_limits(limits)
         self.name = "generalized-jacobian-nullspace" if self.k0 > 0 else "generalized-jacobian"
+        #: The null-space term is on (``k0 > 0``): the arm must be redundant.
+        self.uses_objective = self.k0 > 0
         self._body: BodyKinematics | None = None
         self._nu_prev: np.ndarray | None = None
         self._qd_prev: np.ndarray | None = None
-
-    @property  # type: ignore[override]
-    def uses_objective(self) -> bool:
-        """True when the null-space term is on (``k0 > 0``): needs a redundant arm."""
-        return self.k0 > 0
 
     def reset(self, kin: StepKinematics) -> None:
         """Start a run: bind a private evaluator to the model, forget the previous step."""

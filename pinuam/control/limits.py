@@ -1,4 +1,4 @@
-"""Joint position and velocity limits for the IK: Saturation in the Null Space (SNS).
+r"""Joint position and velocity limits for the IK: Saturation in the Null Space (SNS).
 
 A :class:`JointLimits` turns the joint position limits ``[q_lower, q_upper]``
 [rad] and the speed limits ``qd_max`` [rad/s] into per-step bounds on the joint
@@ -6,10 +6,10 @@ rates of step ``k`` (the loop integrates ``q_k = q_{k-1} + qd_k dt``):
 
 .. math::
 
-    \\dot q^{lo}_i = \\max\\left(-\\dot q_{max,i},\\ \\frac{q_{lower,i} - q_i}{\\tau}\\right),
-    \\qquad
-    \\dot q^{hi}_i = \\min\\left(\\dot q_{max,i},\\ \\frac{q_{upper,i} - q_i}{\\tau}\\right),
-    \\qquad \\tau = \\max(\\text{horizon}, dt)
+    \dot q^{lo}_i = \max\left(-\dot q_{max,i},\ \frac{q_{lower,i} - q_i}{\tau}\right),
+    \qquad
+    \dot q^{hi}_i = \min\left(\dot q_{max,i},\ \frac{q_{upper,i} - q_i}{\tau}\right),
+    \qquad \tau = \max(\text{horizon}, dt)
 
 With ``tau >= dt`` the next angle never leaves the position limits, and a
 joint approaching a limit slows down exponentially (time constant ``tau``)
@@ -24,8 +24,8 @@ with the minimum deviation from ``qd0``:
 
 .. math::
 
-    \\dot q = \\dot q_N + (J W)^+ (s\\,v - J \\dot q_N), \\qquad
-    \\dot q_N = (I - W)\\,\\dot q_{sat} + W \\dot q_0
+    \dot q = \dot q_N + (J W)^+ (s\,v - J \dot q_N), \qquad
+    \dot q_N = (I - W)\,\dot q_{sat} + W \dot q_0
 
 (``W`` selects the free joints, ``s`` in ``(0, 1]`` scales the task). When no
 bound is active this is exactly eq. 10 (and eq. 9 for ``qd0 = 0``). When the
@@ -37,16 +37,21 @@ it is below :attr:`JointLimits.min_task_scale`.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
 from .linalg import solve_gram
 
+__all__ = [
+    "BOUND_TOL",
+    "JointLimits",
+    "sns_solve",
+]
+
 #: Numerical slack on the bounds [rad/s] (round-off of the m x m solves).
 BOUND_TOL = 1e-12
-
-
 
 
 class JointLimits:
@@ -67,8 +72,15 @@ class JointLimits:
             ``horizon < 0`` or ``min_task_scale`` outside ``[0, 1]``.
     """
 
-    def __init__(self, q_lower, q_upper, qd_max=math.inf, *, horizon: float = 0.05,
-                 min_task_scale: float = 1.0) -> None:
+    def __init__(
+        self,
+        q_lower,
+        q_upper,
+        qd_max=math.inf,
+        *,
+        horizon: float = 0.05,
+        min_task_scale: float = 1.0,
+    ) -> None:
         lo = np.array(q_lower, dtype=float).reshape(-1)
         hi = np.array(q_upper, dtype=float).reshape(-1)
         if lo.shape != hi.shape or lo.size == 0:
@@ -92,25 +104,41 @@ class JointLimits:
         self.min_task_scale = float(min_task_scale)
 
     @classmethod
-    def from_uam(cls, uam, *, qd_max=None, margin: float = 0.0, horizon: float = 0.05,
-                 min_task_scale: float = 1.0) -> JointLimits:
+    def from_uam(
+        cls,
+        uam,
+        *,
+        qd_max=None,
+        margin: float = 0.0,
+        horizon: float = 0.05,
+        min_task_scale: float = 1.0,
+    ) -> JointLimits:
         """The URDF limits of ``uam`` (:attr:`UAM.q_lower`, ``q_upper``, ``qd_limit``).
 
         Args:
+            uam: The model whose URDF limits are used.
             qd_max: Overrides the URDF speed limits [rad/s] (scalar or n values);
                 the smaller of the two is used.
             margin: Shrinks the position range by this much at each end [rad].
+            horizon: See :class:`JointLimits`.
+            min_task_scale: See :class:`JointLimits`.
         """
         if not margin >= 0:
             raise ParameterError(f"margin must be non-negative, got {margin} rad")
         vmax = np.asarray(uam.qd_limit, dtype=float)
         if qd_max is not None:
             vmax = np.minimum(vmax, np.broadcast_to(np.asarray(qd_max, float), vmax.shape))
-        return cls(np.asarray(uam.q_lower) + margin, np.asarray(uam.q_upper) - margin, vmax,
-                   horizon=horizon, min_task_scale=min_task_scale)
+        return cls(
+            np.asarray(uam.q_lower) + margin,
+            np.asarray(uam.q_upper) - margin,
+            vmax,
+            horizon=horizon,
+            min_task_scale=min_task_scale,
+        )
 
     @property
     def n(self) -> int:
+        """Number of joints."""
         return self.q_lower.size
 
     def check(self, q_arm) -> None:
@@ -135,7 +163,8 @@ class JointLimits:
         np.minimum(lo, np.maximum(hi, 0.0), out=lo)
         return lo, hi
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The limits, JSON-ready."""
         return {
             "q_lower": self.q_lower.tolist(),
             "q_upper": self.q_upper.tolist(),
@@ -146,8 +175,11 @@ class JointLimits:
 
 
 def _scaling(a: np.ndarray, b: np.ndarray, lo, hi, free: np.ndarray) -> tuple[float, int]:
-    """Largest ``s`` in [0, 1] with ``lo <= b + s a <= hi`` on the free joints, and the joint
-    that limits it (Flacco et al.'s ``getTaskScalingFactor``); ``(0, j)`` when infeasible."""
+    """Largest task scaling ``s`` in [0, 1] and the joint that limits it.
+
+    The largest ``s`` with ``lo <= b + s a <= hi`` on the free joints (Flacco et al.'s
+    ``getTaskScalingFactor``); ``(0, j)`` when infeasible.
+    """
     with np.errstate(divide="ignore", invalid="ignore"):
         s_lo = (lo - b) / a
         s_hi = (hi - b) / a
@@ -165,15 +197,15 @@ def _scaling(a: np.ndarray, b: np.ndarray, lo, hi, free: np.ndarray) -> tuple[fl
     return min(s_max, 1.0), j
 
 
-def sns_solve(J: np.ndarray, v: np.ndarray, qd0: np.ndarray | None, lo: np.ndarray,
-              hi: np.ndarray):
+def sns_solve(J: np.ndarray, v: np.ndarray, qd0: np.ndarray | None, lo: np.ndarray, hi: np.ndarray):
     """Joint rates within ``[lo, hi]`` that realise ``s v`` with the largest ``s`` (module doc).
 
     Args:
         J: Task Jacobian (m x n).
         v: Task velocity (m).
         qd0: Preferred joint velocity (n) projected in the null space, or ``None`` (0).
-        lo, hi: Rate bounds (n) [rad/s] with ``lo <= hi``.
+        lo: Lower rate bounds (n) [rad/s].
+        hi: Upper rate bounds (n) [rad/s], ``lo <= hi``.
 
     Returns:
         ``(qd, s)``: the rates (n) and the task scaling in [0, 1]; ``(None, 0)`` when
@@ -209,6 +241,7 @@ def sns_solve(J: np.ndarray, v: np.ndarray, qd0: np.ndarray | None, lo: np.ndarr
         qdN[j] = hi[j] if qd[j] > hi[j] or (qd[j] >= lo[j] and a[j] > 0) else lo[j]
         if free.sum() < m:
             break
+    assert best is not None  # the first iteration records one
     s, free, qdN = best
     Jw = J[:, free]
     y = solve_gram(Jw, s * v - J @ qdN)

@@ -11,6 +11,13 @@ import operator
 
 import numpy as np
 
+__all__ = [
+    "SINGULAR_TOL",
+    "min_norm_solution",
+    "pseudoinverse",
+    "solve_gram",
+]
+
 #: Relative singularity threshold on ``det(J J^T) / (tr(J J^T)/m)^m``.
 SINGULAR_TOL = 1e-10
 

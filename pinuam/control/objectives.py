@@ -271,8 +271,7 @@ class JointLimitDistance(Objective):
 
 
 class Manipulability(Objective):
-    r"""Yoshikawa's manipulability of the EE position task, to be maximised (away from
-    singularities).
+    r"""Yoshikawa's manipulability of the EE position task, maximised to avoid singularities.
 
     .. math::
 
@@ -487,13 +486,14 @@ def make_objective(
     Raises:
         ControllerError: unknown name or bad weight.
     """
-    terms = []
+    terms: list[tuple[float, Objective]] = []
     for item in str(spec).split(","):
         item = item.strip()
         if not item:
             continue
         name, _, weight = item.partition(":")
         name = normalize_name(name)
+        obj: Objective
         if name == "cog":
             obj = CogOffset(axes=(0,) if planar else (0, 1), gradient=gradient, uam=uam)
         elif name == "joint-limits":

@@ -11,12 +11,12 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 
+from ..enums import normalize_name
 from ..errors import ControllerError, require_nonnegative
 from .base import IKController, Objective
 from .generalized import GeneralizedJacobian
 from .ik import NullSpace, Pseudoinverse
 from .limits import JointLimits
-from ..enums import normalize_name
 
 __all__ = ["ALIASES", "CONTROLLERS", "canonical_controller", "make_controller"]
 

@@ -54,14 +54,14 @@ class UAVController(ABC):
 
 
 class HoverController(UAVController):
-    """PID on altitude and attitude about hover, with the hover thrust as feed-forward.
+    r"""PID on altitude and attitude about hover, with the hover thrust as feed-forward.
 
     .. math::
 
-        U_1 = m_T g - k_{P_z} z - k_{D_z} \\dot z - k_{I_z} \\int_0^t z\\,dt \\qquad (4)
+        U_1 = m_T g - k_{P_z} z - k_{D_z} \dot z - k_{I_z} \int_0^t z\,dt \qquad (4)
 
-        U_2 = -k_{P_\\phi} \\phi - k_{D_\\phi} \\dot\\phi
-              - k_{I_\\phi} \\int_0^t \\phi\\,dt \\qquad (5)
+        U_2 = -k_{P_\phi} \phi - k_{D_\phi} \dot\phi
+              - k_{I_\phi} \int_0^t \phi\,dt \qquad (5)
 
     ``z`` is the inertial altitude error from the reference (the start), ``phi``
     the pitch about body y (see module docstring). Eq. 4 alone gives zero thrust at

@@ -59,10 +59,12 @@ class _Run:
     rec: Recorder
     eq17: Eq17Fn
     stops: StopChecks
+    W_p_des: np.ndarray
 
 
-def _loop(run: _Run, q: np.ndarray, v: np.ndarray) -> tuple[StopReason, int]:
-    """Steps 1..N of Section 3.2; returns the stop reason and the last recorded row."""
+def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
+    """Steps 1..N of Section 3.2 from ``q`` at rest; returns the stop reason and the last row."""
+    v = run.kin.v  # the velocity the controllers read, advanced in place by the plant
     body, kin, ctrl, uav, plant, rec = run.body, run.kin, run.ctrl, run.uav, run.plant, run.rec
     eq17, stops, dt, rows = run.eq17, run.stops, run.plan.dt, run.body.rows
     Q, V, A, F, EE, PG = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl, rec.B_r_EE, rec.B_p_G
@@ -143,60 +145,94 @@ def simulate(
         options: The run's :class:`SimOptions`; or give its fields (``dt``, ``t_max``,
             ``stop``, ``eq17``, ``ee_gain``, ``planar``, ``task_axes``, ``trim``) as
             keywords, documented there.
-        plant: What advances the state; default the paper's
-            (:class:`~pinuam.sim.plant.PaperPlant`).
-        q0: Initial joint angles [rad]; default the paper's posture (generated UAMs)
-            or :func:`~pinuam.posture.balanced_posture`.
+        plant: What advances the state; default :class:`~pinuam.sim.plant.PaperPlant`.
+        q0: Initial joint angles [rad]; default the paper's posture or a balanced one.
         k0: Null-space weight of eq. 11 for a controller given by name (paper: 2e3).
         objective: Secondary objective for a controller given by name (default the CoG
             objective of eq. 13).
         gradient: ``"analytic"`` or ``"finite-difference"`` (eq. 15) for the default
             CoG objective.
         gains: Hover PID gains (Table 3 by default).
-        uav: A hover controller of your own, used as given (not reset).
-        dt, t_max, stop, eq17, ee_gain, planar, task_axes, trim: see :class:`SimOptions`.
+        uav: A UAV controller of your own, used as given (not reset).
+        dt: See :class:`SimOptions` (as are the next seven).
+        t_max: Simulated-time cap [s].
+        stop: Early-stop thresholds.
+        eq17: Variant of eq. 17.
+        ee_gain: EE position feedback [1/s].
+        planar: The planar problem.
+        task_axes: Axes of the EE task.
+        trim: Trimmed hover start.
 
     Raises:
-        ParameterError: a bad option, or options given twice.
-        ControllerError: unknown names, or an option that does not apply.
-        TrajectoryError: unknown trajectory.
+        ParameterError, ControllerError, TrajectoryError: a bad or unknown option, an
+            option given twice or one that does not apply.
     """
-    opts = _options(options, dict(dt=dt, t_max=t_max, stop=stop, eq17=eq17, ee_gain=ee_gain,
-                                  planar=planar, task_axes=task_axes, trim=trim))
+    given: dict[str, Any] = {"dt": dt, "t_max": t_max, "stop": stop, "eq17": eq17}
+    given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim)
+    opts = _options(options, given)
     traj = get_trajectory(trajectory)
     plan = plan_run(uam, traj, opts)
-    ctrl = build_controller(uam, controller, planar=plan.planar, k0=k0, objective=objective,
-                            gradient=gradient)
+    ctrl = build_controller(
+        uam, controller, planar=plan.planar, k0=k0, objective=objective, gradient=gradient
+    )
     check_redundancy(uam, ctrl, plan.task_axes)
     q_arm0 = initial_posture(uam, q0, plan.planar, plan.task_axes)
     q = uam.configuration(q_arm0)
-    v = np.zeros(uam.model.nv)
+    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav)
+    run = _assemble(uam, traj, plan, opts, ctrl, hover, plant or PaperPlant(), q)
+    wall0 = time.perf_counter()
+    reason, last = _loop(run, q)
+    wall = time.perf_counter() - wall0
+    meta = _meta(uam, traj, ctrl, run.plant, opts, plan, q_arm0)
+    extras = run.plant.records(last)
+    return run.rec.result(
+        last,
+        run.body,
+        plan.t,
+        run.W_p_des,
+        stop_reason=reason,
+        meta=meta,
+        wall_time_s=wall,
+        extras=extras,
+    )
+
+
+def _assemble(
+    uam: UAM,
+    traj: Trajectory,
+    plan: RunPlan,
+    opts: SimOptions,
+    ctrl: IKController,
+    uav: UAVController,
+    plant: Plant,
+    q: np.ndarray,
+) -> _Run:
+    """Reset every part at the initial state ``q`` (at rest) and record row 0."""
     body = BodyKinematics(uam, plan.task_axes)
     W_dp_des, W_v_des = traj.sample(plan.t)
-    W_p_des = body.frame(q_arm0).B_r_EE + W_dp_des  # base at the origin: B_r_EE = W_p_EE
-    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav)
-    kin = StepKinematics(uam=uam, dt=plan.dt, task_rows=body.rows, q=q, v=v,
-                         B_f_ctrl=np.zeros(6))
+    W_p_des = body.frame(q[7:]).B_r_EE + W_dp_des  # base at the origin: B_r_EE = W_p_EE
+    v = np.zeros(uam.model.nv)
+    kin = StepKinematics(uam=uam, dt=plan.dt, task_rows=body.rows, q=q, v=v, B_f_ctrl=np.zeros(6))
     body.update(kin, q, 0)
     ctrl.reset(kin)
-    plant = plant if plant is not None else PaperPlant()
     plant.reset(uam, q, plan.dt, plan.n_steps)
     rec = Recorder(uam, plan.n_steps)
-    f0 = np.array([0.0, 0.0, hover.hover_thrust, *hover.tau_trim])
+    f0 = np.array([0.0, 0.0, uav.hover_thrust, *uav.tau_trim])
     rec.first_row(q, v, plant.initial_acceleration(q, v, f0), f0)
-    run = _Run(plan, body, kin, ctrl, hover, plant, rec,
-               make_eq17(opts.eq17, opts.ee_gain, W_v_des, W_p_des),
-               StopChecks(opts.stop, W_p_des, q[:3]))
-    wall0 = time.perf_counter()
-    reason, last = _loop(run, q, v)
-    wall = time.perf_counter() - wall0
-    meta = _meta(uam, traj, ctrl, plant, opts, plan, q_arm0)
-    return rec.result(last, body, plan.t, W_p_des, stop_reason=reason, meta=meta,
-                      wall_time_s=wall, extras=plant.records(last))
+    eq17 = make_eq17(opts.eq17, opts.ee_gain, W_v_des, W_p_des)
+    stops = StopChecks(opts.stop, W_p_des, q[:3])
+    return _Run(plan, body, kin, ctrl, uav, plant, rec, eq17, stops, W_p_des)
 
 
-def _meta(uam: UAM, traj: Trajectory, ctrl: IKController, plant: Plant, opts: SimOptions,
-          plan: RunPlan, q_arm0: np.ndarray) -> RunMeta:
+def _meta(
+    uam: UAM,
+    traj: Trajectory,
+    ctrl: IKController,
+    plant: Plant,
+    opts: SimOptions,
+    plan: RunPlan,
+    q_arm0: np.ndarray,
+) -> RunMeta:
     """The :class:`RunMeta` of a run (stages clipped to the simulated time)."""
     T = float(plan.t[-1])
     obj = ctrl.objective if ctrl.uses_objective else None

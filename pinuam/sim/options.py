@@ -68,7 +68,9 @@ def _task_axes(axes: Any) -> tuple[int, ...]:
     try:
         out = tuple(int(i) for i in axes)
     except (TypeError, ValueError):
-        raise ParameterError(f"task_axes must be distinct axes among 0, 1, 2; got {axes!r}") from None
+        raise ParameterError(
+            f"task_axes must be distinct axes among 0, 1, 2; got {axes!r}"
+        ) from None
     if not out or len(set(out)) != len(out) or any(i not in (0, 1, 2) for i in out):
         raise ParameterError(f"task_axes must be distinct axes among 0, 1, 2; got {axes!r}")
     return out

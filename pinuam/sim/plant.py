@@ -48,7 +48,9 @@ class Plant(ABC):
         """Start a run of ``n_steps`` steps of ``dt`` [s] from configuration ``q0`` at rest."""
 
     @abstractmethod
-    def initial_acceleration(self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray) -> np.ndarray:
+    def initial_acceleration(
+        self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray
+    ) -> np.ndarray:
         """The base acceleration (6, LOCAL, in B) of the initial state under ``B_f_ctrl``."""
 
     @abstractmethod
@@ -91,7 +93,9 @@ class PaperPlant(Plant):
         self._q_dyn_arm = self._q_dyn[7:]
         self._qd_prev = np.zeros(n)
 
-    def initial_acceleration(self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray) -> np.ndarray:
+    def initial_acceleration(
+        self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray
+    ) -> np.ndarray:
         """Eq. 16 at the initial state with no joint acceleration."""
         return base_acceleration(self.uam, q, v, np.zeros(self.uam.n_dof), B_f_ctrl)
 

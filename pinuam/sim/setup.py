@@ -126,16 +126,20 @@ def build_controller(
     key = canonical_controller(controller)
     if objective is not None and gradient is not None:
         raise ControllerError("gradient given beside an objective; set it on the objective")
-    extra = [n for n, v in (("k0", k0), ("objective", objective), ("gradient", gradient))
-             if v is not None]
+    extra = [
+        n
+        for n, v in (("k0", k0), ("objective", objective), ("gradient", gradient))
+        if v is not None
+    ]
     if key not in USES_OBJECTIVE and extra:
         raise ControllerError(
             f"the {key} controller has no null-space term, so {', '.join(extra)} would be "
             f"ignored; use one of: {', '.join(sorted(USES_OBJECTIVE))}"
         )
     if objective is None and key in USES_OBJECTIVE:
-        mode = parse_enum(GradientMode, gradient or GradientMode.ANALYTIC, "gradient",
-                          ControllerError)
+        mode = parse_enum(
+            GradientMode, gradient or GradientMode.ANALYTIC, "gradient", ControllerError
+        )
         objective = CogOffset(axes=(0,) if planar else (0, 1), gradient=mode, uam=uam)
     return make_controller(
         key, k0=PAPER_K0 if k0 is None else k0, objective=objective, limits=limits

@@ -1,5 +1,6 @@
-r"""The step functions of the loop: eq. 17 (the EE velocity relative to the base) and the
-stop checks.
+r"""The step functions of the loop: eq. 17 and the stop checks.
+
+Eq. 17 is the EE velocity relative to the base, in the body frame.
 
 Eq. 17 turns the desired inertial EE velocity into the velocity relative to the base,
 in body axes:

@@ -2,3 +2,5 @@
 
 This package imports nothing heavy (no matplotlib, no meshcat) on its own.
 """
+
+__all__ = []

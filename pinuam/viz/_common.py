@@ -15,6 +15,14 @@ from ..errors import ModelError
 from ..model import UAM
 from ..result import Result
 
+__all__ = [
+    "ArmPoints",
+    "arm_points",
+    "check_result_matches",
+    "configuration",
+    "ghost_indices",
+]
+
 
 def check_result_matches(uam: UAM, result: Result, tol: float = 1e-4) -> None:
     """Raise :class:`ModelError` unless ``result`` was computed with ``uam``'s kinematics.

@@ -18,6 +18,11 @@ import tempfile
 import time
 from pathlib import Path
 
+__all__ = [
+    "find_chromium",
+    "screenshot",
+]
+
 
 def find_chromium() -> str | None:
     """Path of a Chromium/Chrome executable on PATH, or ``None``."""

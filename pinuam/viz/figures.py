@@ -18,6 +18,15 @@ from ..model import UAM
 from ._common import arm_points
 from .style import LINK_COLOR, MARKERS, MOUNT_COLOR, UAV_COLOR
 
+__all__ = [
+    "draw_uam_xz",
+    "finish",
+    "new_figure",
+    "save_figure",
+    "to_png",
+    "uav_span",
+]
+
 
 def new_figure(width: float, height: float) -> Any:
     """A constrained-layout ``Figure`` of ``width`` x ``height`` inches on an Agg canvas."""

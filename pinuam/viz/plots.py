@@ -34,6 +34,16 @@ from .style import LINK_COLOR as LINK_COLOR
 from .style import UAV_COG_COLOR as UAV_COG_COLOR
 from .style import UAV_COLOR as UAV_COLOR
 
+__all__ = [
+    "PAPER_DOFS",
+    "PAPER_TRAJECTORIES",
+    "figure_numbers",
+    "plot_strobe",
+    "plot_timeseries",
+    "plot_trajectory",
+    "write_paper_figures",
+]
+
 #: The paper's trajectories and arms, in figure order (Figures 7-18).
 PAPER_TRAJECTORIES = ("horizontal-line", "tilted-line", "circle")
 PAPER_DOFS = (3, 4)

@@ -20,6 +20,18 @@ from ..result import Result
 from ._common import check_result_matches
 from .style import CONTROLLERS
 
+__all__ = [
+    "controller_choice",
+    "run_controller",
+    "run_labels",
+    "run_robot",
+    "run_stages",
+    "run_trajectory",
+    "run_trajectory_spec",
+    "run_uam",
+    "run_uams",
+]
+
 #: What the drawing functions accept: one result, a list, or a dict ``label -> Result``.
 Results = Result | Sequence[Result] | Mapping[str, Result]
 

@@ -11,6 +11,33 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+__all__ = [
+    "BACKGROUND_BOTTOM",
+    "BACKGROUND_TOP",
+    "CONTROLLERS",
+    "CONTROLLER_COLORS",
+    "CONTROLLER_LABELS",
+    "EE_COLOR",
+    "EE_DESIRED_COLOR",
+    "EE_PATH_COLOR",
+    "GHOST_RGBA",
+    "JOINT_COLOR",
+    "LINK_COG_COLOR",
+    "LINK_COLOR",
+    "MARKERS",
+    "MOUNT_COLOR",
+    "OTHER_CONTROLLER_COLOR",
+    "REASON_COLOURS",
+    "REASON_LABELS",
+    "UAV_COG_COLOR",
+    "UAV_COLOR",
+    "MarkerStyle",
+    "controller_color",
+    "controller_label",
+    "rgb",
+    "rgb_int",
+]
+
 #: The two IK controllers of the paper, in the paper's column order (left, right).
 CONTROLLERS = ("pseudoinverse", "nullspace")
 

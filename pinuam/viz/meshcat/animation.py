@@ -37,6 +37,12 @@ from .scene import (
     translation,
 )
 
+__all__ = [
+    "AnimationStyle",
+    "animation_html",
+    "draw_animation",
+]
+
 
 @dataclass(frozen=True)
 class AnimationStyle:

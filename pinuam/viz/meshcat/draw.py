@@ -41,6 +41,17 @@ from .scene import (
     scene_floor,
 )
 
+__all__ = [
+    "StrobeStyle",
+    "check_ghosts",
+    "check_rgba",
+    "draw_pose",
+    "draw_run_static",
+    "draw_strobe",
+    "make_runs",
+    "strobe_html",
+]
+
 
 def check_rgba(rgba: Sequence[float]) -> tuple[float, float, float, float]:
     """``rgba`` as 4 floats.

@@ -19,6 +19,18 @@ import umsgpack
 
 from ...model import UAM
 
+__all__ = [
+    "MAX_LINE_POINTS",
+    "Part",
+    "capsule_mesh",
+    "convert_geometry",
+    "line_geometry",
+    "mesh_json",
+    "pack_array",
+    "robot_parts",
+    "rot_x",
+]
+
 #: Polylines are thinned to at most this many points.
 MAX_LINE_POINTS = 800
 

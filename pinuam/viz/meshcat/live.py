@@ -16,6 +16,10 @@ from typing import IO, Any
 
 import meshcat
 
+__all__ = [
+    "LiveViewer",
+]
+
 
 class LiveViewer:
     """Meshcat's server on loopback (a subprocess) with a visualizer connected to it.

@@ -18,6 +18,14 @@ import meshcat
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 
+__all__ = [
+    "OfflineWindow",
+    "html_page",
+    "iframe_html",
+    "offline_visualizer",
+    "write_html",
+]
+
 
 class OfflineWindow:
     """A stand-in for meshcat's ``ViewerWindow`` that records commands instead of sending.

@@ -23,6 +23,23 @@ from .._common import arm_points
 from ..style import BACKGROUND_BOTTOM, BACKGROUND_TOP, MARKERS, rgb, rgb_int
 from .geometry import robot_parts, rot_x
 
+__all__ = [
+    "ROOT",
+    "Layout",
+    "Run",
+    "SceneLayout",
+    "SceneObject",
+    "add_marker",
+    "add_markers",
+    "add_robot",
+    "frame_camera",
+    "joint_placements",
+    "layout_runs",
+    "marker_radii",
+    "scene_floor",
+    "translation",
+]
+
 #: Path of everything pinuam draws, under meshcat's root ``/meshcat``.
 ROOT = "pinuam"
 
