@@ -11,15 +11,20 @@ import importlib
 import signal
 import sys
 import threading
+from types import FrameType
+from typing import Any, NoReturn
 
 from . import __version__
 from .errors import PinuamError
+
+__all__ = ["COMMANDS", "Terminated", "build_parser", "main"]
 
 #: Subcommand modules, in help order.
 COMMANDS = ("info", "urdf", "simulate", "paper", "workspace", "sweep", "view", "plot")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``pinuam`` argument parser with every available subcommand registered."""
     parser = argparse.ArgumentParser(
         prog="pinuam",
         description="Redundant aerial manipulators on Pinocchio: null-space CoG minimisation.",
@@ -42,6 +47,9 @@ class Terminated(BaseException):
 
     (Python turns only SIGINT into an exception; without this a terminated
     ``pinuam workspace`` would leave its worker processes behind.)
+
+    Args:
+        signum: The signal number.
     """
 
     def __init__(self, signum: int) -> None:
@@ -49,17 +57,19 @@ class Terminated(BaseException):
         self.signum = signum
 
 
-def _raise_terminated(signum, frame):  # noqa: ARG001 - signal handler signature
+def _raise_terminated(signum: int, frame: FrameType | None) -> NoReturn:  # noqa: ARG001
+    """Signal handler: raise :class:`Terminated` in the main thread."""
     raise Terminated(signum)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``pinuam`` command on ``argv`` (default ``sys.argv[1:]``); the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    previous = {}
+    previous: dict[signal.Signals, Any] = {}
     if threading.current_thread() is threading.main_thread():
         for s in (signal.SIGTERM, signal.SIGHUP):
             previous[s] = signal.signal(s, _raise_terminated)
@@ -70,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(s, handler)
 
 
-def _run(args) -> int:
+def _run(args: argparse.Namespace) -> int:
+    """Call the subcommand; turn expected errors and signals into a message and exit status."""
     try:
         return int(args.func(args) or 0)
     except BrokenPipeError:  # e.g. piped into `head`

@@ -14,6 +14,7 @@ Frames and coordinates:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,20 @@ import pinocchio as pin
 
 from .model import UAM
 from .params import PaperParams
+
+__all__ = [
+    "BasePartition",
+    "arm_cog",
+    "arm_gravity_torque",
+    "arm_wrench_on_base",
+    "arm_wrench_series",
+    "base_acceleration",
+    "base_gravity_wrench",
+    "inertial_base_acceleration",
+    "partition",
+    "thrust_wrench",
+    "x_G_closed_form",
+]
 
 
 @dataclass(frozen=True)
@@ -72,17 +87,19 @@ def thrust_wrench(U1: float, B_tau: np.ndarray) -> np.ndarray:
 def base_acceleration(
     uam: UAM, q: np.ndarray, v: np.ndarray, qdd: np.ndarray, B_f_ctrl: np.ndarray
 ) -> np.ndarray:
-    """Base acceleration of eq. 16 for a given joint acceleration, in LOCAL coordinates.
+    r"""Base acceleration of eq. 16 for a given joint acceleration, in LOCAL coordinates.
 
     .. math::
 
-        \\dot\\nu_b = H_b^{-1}\\,(F_b - c_b - H_{bm}\\,\\ddot q)
+        \dot\nu_b = H_b^{-1}\,(F_b - c_b - H_{bm}\,\ddot q)
 
     with gravity inside Pinocchio's RNEA (counted once). One CRBA and one RNEA:
     ``rnea(q, v, [0, qdd])`` returns ``c_b + g_b + H_bm qdd`` on the base rows.
 
     Args:
-        q, v: State (Pinocchio conventions; v's base part in frame B).
+        uam: The aerial manipulator.
+        q: Configuration (Pinocchio conventions).
+        v: Velocity (Pinocchio conventions; its base part in frame B).
         qdd: Joint accelerations (n) [rad/s²].
         B_f_ctrl: Control wrench on the base at its origin, in B [N, N·m] (6).
 
@@ -99,12 +116,12 @@ def base_acceleration(
 
 
 def inertial_base_acceleration(q: np.ndarray, v: np.ndarray, B_a: np.ndarray) -> np.ndarray:
-    """Convert the LOCAL base acceleration to the paper's inertial ``x_b`` double-dot.
+    r"""Convert the LOCAL base acceleration to the paper's inertial ``x_b`` double-dot.
 
     .. math::
 
-        {}^W\\ddot p_B = R\\,({}^B\\dot v + {}^B\\omega \\times {}^B v), \\qquad
-        {}^W\\dot\\omega = R\\,{}^B\\dot\\omega
+        {}^W\ddot p_B = R\,({}^B\dot v + {}^B\omega \times {}^B v), \qquad
+        {}^W\dot\omega = R\,{}^B\dot\omega
 
     Returns:
         ``[W_a_B (3) [m/s²], W_omegadot_B (3) [rad/s²]]``.
@@ -124,13 +141,13 @@ def base_gravity_wrench(uam: UAM, q: np.ndarray) -> np.ndarray:
 def arm_wrench_on_base(
     uam: UAM, q: np.ndarray, v: np.ndarray, B_a: np.ndarray, B_f_ctrl: np.ndarray
 ) -> np.ndarray:
-    """Wrench the arm exerts on the UAV, at the UAV CoG, in frame B.
+    r"""Wrench the arm exerts on the UAV, at the UAV CoG, in frame B.
 
     From Newton-Euler of the base body alone (``Y_B`` its spatial inertia):
 
     .. math::
 
-        f_{arm\\to B} = Y_B\\,a_B + \\nu_B \\times^* Y_B\\,\\nu_B - f_{ctrl} - f_{g,B}
+        f_{arm\to B} = Y_B\,a_B + \nu_B \times^* Y_B\,\nu_B - f_{ctrl} - f_{g,B}
 
     then the moment is moved from the base origin to the UAV CoG. Its y moment
     is the paper's "torque exerted by the manipulator on the UAV".
@@ -220,15 +237,15 @@ def arm_gravity_torque(uam: UAM, q: np.ndarray) -> np.ndarray:
     return np.cross(R @ B_p_G, uam.m_man * uam.model.gravity.linear)
 
 
-def x_G_closed_form(q_arm, params: PaperParams) -> float:
-    """x_G,man of eq. 14 for the generated planar arm, in closed form [m].
+def x_G_closed_form(q_arm: np.ndarray | Sequence[float], params: PaperParams) -> float:
+    r"""x_G,man of eq. 14 for the generated planar arm, in closed form [m].
 
     With identical links, ``theta_i = sum_{k<=i} q_k`` and the paper's formula
 
     .. math::
 
-        x_{G,man} = \\frac{\\sum_i m_i\\,(\\sum_{j<i} l_j \\sin\\theta_j + a_i \\sin\\theta_i)}
-        {\\sum_i m_i}
+        x_{G,man} = \frac{\sum_i m_i\,(\sum_{j<i} l_j \sin\theta_j + a_i \sin\theta_i)}
+        {\sum_i m_i}
 
     Our joints turn about +y and the arm hangs along -z at ``q = 0``, so a link
     direction in B is ``(-sin theta, 0, -cos theta)``: x_G,man is minus the

@@ -37,13 +37,28 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import TYPE_CHECKING, Any, TextIO
 
+from .enums import ExecutorKind, parse_enum
 from .errors import ParameterError, PinuamError
 
 if TYPE_CHECKING:
     from .model import UAM, ModelSpec
 
+__all__ = [
+    "EXECUTORS",
+    "UAM_CACHE_SIZE",
+    "ExecutorKind",
+    "ProgressBar",
+    "cached_uam",
+    "check_scheduler_address",
+    "choose_executor",
+    "parse_executor",
+    "resolve_workers",
+    "run_tasks",
+    "spec_key",
+]
+
 #: Executor names accepted by :func:`run_tasks` (``"auto"`` picks one).
-EXECUTORS = ("auto", "serial", "process", "dask")
+EXECUTORS: tuple[str, ...] = ExecutorKind.values()
 
 #: Rebuilt UAMs kept per worker process and thread.
 UAM_CACHE_SIZE = 8
@@ -67,7 +82,7 @@ def cached_uam(spec: ModelSpec) -> UAM:
     Args:
         spec: The model's :class:`~pinuam.model.ModelSpec` (:meth:`pinuam.UAM.spec`).
     """
-    cache: OrderedDict | None = getattr(_local, "uams", None)
+    cache: OrderedDict[str, UAM] | None = getattr(_local, "uams", None)
     if cache is None:
         cache = _local.uams = OrderedDict()
     key = spec_key(spec)
@@ -101,10 +116,23 @@ def resolve_workers(workers: int | None) -> int:
     return workers
 
 
+def parse_executor(executor: str | ExecutorKind) -> ExecutorKind:
+    """``executor`` as an :class:`~pinuam.enums.ExecutorKind` (the one place names are checked).
+
+    Raises:
+        ParameterError: not one of ``"auto"``, ``"serial"``, ``"process"``, ``"dask"``.
+    """
+    return parse_enum(ExecutorKind, executor, "executor", ParameterError)
+
+
 def choose_executor(
-    executor: str = "auto", *, workers: int | None = None, scheduler: Any = None, n_tasks: int = 2
-) -> tuple[str, int]:
-    """Resolve ``executor`` to ``("serial" | "process" | "dask", workers)``.
+    executor: str | ExecutorKind = ExecutorKind.AUTO,
+    *,
+    workers: int | None = None,
+    scheduler: Any = None,
+    n_tasks: int = 2,
+) -> tuple[ExecutorKind, int]:
+    """Resolve ``executor`` to ``(SERIAL | PROCESS | DASK, workers)``.
 
     ``"auto"``: Dask when a ``scheduler`` is given, else local processes on
     ``workers`` cores, or in-process when one worker (or one task) suffices.
@@ -113,22 +141,21 @@ def choose_executor(
         ParameterError: unknown executor, bad ``workers``, ``"dask"`` without a scheduler,
             or a scheduler given with a local executor.
     """
-    if executor not in EXECUTORS:
-        raise ParameterError(f"unknown executor {executor!r}; choose one of {EXECUTORS}")
+    kind = parse_executor(executor)
     n = resolve_workers(workers)
     if scheduler is not None:
-        if executor not in ("auto", "dask"):
-            raise ParameterError(f"a Dask scheduler was given but executor={executor!r}")
+        if kind not in (ExecutorKind.AUTO, ExecutorKind.DASK):
+            raise ParameterError(f"a Dask scheduler was given but executor={kind.value!r}")
         if isinstance(scheduler, str):
             check_scheduler_address(scheduler)
-        return "dask", n
-    if executor == "dask":
+        return ExecutorKind.DASK, n
+    if kind is ExecutorKind.DASK:
         raise ParameterError("executor='dask' needs a scheduler address (tcp://HOST:PORT)")
-    if executor == "auto":
-        executor = "serial" if n == 1 or n_tasks <= 1 else "process"
-    if executor == "process":
+    if kind is ExecutorKind.AUTO:
+        kind = ExecutorKind.SERIAL if n == 1 or n_tasks <= 1 else ExecutorKind.PROCESS
+    if kind is ExecutorKind.PROCESS:
         n = max(1, min(n, n_tasks))
-    return executor, (1 if executor == "serial" else n)
+    return kind, (1 if kind is ExecutorKind.SERIAL else n)
 
 
 def check_scheduler_address(address: str) -> str:
@@ -141,13 +168,12 @@ def check_scheduler_address(address: str) -> str:
     rest = text.split("://", 1)[1] if "://" in text else text
     host, _, port = rest.rpartition(":")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise ParameterError(
-            f"bad Dask scheduler address {address!r}; expected tcp://HOST:PORT"
-        )
+        raise ParameterError(f"bad Dask scheduler address {address!r}; expected tcp://HOST:PORT")
     return text
 
 
 def _start_method() -> str:
+    """``"forkserver"`` where available, else ``"spawn"``."""
     methods = multiprocessing.get_all_start_methods()
     return "forkserver" if "forkserver" in methods else "spawn"
 
@@ -156,7 +182,7 @@ def run_tasks(
     fn: Callable[[Any], Any],
     payloads: Sequence[Any],
     *,
-    executor: str = "auto",
+    executor: str | ExecutorKind = ExecutorKind.AUTO,
     workers: int | None = None,
     scheduler: Any = None,
     start_method: str | None = None,
@@ -181,21 +207,24 @@ def run_tasks(
         PinuamError: Dask not installed or the scheduler unreachable.
     """
     payloads = list(payloads)
-    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
-                              n_tasks=len(payloads))
-    if kind == "serial":
+    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler, n_tasks=len(payloads))
+    if kind is ExecutorKind.SERIAL:
         return _serial(fn, payloads)
-    if kind == "process":
+    if kind is ExecutorKind.PROCESS:
         return _process(fn, payloads, n, start_method or _start_method())
     return _dask(fn, payloads, scheduler)
 
 
-def _serial(fn, payloads) -> Iterator[tuple[int, Any]]:
+def _serial(fn: Callable[[Any], Any], payloads: list[Any]) -> Iterator[tuple[int, Any]]:
+    """Run the tasks in this process, in order."""
     for i, p in enumerate(payloads):
         yield i, fn(p)
 
 
-def _process(fn, payloads, n: int, method: str) -> Iterator[tuple[int, Any]]:
+def _process(
+    fn: Callable[[Any], Any], payloads: list[Any], n: int, method: str
+) -> Iterator[tuple[int, Any]]:
+    """Run the tasks on ``n`` local worker processes started with ``method``."""
     ctx = multiprocessing.get_context(method)
     if method == "forkserver":
         # the server imports pinuam (and Pinocchio) once; forked workers start warm
@@ -227,13 +256,14 @@ def _terminate_workers(pool: ProcessPoolExecutor) -> None:
             proc.terminate()
 
 
-def _dask(fn, payloads, scheduler) -> Iterator[tuple[int, Any]]:
+def _dask(
+    fn: Callable[[Any], Any], payloads: list[Any], scheduler: Any
+) -> Iterator[tuple[int, Any]]:
+    """Run the tasks on a Dask cluster (an address, or a ``distributed.Client``)."""
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise PinuamError(
-            'a Dask scheduler needs Dask: pip install "pinuam[dask]"'
-        ) from None
+        raise PinuamError('a Dask scheduler needs Dask: pip install "pinuam[dask]"') from None
     own = isinstance(scheduler, str)
     if own:
         try:
@@ -270,8 +300,9 @@ class ProgressBar:
         width: Bar width in characters.
     """
 
-    def __init__(self, total: int, label: str = "", stream: TextIO | None = None,
-                 width: int = 30) -> None:
+    def __init__(
+        self, total: int, label: str = "", stream: TextIO | None = None, width: int = 30
+    ) -> None:
         self.total = max(0, int(total))
         self.label = label
         self.stream = stream if stream is not None else sys.stderr

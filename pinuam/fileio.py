@@ -15,8 +15,16 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+__all__ = [
+    "atomic_output",
+    "check_output_folder",
+    "check_output_path",
+    "output_mode",
+    "write_text_atomic",
+]
 
-def output_mode(path: str | os.PathLike) -> int:
+
+def output_mode(path: str | os.PathLike[str]) -> int:
     """Permission bits for a new output file: those of the file it replaces, else 0o666 - umask."""
     try:
         return os.stat(path).st_mode & 0o777
@@ -26,7 +34,7 @@ def output_mode(path: str | os.PathLike) -> int:
         return 0o666 & ~mask
 
 
-def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
+def check_output_path(path: str | os.PathLike[str], what: str = "output") -> Path:
     """Refuse, before any work is done, a file path that cannot be written.
 
     Raises:
@@ -42,7 +50,7 @@ def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
     return path
 
 
-def check_output_folder(path: str | os.PathLike, what: str = "output") -> Path:
+def check_output_folder(path: str | os.PathLike[str], what: str = "output") -> Path:
     """Refuse a folder path that cannot be created or used (its parent must exist).
 
     Raises:
@@ -59,7 +67,7 @@ def check_output_folder(path: str | os.PathLike, what: str = "output") -> Path:
 
 
 @contextmanager
-def atomic_output(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]:
+def atomic_output(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path to write; on success it replaces ``path`` atomically.
 
     Args:
@@ -84,7 +92,7 @@ def atomic_output(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Pat
         raise
 
 
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` to ``path`` atomically (see :func:`atomic_output`) and return the path."""
     with atomic_output(path) as tmp, open(tmp, "w", newline="") as f:
         f.write(text)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -159,8 +160,23 @@ class UAM:
         n_dof: Number of arm joints.
         params: The :class:`PaperParams` for a generated planar UAM, else ``None``.
         is_planar: True when the model moves in the body xz plane only (generated UAMs).
+
+    Args:
+        model: Pinocchio model with a ``JointModelFreeFlyer`` root and one serial arm of
+            1-DoF joints.
+        urdf_text: The URDF XML of ``model``.
+        ee_frame: Name of the end-effector frame.
+        name: Display name.
+        params: The :class:`PaperParams` of a generated planar UAM.
+        planar: The model moves in the body xz plane only.
+        package_dirs: Folders that resolve ``package://`` mesh URIs.
+        source: Human-readable provenance (a path, ``example-robot-data:NAME``).
+
+    Raises:
+        ModelError: ``model`` is not a UAM (root joint, EE frame, arm chain, masses).
     """
 
+    #: Pinocchio joint id of the free-flyer root (the UAV base).
     BASE_JOINT_ID = 1
 
     def __init__(
@@ -190,32 +206,7 @@ class UAM:
             raise ModelError(f"{name}: no frame named {ee_frame!r}; frames: {', '.join(names[1:])}")
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
-        chain = []
-        j = model.frames[self.ee_frame_id].parentJoint
-        while j > self.BASE_JOINT_ID:
-            chain.append(j)
-            j = model.parents[j]
-        if j != self.BASE_JOINT_ID:
-            raise ModelError(f"{name}: frame {ee_frame!r} is not attached to the base")
-        chain.reverse()
-        if not chain:
-            raise ModelError(
-                f"{name}: frame {ee_frame!r} is on the base body; the arm has no joint between "
-                "the base and the end effector (arm not attached to the base)"
-            )
-        others = set(range(2, model.njoints)) - set(chain)
-        if others:
-            raise ModelError(
-                f"{name}: joints {sorted(model.names[i] for i in others)} are not on the chain "
-                f"from the base to {ee_frame!r}; pinuam needs a single serial arm"
-            )
-        for jid in chain:
-            jm = model.joints[jid]
-            if jm.nq != 1 or jm.nv != 1:
-                raise ModelError(
-                    f"{name}: arm joint {model.names[jid]!r} ({jm.shortname()}) is not a "
-                    "1-DoF revolute/prismatic joint"
-                )
+        chain = _arm_chain(model, self.ee_frame_id, name, ee_frame, self.BASE_JOINT_ID)
         self.arm_joint_ids = tuple(chain)
         self.arm_root_joint = chain[0]
         self.n_dof = len(chain)
@@ -224,12 +215,7 @@ class UAM:
         # contiguity lets the hot loop slice instead of fancy-index
         if not np.array_equal(self.arm_v_index, np.arange(6, 6 + self.n_dof)):
             raise ModelError(f"{name}: arm joints must be the only joints after the base")
-        for i in range(1, model.njoints):
-            inertia = model.inertias[i]
-            if not np.isfinite(inertia.mass) or inertia.mass < 0:
-                raise ModelError(
-                    f"{name}: body of joint {model.names[i]!r} has mass {inertia.mass} kg"
-                )
+        _check_body_masses(model, name)
         #: Name of the URDF link that is the base body (the UAV).
         self.base_link = next(
             f.name
@@ -247,6 +233,11 @@ class UAM:
         #: CoG of the base body (UAV with everything rigidly fixed to it) in B [m].
         self.B_p_CoGbase = np.array(model.inertias[self.BASE_JOINT_ID].lever, dtype=float)
         self.gravity = float(np.linalg.norm(model.gravity.linear))
+        self._set_joint_limits()
+
+    def _set_joint_limits(self) -> None:
+        """Read the arm's joint position and speed limits from the model (inf where absent)."""
+        model = self.model
         lower = model.lowerPositionLimit[self.arm_q_index]
         upper = model.upperPositionLimit[self.arm_q_index]
         #: Joint position limits [rad] from the URDF (+-inf where absent).
@@ -292,7 +283,7 @@ class UAM:
     @classmethod
     def from_urdf(
         cls,
-        path: str | os.PathLike,
+        path: str | os.PathLike[str],
         ee_frame: str,
         *,
         package_dirs: list[str] | None = None,
@@ -392,8 +383,8 @@ class UAM:
     # ------------------------------------------------------------------ configurations
     def configuration(
         self,
-        q_arm,
-        W_p_B=(0.0, 0.0, 0.0),
+        q_arm: np.ndarray | Sequence[float],
+        W_p_B: np.ndarray | Sequence[float] = (0.0, 0.0, 0.0),
         W_R_B: np.ndarray | None = None,
     ) -> np.ndarray:
         """Full Pinocchio configuration from the base pose (world) and arm angles [rad]."""
@@ -407,7 +398,12 @@ class UAM:
         q[7:] = q_arm
         return q
 
-    def velocity(self, qd_arm, B_v_B=(0.0, 0.0, 0.0), B_omega_B=(0.0, 0.0, 0.0)) -> np.ndarray:
+    def velocity(
+        self,
+        qd_arm: np.ndarray | Sequence[float],
+        B_v_B: np.ndarray | Sequence[float] = (0.0, 0.0, 0.0),
+        B_omega_B: np.ndarray | Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> np.ndarray:
         """Full Pinocchio velocity from the base twist (LOCAL frame B) and joint rates."""
         v = np.zeros(self.model.nv)
         v[:3] = B_v_B
@@ -436,6 +432,55 @@ class UAM:
             f"  base CoG in B: {np.array2string(self.B_p_CoGbase, precision=4)} m",
         ]
         return "\n".join(lines)
+
+
+def _arm_chain(
+    model: pin.Model, ee_frame_id: int, name: str, ee_frame: str, base: int
+) -> list[int]:
+    """The joint ids from the base joint ``base`` (excluded) to the EE frame, base to tip.
+
+    Raises:
+        ModelError: the frame is not on a single serial chain of 1-DoF joints from the base.
+    """
+    chain = []
+    j = model.frames[ee_frame_id].parentJoint
+    while j > base:
+        chain.append(j)
+        j = model.parents[j]
+    if j != base:
+        raise ModelError(f"{name}: frame {ee_frame!r} is not attached to the base")
+    chain.reverse()
+    if not chain:
+        raise ModelError(
+            f"{name}: frame {ee_frame!r} is on the base body; the arm has no joint between "
+            "the base and the end effector (arm not attached to the base)"
+        )
+    others = set(range(2, model.njoints)) - set(chain)
+    if others:
+        raise ModelError(
+            f"{name}: joints {sorted(model.names[i] for i in others)} are not on the chain "
+            f"from the base to {ee_frame!r}; pinuam needs a single serial arm"
+        )
+    for jid in chain:
+        jm = model.joints[jid]
+        if jm.nq != 1 or jm.nv != 1:
+            raise ModelError(
+                f"{name}: arm joint {model.names[jid]!r} ({jm.shortname()}) is not a "
+                "1-DoF revolute/prismatic joint"
+            )
+    return chain
+
+
+def _check_body_masses(model: pin.Model, name: str) -> None:
+    """Check that every body's mass is finite and non-negative [kg].
+
+    Raises:
+        ModelError: a body with a negative or non-finite mass.
+    """
+    for i in range(1, model.njoints):
+        inertia = model.inertias[i]
+        if not np.isfinite(inertia.mass) or inertia.mass < 0:
+            raise ModelError(f"{name}: body of joint {model.names[i]!r} has mass {inertia.mass} kg")
 
 
 def _build_model(urdf_text: str, label: str) -> pin.Model:

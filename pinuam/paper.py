@@ -15,13 +15,35 @@ the paper's own tables this gives 56.5 % (base; printed rounded as 57 %) and 66 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib import resources
+from typing import Any
 
 from .model import UAM
-from .result import METRIC_KEYS, Result
+from .result import Result
 from .sim import simulate
+
+__all__ = [
+    "CASES",
+    "CONTROLLER_NAMES",
+    "DOFS",
+    "PAPER_METRICS",
+    "TABLE_OF",
+    "TRAJECTORY_NAMES",
+    "Case",
+    "CaseKey",
+    "format_tables",
+    "mean_reductions",
+    "paper_metrics",
+    "paper_value",
+    "reference",
+    "report",
+    "run_cases",
+]
+
+#: A case's key: ``(trajectory, dof, controller)``.
+CaseKey = tuple[str, int, str]
 
 TRAJECTORY_NAMES = ("horizontal-line", "tilted-line", "circle")
 DOFS = (3, 4)
@@ -34,24 +56,32 @@ TABLE_OF = {"horizontal-line": 4, "tilted-line": 5, "circle": 6}
 
 @dataclass(frozen=True)
 class Case:
-    """One of the 12 paper runs."""
+    """One of the 12 paper runs.
+
+    Attributes:
+        trajectory: Trajectory name (:data:`TRAJECTORY_NAMES`).
+        dof: Arm joints (3 or 4).
+        controller: ``"pseudoinverse"`` (non-optimised) or ``"nullspace"`` (optimised).
+    """
 
     trajectory: str
     dof: int
     controller: str
 
     @property
-    def key(self) -> tuple[str, int, str]:
+    def key(self) -> CaseKey:
+        """``(trajectory, dof, controller)``, the key of :func:`run_cases`' result."""
         return (self.trajectory, self.dof, self.controller)
 
     def label(self) -> str:
+        """A one-line label, e.g. ``"circle 4dof nullspace"``."""
         return f"{self.trajectory} {self.dof}dof {self.controller}"
 
 
 CASES = tuple(Case(t, d, c) for t in TRAJECTORY_NAMES for d in DOFS for c in CONTROLLER_NAMES)
 
 
-def reference() -> dict:
+def reference() -> dict[str, Any]:
     """The paper's transcribed numbers (Tables 1, 3-7, timing, workspace)."""
     text = resources.files("pinuam").joinpath("data/paper_reference.json").read_text()
     return json.loads(text)
@@ -64,10 +94,10 @@ def paper_value(case: Case, metric: str) -> float | None:
 
 
 def run_cases(
-    cases=CASES,
+    cases: Iterable[Case] = CASES,
     progress: Callable[[int, int, Case, Result], None] | None = None,
-    **sim_kwargs,
-) -> dict[tuple[str, int, str], Result]:
+    **sim_kwargs: Any,
+) -> dict[CaseKey, Result]:
     """Simulate the cases (serially, in order) and return ``{case.key: Result}``.
 
     Args:
@@ -76,7 +106,7 @@ def run_cases(
         **sim_kwargs: Passed to :func:`pinuam.simulate` (e.g. ``eq17=``, ``k0=``).
     """
     models: dict[int, UAM] = {}
-    out = {}
+    out: dict[CaseKey, Result] = {}
     cases = tuple(cases)
     for i, case in enumerate(cases, 1):
         uam = models.setdefault(case.dof, UAM.planar(case.dof))
@@ -87,7 +117,7 @@ def run_cases(
     return out
 
 
-def mean_reductions(metrics: dict[tuple[str, int, str], dict]) -> dict[str, float]:
+def mean_reductions(metrics: dict[CaseKey, dict[str, Any]]) -> dict[str, float]:
     """Mean relative reductions, optimised vs non-optimised, over the (trajectory, DOF) pairs.
 
     Args:
@@ -98,7 +128,8 @@ def mean_reductions(metrics: dict[tuple[str, int, str], dict]) -> dict[str, floa
         ``mean_reduction_base_displacement`` (of ``max(right, left)``) and
         ``mean_reduction_ee_error``, as fractions (0.56 = 56 %).
     """
-    base, ee = [], []
+    base: list[float] = []
+    ee: list[float] = []
     for t in TRAJECTORY_NAMES:
         for d in DOFS:
             try:
@@ -125,18 +156,18 @@ PAPER_METRICS = (
 )
 
 
-def paper_metrics() -> dict[tuple[str, int, str], dict]:
+def paper_metrics() -> dict[CaseKey, dict[str, Any]]:
     """The paper's tables in the shape of :func:`mean_reductions`' input."""
     return {c.key: {k: paper_value(c, k) for k in PAPER_METRICS} for c in CASES}
 
 
-def report(results: dict[tuple[str, int, str], Result]) -> dict:
+def report(results: dict[CaseKey, Result]) -> dict[str, Any]:
     """The ``pinuam paper --json`` object: every case's metrics and the mean reductions."""
     metrics = {key: r.metrics().as_dict() for key, r in results.items()}
     cases = [
         {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)]} for (t, d, c) in metrics
     ]
-    out = {"cases": cases, **mean_reductions(metrics)}
+    out: dict[str, Any] = {"cases": cases, **mean_reductions(metrics)}
     paper = mean_reductions(paper_metrics())
     out["paper"] = {
         "mean_reduction_base_displacement": paper["mean_reduction_base_displacement"],
@@ -154,41 +185,61 @@ _ROWS = (
 
 
 def _fmt(x: float | None, scale: float) -> str:
+    """``x * scale`` to 3 significant digits (``"—"`` for no value)."""
     if x is None:
         return "—"
     v = x * scale
     return f"{v:.3g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
 
 
-def format_tables(results: dict[tuple[str, int, str], Result], markdown: bool = False) -> str:
+def format_tables(results: dict[CaseKey, Result], markdown: bool = False) -> str:
     """Tables 4-7 as text: each cell ``ours (paper)``."""
     metrics = {key: r.metrics().as_dict() for key, r in results.items()}
     cols = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
     head = ["", *(f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in cols)]
     lines: list[str] = []
-
-    def emit(title: str, rows: list[list[str]]) -> None:
-        lines.append("")
-        lines.append(f"### {title}" if markdown else title)
-        if markdown:
-            lines.append("| " + " | ".join(head) + " |")
-            lines.append("|" + "---|" * len(head))
-            lines.extend("| " + " | ".join(r) + " |" for r in rows)
-        else:
-            widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
-            for r in [head, *rows]:
-                lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)))
-
     for traj in TRAJECTORY_NAMES:
-        rows = []
-        for key, label, unit, scale in _ROWS:
-            row = [f"{label} [{unit}]"]
-            for d, c in cols:
-                m = metrics.get((traj, d, c))
-                ours = _fmt(m[key], scale) if m else "—"
-                row.append(f"{ours} ({_fmt(paper_value(Case(traj, d, c), key), scale)})")
-            rows.append(row)
-        emit(f"Table {TABLE_OF[traj]} — {traj}: ours (paper)", rows)
+        title = f"Table {TABLE_OF[traj]} — {traj}: ours (paper)"
+        lines += _table(title, head, _trajectory_rows(metrics, traj, cols), markdown)
+    title = "Table 7 — maximum EE position error: ours (paper)"
+    lines += _table(title, head, _ee_error_rows(metrics, cols), markdown)
+    lines += _reduction_lines(metrics)
+    return "\n".join(lines).lstrip("\n")
+
+
+def _table(title: str, head: list[str], rows: list[list[str]], markdown: bool) -> list[str]:
+    """The lines of one table (a blank line first): Markdown, or columns padded with spaces."""
+    lines = ["", f"### {title}" if markdown else title]
+    if markdown:
+        lines.append("| " + " | ".join(head) + " |")
+        lines.append("|" + "---|" * len(head))
+        lines.extend("| " + " | ".join(r) + " |" for r in rows)
+    else:
+        widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+        for r in [head, *rows]:
+            lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)))
+    return lines
+
+
+def _trajectory_rows(
+    metrics: dict[CaseKey, dict[str, Any]], traj: str, cols: list[tuple[int, str]]
+) -> list[list[str]]:
+    """The rows of Table 4, 5 or 6 (one per :data:`_ROWS` metric) for ``traj``."""
+    rows = []
+    for key, label, unit, scale in _ROWS:
+        row = [f"{label} [{unit}]"]
+        for d, c in cols:
+            m = metrics.get((traj, d, c))
+            ours = _fmt(m[key], scale) if m else "—"
+            row.append(f"{ours} ({_fmt(paper_value(Case(traj, d, c), key), scale)})")
+        rows.append(row)
+    return rows
+
+
+def _ee_error_rows(
+    metrics: dict[CaseKey, dict[str, Any]], cols: list[tuple[int, str]]
+) -> list[list[str]]:
+    """The rows of Table 7 (maximum EE position error [mm]), one per trajectory."""
     rows = []
     for traj in TRAJECTORY_NAMES:
         row = [f"{traj} [mm]"]
@@ -197,17 +248,18 @@ def format_tables(results: dict[tuple[str, int, str], Result], markdown: bool = 
             ours = _fmt(m["max_ee_error_m"], 1e3) if m else "—"
             row.append(f"{ours} ({_fmt(paper_value(Case(traj, d, c), 'max_ee_error_m'), 1e3)})")
         rows.append(row)
-    emit("Table 7 — maximum EE position error: ours (paper)", rows)
+    return rows
+
+
+def _reduction_lines(metrics: dict[CaseKey, dict[str, Any]]) -> list[str]:
+    """A blank line and the two mean reductions, ours and the paper's."""
     ours = mean_reductions(metrics)
     paper = mean_reductions(paper_metrics())
-    lines.append("")
-    lines.append(
+    return [
+        "",
         "Mean reduction of max horizontal base displacement: "
         f"{ours['mean_reduction_base_displacement']:.0%} "
-        f"(paper {paper['mean_reduction_base_displacement']:.0%})"
-    )
-    lines.append(
+        f"(paper {paper['mean_reduction_base_displacement']:.0%})",
         "Mean reduction of max EE position error:            "
-        f"{ours['mean_reduction_ee_error']:.0%} (paper {paper['mean_reduction_ee_error']:.0%})"
-    )
-    return "\n".join(lines).lstrip("\n")
+        f"{ours['mean_reduction_ee_error']:.0%} (paper {paper['mean_reduction_ee_error']:.0%})",
+    ]

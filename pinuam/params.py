@@ -7,8 +7,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 from .errors import ParameterError, require_nonnegative, require_positive
+
+__all__ = [
+    "DERIVED_INERTIAS",
+    "GRAVITY",
+    "LINK_RADIUS",
+    "PAPER_DT",
+    "PAPER_K0",
+    "HoverGains",
+    "PIDGains",
+    "PaperParams",
+]
 
 #: Standard gravity used throughout [m/s²].
 GRAVITY = 9.81
@@ -190,7 +202,7 @@ class PaperParams:
         rederive = {n: None for n in self.derived_inertias if n not in changes}
         return replace(self, **rederive, **changes)  # type: ignore[arg-type]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields with every inertia resolved (JSON-serialisable).
 
         Returns:

@@ -22,12 +22,26 @@ remaining freedom is resolved by the minimum-norm Newton step from the seed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from .errors import ModelError
 from .kinematics import BodyKinematics
 from .model import UAM
-from .robots import spec_of
+from .robots import RobotSpec, spec_of
+
+__all__ = [
+    "DEPTH_FRACTION",
+    "LIMIT_MARGIN",
+    "MIN_INVERSE_CONDITION",
+    "TASK_CENTRE_ABOVE_START",
+    "balanced_posture",
+    "default_task_axes",
+    "generic_seed",
+    "paper_posture",
+    "solve_posture",
+]
 
 #: Depth of the task centre below joint 1 as a fraction of the stretched reach.
 DEPTH_FRACTION = 0.6
@@ -37,11 +51,11 @@ TASK_CENTRE_ABOVE_START = 0.07
 
 def solve_posture(
     uam: UAM,
-    q_seed,
+    q_seed: np.ndarray | Sequence[float],
     *,
     B_p_EE: np.ndarray | None = None,
-    ee_axes=(0, 2),
-    cog_axes=(0,),
+    ee_axes: Sequence[int] = (0, 2),
+    cog_axes: Sequence[int] = (0,),
     tol: float = 1e-12,
     max_iter: int = 200,
 ) -> np.ndarray:
@@ -105,26 +119,39 @@ LIMIT_MARGIN = 0.05
 
 
 def generic_seed(uam: UAM) -> np.ndarray:
-    """Bent seed for an arm we know nothing about: a third of the way to the upper limit
-    (pi where unlimited), alternating in sign from joint to joint [rad]."""
+    """Bent seed for an arm we know nothing about [rad].
+
+    A third of the way to the upper limit (pi where unlimited), alternating in sign from
+    joint to joint.
+    """
     up = np.where(np.isfinite(uam.q_upper), uam.q_upper, np.pi)
     return np.array([(up[i] / 3) * (1 if i % 2 == 0 else -1) for i in range(uam.n_dof)])
 
 
-def default_task_axes(uam: UAM) -> tuple:
-    """The EE position axes ``uam`` tracks by default: its robot spec's, else (x, z) for a
-    planar UAM or an arm of fewer than 3 joints, else (x, y, z)."""
+def default_task_axes(uam: UAM) -> tuple[int, ...]:
+    """The EE position axes ``uam`` tracks by default.
+
+    Its robot spec's, else (x, z) for a planar UAM or an arm of fewer than 3 joints, else
+    (x, y, z).
+    """
     spec = spec_of(uam)
     if spec is not None:
         return tuple(spec.task_axes)
     return (0, 2) if uam.is_planar or uam.n_dof < 3 else (0, 1, 2)
 
 
-def _within_limits(uam: UAM, q, margin: float) -> bool:
+def _within_limits(uam: UAM, q: np.ndarray, margin: float) -> bool:
+    """Whether ``q`` [rad] keeps ``margin`` [rad] from every joint limit."""
     return bool(np.all(q >= uam.q_lower + margin) and np.all(q <= uam.q_upper - margin))
 
 
-def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) -> np.ndarray:
+def balanced_posture(
+    uam: UAM,
+    q_seed: np.ndarray | Sequence[float] | None = None,
+    *,
+    cog_axes: Sequence[int] | None = None,
+    task_axes: Sequence[int] | None = None,
+) -> np.ndarray:
     """Initial joint angles of an arm we did not design: CoGs aligned, non-singular.
 
     The paper's rule (Section 4.1: arm CoG under the UAV CoG, non-singular posture,
@@ -165,21 +192,44 @@ def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) ->
     """
     n = uam.n_dof
     spec = spec_of(uam)
-    if q_seed is None:
-        q_seed = spec.q_seed if spec is not None and spec.q_seed is not None else None
-    q_seed = generic_seed(uam) if q_seed is None else np.asarray(q_seed, dtype=float)
-    if q_seed.shape != (n,):
-        raise ModelError(f"{uam.name}: the posture seed needs {n} joint angles, got {q_seed.size}")
+    seed = _posture_seed(uam, spec, q_seed)
     explicit = cog_axes is not None or spec is not None
     if cog_axes is None:
         cog_axes = tuple(spec.cog_axes) if spec is not None else ((0,) if uam.is_planar else (0, 1))
-    cog_axes = tuple(int(a) for a in cog_axes)
-    if n < len(cog_axes):
-        return q_seed.copy()
-    candidates = [cog_axes]
-    if not explicit and len(cog_axes) > 1:
-        candidates.append((cog_axes[0],))  # y unreachable: x only (docstring, step 3)
-    q = None
+    axes_cog = tuple(int(a) for a in cog_axes)
+    if n < len(axes_cog):
+        return seed.copy()
+    candidates = [axes_cog]
+    if not explicit and len(axes_cog) > 1:
+        candidates.append((axes_cog[0],))  # y unreachable: x only (docstring, step 3)
+    q = _aligned_posture(uam, seed, candidates)
+    _check_non_singular(uam, q, task_axes)
+    return q
+
+
+def _posture_seed(
+    uam: UAM, spec: RobotSpec | None, q_seed: np.ndarray | Sequence[float] | None
+) -> np.ndarray:
+    """The seed [rad]: ``q_seed``, else the robot spec's, else :func:`generic_seed`.
+
+    Raises:
+        ModelError: the seed does not hold one angle per joint.
+    """
+    n = uam.n_dof
+    if q_seed is None:
+        q_seed = spec.q_seed if spec is not None and spec.q_seed is not None else None
+    seed = generic_seed(uam) if q_seed is None else np.asarray(q_seed, dtype=float)
+    if seed.shape != (n,):
+        raise ModelError(f"{uam.name}: the posture seed needs {n} joint angles, got {seed.size}")
+    return seed
+
+
+def _aligned_posture(uam: UAM, q_seed: np.ndarray, candidates: list[tuple[int, ...]]) -> np.ndarray:
+    """The first posture within the limits with the CoG aligned on one of ``candidates``.
+
+    Raises:
+        ModelError: no candidate gives one (the last failure, one line).
+    """
     errors = []
     for axes in candidates:
         try:
@@ -188,12 +238,21 @@ def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) ->
             errors.append(str(exc))
             continue
         if _within_limits(uam, qc, LIMIT_MARGIN):
-            q = qc
-            break
-        errors.append(f"{uam.name}: the posture with the CoG aligned on axes {axes} leaves "
-                      "the joint limits")
-    if q is None:
-        raise ModelError(f"{errors[-1]}; give q0 (or a q_seed) explicitly")
+            return qc
+        errors.append(
+            f"{uam.name}: the posture with the CoG aligned on axes {axes} leaves the joint limits"
+        )
+    raise ModelError(f"{errors[-1]}; give q0 (or a q_seed) explicitly")
+
+
+def _check_non_singular(uam: UAM, q: np.ndarray, task_axes: Sequence[int] | None) -> None:
+    """Check that ``q`` [rad] is well conditioned for the task axes.
+
+    Raises:
+        ModelError: ``sigma_min / sigma_max`` of the task Jacobian is below
+            :data:`MIN_INVERSE_CONDITION`.
+    """
+    n = uam.n_dof
     axes = list(task_axes) if task_axes is not None else list(default_task_axes(uam))
     if n >= len(axes):
         J_ee = BodyKinematics(uam).frame(q).B_J_full[:3, 6:]
@@ -204,4 +263,3 @@ def balanced_posture(uam: UAM, q_seed=None, *, cog_axes=None, task_axes=None) ->
                 f"singular for the task axes {tuple(axes)} (sigma_min/sigma_max = "
                 f"{sv[-1] / sv[0]:.3g}); give q0 (or a q_seed) explicitly"
             )
-    return q

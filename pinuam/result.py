@@ -101,17 +101,33 @@ def _legacy_model(d: dict[str, Any]) -> ModelSpec | None:
     name, params = str(d.get("robot", "")), d.get("params")
     if params:
         p = PaperParams(**params)
-        return ModelSpec(kind=ModelKind.GENERATED, name=name, ee_frame="ee", params=p,
-                         is_planar=True, source="generated")
+        return ModelSpec(
+            kind=ModelKind.GENERATED,
+            name=name,
+            ee_frame="ee",
+            params=p,
+            is_planar=True,
+            source="generated",
+        )
     m = _PLANAR_NAME.match(name)
     if m:
         p = PaperParams(n_dof=int(m.group(1)))
-        return ModelSpec(kind=ModelKind.GENERATED, name=name, ee_frame="ee", params=p,
-                         is_planar=True, source="generated")
+        return ModelSpec(
+            kind=ModelKind.GENERATED,
+            name=name,
+            ee_frame="ee",
+            params=p,
+            is_planar=True,
+            source="generated",
+        )
     if name in ROBOTS:
-        return ModelSpec(kind=ModelKind.EXAMPLE_ROBOT_DATA, name=name,
-                         ee_frame=ROBOTS[name].ee_frame, robot=name,
-                         source=f"example-robot-data:{name}")
+        return ModelSpec(
+            kind=ModelKind.EXAMPLE_ROBOT_DATA,
+            name=name,
+            ee_frame=ROBOTS[name].ee_frame,
+            robot=name,
+            source=f"example-robot-data:{name}",
+        )
     return None
 
 
@@ -346,7 +362,7 @@ class Result:
             "B_p_G": self.B_p_G,
         }
 
-    def save(self, path: str | os.PathLike) -> Path:
+    def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the ``.npz`` atomically (a temporary file renamed into place).
 
         Raises:
@@ -359,12 +375,13 @@ class Result:
             )
         meta = self.meta.to_dict()
         meta.update(stop_reason=str(self.stop_reason), wall_time_s=self.wall_time_s)
+        arrays: dict[str, Any] = self.arrays()
         with atomic_output(path, suffix=".tmp.npz") as tmp:
-            np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **self.arrays())
+            np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
         return path
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> Result:
+    def load(cls, path: str | os.PathLike[str]) -> Result:
         """Read a ``.npz`` written by :meth:`save`.
 
         Raises:
@@ -401,7 +418,19 @@ class Result:
 
 
 #: Result fields stored under their own names in the ``.npz``.
-_FIELD_KEYS = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE", "W_p_EE_des",
-               "U", "B_w_arm", "B_p_G")
+_FIELD_KEYS = (
+    "t",
+    "W_p_B",
+    "W_quat_B",
+    "B_nu_B",
+    "B_a_B",
+    "q",
+    "qd",
+    "W_p_EE",
+    "W_p_EE_des",
+    "U",
+    "B_w_arm",
+    "B_p_G",
+)
 #: Every key the ``.npz`` schema defines (anything else is a plant's extra array).
 _SAVED_KEYS = frozenset(("meta", "base", "ee", "ee_des", "torque", *_FIELD_KEYS))

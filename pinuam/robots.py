@@ -13,8 +13,23 @@ import importlib.metadata as md
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import ModelError
+
+if TYPE_CHECKING:
+    from .model import UAM
+
+__all__ = [
+    "ROBOTS",
+    "RobotSpec",
+    "package_dirs",
+    "robot_spec",
+    "robot_urdf_path",
+    "robots_dir",
+    "share_dir",
+    "spec_of",
+]
 
 
 @dataclass(frozen=True)
@@ -43,9 +58,9 @@ class RobotSpec:
     urdf: str
     ee_frame: str
     description: str
-    task_axes: tuple = (0, 1, 2)
-    q_seed: tuple | None = None
-    cog_axes: tuple = (0, 1)
+    task_axes: tuple[int, ...] = (0, 1, 2)
+    q_seed: tuple[float, ...] | None = None
+    cog_axes: tuple[int, ...] = (0, 1)
     posture_note: str = ""
     dt: float = 2e-3
     dt_note: str = ""
@@ -106,7 +121,7 @@ ROBOTS: dict[str, RobotSpec] = {
 }
 
 
-def spec_of(uam) -> RobotSpec | None:
+def spec_of(uam: UAM) -> RobotSpec | None:
     """The :class:`RobotSpec` of a UAM loaded with ``UAM.from_example_robot_data``, else None."""
     source = getattr(uam, "source", "") or ""
     if source.startswith("example-robot-data:"):
@@ -131,7 +146,7 @@ def share_dir() -> Path:
         parts = Path(str(f)).parts
         if "example-robot-data" in parts and "robots" in parts:
             i = parts.index("example-robot-data")
-            root = Path(dist.locate_file(Path(*parts[:i])))
+            root = Path(str(dist.locate_file(Path(*parts[:i]))))
             if (root / "example-robot-data" / "robots").is_dir():
                 return root
     raise ModelError("example-robot-data is installed but its robots folder was not found")
@@ -162,7 +177,12 @@ def robot_spec(name: str) -> RobotSpec:
 
 
 def robot_urdf_path(name: str) -> Path:
-    """Absolute path of the URDF of robot ``name``."""
+    """Absolute path of the URDF of robot ``name``.
+
+    Raises:
+        ModelError: ``name`` is not one of :data:`ROBOTS`.
+        FileNotFoundError: the URDF is missing from the installed example-robot-data.
+    """
     path = robots_dir() / robot_spec(name).urdf
     if not path.is_file():
         raise FileNotFoundError(f"URDF of {name} not found at {path}")

@@ -37,17 +37,40 @@ from pathlib import Path
 from typing import Any
 
 from .control.registry import USES_OBJECTIVE, canonical_controller
+from .enums import ExecutorKind
 from .errors import ParameterError, PinuamError, require_nonnegative, require_positive
 from .executors import cached_uam, choose_executor, run_tasks
+from .fileio import write_text_atomic
+from .model import UAM, ModelSpec
 from .params import PAPER_DT, PAPER_K0, PaperParams
 from .result import METRIC_KEYS
 from .sim import simulate
 from .trajectories import get_trajectory
-from .workspace import write_text_atomic
+
+__all__ = [
+    "COLUMNS",
+    "GRID_COLUMNS",
+    "PARAM_COLUMNS",
+    "SweepGrid",
+    "SweepReport",
+    "grid_from_strings",
+    "link_params",
+    "read_sweep",
+    "row_key",
+    "run_sweep",
+]
 
 #: Parameter columns of a sweep row, in order (SI units).
-PARAM_COLUMNS = ("k0", "dof", "trajectory", "controller", "dt_s", "link_mass_kg",
-                 "link_length_m", "t_max_s")
+PARAM_COLUMNS = (
+    "k0",
+    "dof",
+    "trajectory",
+    "controller",
+    "dt_s",
+    "link_mass_kg",
+    "link_length_m",
+    "t_max_s",
+)
 #: The columns that come from the grid (``t_max_s`` is one setting for the whole sweep).
 GRID_COLUMNS = PARAM_COLUMNS[:-1]
 #: All columns of the sweep CSV.
@@ -58,15 +81,17 @@ _FLOAT_METRICS = tuple(k for k in METRIC_KEYS if k != "stop_reason")
 _BASE = PaperParams()
 
 
-def _dedupe(values: Iterable) -> tuple:
-    out: list = []
+def _dedupe(values: Iterable[Any]) -> tuple[Any, ...]:
+    """``values`` without repeats, in first-seen order."""
+    out: list[Any] = []
     for v in values:
         if v not in out:
             out.append(v)
     return tuple(out)
 
 
-def _as_tuple(values) -> tuple:
+def _as_tuple(values: Any) -> tuple[Any, ...]:
+    """``values`` as a tuple; a single value (or a string) becomes a 1-tuple."""
     if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
         return (values,)
     return tuple(values)
@@ -93,16 +118,16 @@ class SweepGrid:
         ParameterError, TrajectoryError, ControllerError: an invalid value (one line).
     """
 
-    k0: tuple = (PAPER_K0,)
-    dof: tuple = (4,)
-    trajectory: tuple = ("horizontal-line",)
-    controller: tuple = ("nullspace",)
-    dt: tuple = (PAPER_DT,)
-    link_mass: tuple = (_BASE.m_link,)
-    link_length: tuple = (_BASE.l_link,)
+    k0: Sequence[Any] = (PAPER_K0,)
+    dof: Sequence[Any] = (4,)
+    trajectory: Sequence[Any] = ("horizontal-line",)
+    controller: Sequence[Any] = ("nullspace",)
+    dt: Sequence[Any] = (PAPER_DT,)
+    link_mass: Sequence[Any] = (_BASE.m_link,)
+    link_length: Sequence[Any] = (_BASE.l_link,)
 
     def __post_init__(self) -> None:
-        def norm(name, values, fn):
+        def norm(name: str, values: Any, fn: Callable[[Any], Any]) -> None:
             vals = _as_tuple(values)
             if not vals:
                 raise ParameterError(f"sweep: empty list of {name} values")
@@ -114,26 +139,34 @@ class SweepGrid:
         norm("controller", self.controller, canonical_controller)
         norm("dt", self.dt, lambda v: require_positive("dt", v, "s"))
         norm("link_mass", self.link_mass, lambda v: require_positive("link mass", v, "kg"))
-        norm("link_length", self.link_length,
-             lambda v: require_positive("link length", v, "m"))
+        norm("link_length", self.link_length, lambda v: require_positive("link length", v, "m"))
         for dof, m, length in itertools.product(self.dof, self.link_mass, self.link_length):
             link_params(dof, m, length)  # physical validity of every arm
 
     def __len__(self) -> int:
-        return math.prod(len(getattr(self, c)) for c in
-                         ("k0", "dof", "trajectory", "controller", "dt", "link_mass",
-                          "link_length"))
+        return math.prod(
+            len(getattr(self, c))
+            for c in ("k0", "dof", "trajectory", "controller", "dt", "link_mass", "link_length")
+        )
 
-    def points(self) -> list[dict]:
+    def points(self) -> list[dict[str, Any]]:
         """The runs in product order, each a dict keyed by :data:`GRID_COLUMNS`."""
         return [
             dict(zip(GRID_COLUMNS, combo, strict=True))
-            for combo in itertools.product(self.k0, self.dof, self.trajectory, self.controller,
-                                           self.dt, self.link_mass, self.link_length)
+            for combo in itertools.product(
+                self.k0,
+                self.dof,
+                self.trajectory,
+                self.controller,
+                self.dt,
+                self.link_mass,
+                self.link_length,
+            )
         ]
 
 
-def _check_dof(v) -> int:
+def _check_dof(v: Any) -> int:
+    """``v`` as an arm joint count (an integer >= 2)."""
     try:
         f = float(v)
     except (TypeError, ValueError):
@@ -157,22 +190,33 @@ def link_params(dof: int, link_mass: float, link_length: float) -> PaperParams:
         return b.with_(n_dof=dof)
     s = (link_mass / b.m_link) * (link_length / b.l_link) ** 2
     return b.with_(
-        n_dof=dof, m_link=link_mass, l_link=link_length,
+        n_dof=dof,
+        m_link=link_mass,
+        l_link=link_length,
         a_link_cog=b.a_link_cog * link_length / b.l_link,
-        I_link_xx=b.I_link_xx * s, I_link_yy=b.I_link_yy * s, I_link_zz=b.I_link_zz * s,
+        I_link_xx=b.I_link_xx * s,
+        I_link_yy=b.I_link_yy * s,
+        I_link_zz=b.I_link_zz * s,
     )
 
 
-def row_key(row: dict) -> tuple:
+def row_key(row: dict[str, Any]) -> tuple[float, int, str, str, float, float, float, float]:
     """The identity of a run: its parameters, normalised (float/int/str)."""
     t_max = row.get("t_max_s")
-    return (float(row["k0"]), int(row["dof"]), str(row["trajectory"]),
-            str(row["controller"]), float(row["dt_s"]), float(row["link_mass_kg"]),
-            float(row["link_length_m"]), math.inf if t_max in (None, "") else float(t_max))
+    return (
+        float(row["k0"]),
+        int(row["dof"]),
+        str(row["trajectory"]),
+        str(row["controller"]),
+        float(row["dt_s"]),
+        float(row["link_mass_kg"]),
+        float(row["link_length_m"]),
+        math.inf if t_max in (None, "") else float(t_max),
+    )
 
 
 # ---------------------------------------------------------------------- worker
-def _run_point(payload: dict) -> dict:
+def _run_point(payload: dict[str, Any]) -> dict[str, Any]:
     """One sweep run in a worker; never raises (a failure is a row)."""
     point = payload["point"]
     row: dict[str, Any] = dict(point)
@@ -181,8 +225,9 @@ def _run_point(payload: dict) -> dict:
         # k0 is the null-space weight: a controller without a null-space term has none
         name = canonical_controller(point["controller"])
         k0 = point["k0"] if name in USES_OBJECTIVE else None
-        res = simulate(uam, point["trajectory"], name, dt=point["dt_s"], k0=k0,
-                       t_max=point["t_max_s"])
+        res = simulate(
+            uam, point["trajectory"], name, dt=point["dt_s"], k0=k0, t_max=point["t_max_s"]
+        )
         row.update(res.metrics().as_dict())
     except Exception as exc:
         row.update(dict.fromkeys(METRIC_KEYS))
@@ -191,7 +236,8 @@ def _run_point(payload: dict) -> dict:
 
 
 # ---------------------------------------------------------------------- CSV
-def _format(value) -> str:
+def _format(value: Any) -> str:
+    """One CSV cell: ``""`` for ``None``, ``repr`` for floats (round trip)."""
     if value is None:
         return ""
     if isinstance(value, float):
@@ -199,20 +245,30 @@ def _format(value) -> str:
     return str(value)
 
 
-def _format_row(row: dict) -> str:
+def _format_row(row: dict[str, Any]) -> str:
+    """One CSV line of ``row`` in :data:`COLUMNS` order, with its newline."""
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow([_format(row.get(c)) for c in COLUMNS])
     return buf.getvalue()
 
 
-def _parse_row(fields: list[str]) -> dict:
+def _parse_row(fields: list[str]) -> dict[str, Any]:
+    """A typed row from the fields of one CSV line.
+
+    Raises:
+        ValueError: wrong field count or an unparsable number.
+    """
     if len(fields) != len(COLUMNS):
         raise ValueError(f"{len(fields)} fields, expected {len(COLUMNS)}")
     raw = dict(zip(COLUMNS, fields, strict=True))
     row: dict[str, Any] = {
-        "k0": float(raw["k0"]), "dof": int(raw["dof"]), "trajectory": raw["trajectory"],
-        "controller": raw["controller"], "dt_s": float(raw["dt_s"]),
-        "link_mass_kg": float(raw["link_mass_kg"]), "link_length_m": float(raw["link_length_m"]),
+        "k0": float(raw["k0"]),
+        "dof": int(raw["dof"]),
+        "trajectory": raw["trajectory"],
+        "controller": raw["controller"],
+        "dt_s": float(raw["dt_s"]),
+        "link_mass_kg": float(raw["link_mass_kg"]),
+        "link_length_m": float(raw["link_length_m"]),
         "t_max_s": float(raw["t_max_s"]) if raw["t_max_s"] else None,
     }
     for k in _FLOAT_METRICS:
@@ -221,7 +277,7 @@ def _parse_row(fields: list[str]) -> dict:
     return row
 
 
-def read_sweep(path: str | os.PathLike, *, repair: bool = False) -> list[dict]:
+def read_sweep(path: str | os.PathLike[str], *, repair: bool = False) -> list[dict[str, Any]]:
     """Rows of a sweep CSV (typed: floats, ints, ``None`` for empty metrics).
 
     A last line without its newline (an interrupted write) is dropped; with
@@ -248,7 +304,7 @@ def read_sweep(path: str | os.PathLike, *, repair: bool = False) -> list[dict]:
             f"{path} is not a pinuam sweep file of this version (columns {header[:4]}...); "
             "write to another file or restart the sweep"
         )
-    rows = []
+    rows: list[dict[str, Any]] = []
     for n, fields in enumerate(csv.reader(lines[1:]), start=2):
         try:
             rows.append(_parse_row(fields))
@@ -271,7 +327,7 @@ class SweepReport:
     """
 
     path: Path
-    rows: list[dict]
+    rows: list[dict[str, Any]]
     computed: int
     resumed: int
     wall_time_s: float
@@ -286,20 +342,27 @@ class SweepReport:
             out[key] = out.get(key, 0) + 1
         return out
 
-    def to_dict(self) -> dict:
-        return {"output": str(self.path), "runs": len(self.rows), "computed": self.computed,
-                "resumed": self.resumed, "stop_counts": self.stop_counts(),
-                "wall_time_s": self.wall_time_s, "executor": self.executor,
-                "workers": self.workers}
+    def to_dict(self) -> dict[str, Any]:
+        """The report as a JSON-ready dict (the output of ``pinuam sweep --json``)."""
+        return {
+            "output": str(self.path),
+            "runs": len(self.rows),
+            "computed": self.computed,
+            "resumed": self.resumed,
+            "stop_counts": self.stop_counts(),
+            "wall_time_s": self.wall_time_s,
+            "executor": self.executor,
+            "workers": self.workers,
+        }
 
 
 def run_sweep(
     grid: SweepGrid,
-    output: str | os.PathLike,
+    output: str | os.PathLike[str],
     *,
     t_max: float | None = None,
     restart: bool = False,
-    executor: str = "auto",
+    executor: str | ExecutorKind = ExecutorKind.AUTO,
     workers: int | None = None,
     scheduler: Any = None,
     progress: Callable[[int, int], None] | None = None,
@@ -311,7 +374,9 @@ def run_sweep(
         output: CSV file; created (folder must exist) or resumed.
         t_max: Optional simulated-time cap of every run [s].
         restart: Discard an existing ``output`` and start over.
-        executor, workers, scheduler: See :func:`pinuam.executors.run_tasks`.
+        executor: See :func:`pinuam.executors.run_tasks`.
+        workers: See :func:`pinuam.executors.run_tasks`.
+        scheduler: See :func:`pinuam.executors.run_tasks`.
         progress: Called as ``progress(done, total)`` after every finished run
             (``done`` counts the resumed rows too).
 
@@ -324,63 +389,111 @@ def run_sweep(
         FileNotFoundError: the output folder does not exist.
         PinuamError: ``output`` exists but is not a sweep file.
     """
-    from .model import UAM
-
     if not isinstance(grid, SweepGrid):
         raise ParameterError("run_sweep() takes a SweepGrid")
     if t_max is not None:
         t_max = require_positive("t_max", t_max, "s")
-    path = Path(output)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"output folder does not exist: {folder}")
+    path = _check_output(output)
     points = grid.points()
     for p in points:  # the time cap is part of a run's identity (resume must not mix caps)
         p["t_max_s"] = t_max
-    specs = {}
-    for dof, m, length in itertools.product(grid.dof, grid.link_mass, grid.link_length):
-        specs[(dof, m, length)] = UAM.planar(dof, link_params(dof, m, length)).spec()
+    specs = _grid_specs(grid)
 
-    existing: list[dict] = []
+    existing: list[dict[str, Any]] = []
     if path.exists() and not restart:
         existing = read_sweep(path, repair=True)
     done_keys = {row_key(r) for r in existing}
     todo = [p for p in points if row_key(p) not in done_keys]
     resumed = len(points) - len(todo)
-    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
-                              n_tasks=len(todo))
+    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler, n_tasks=len(todo))
 
     if restart or not path.exists() or path.stat().st_size == 0:
-        write_text_atomic(path, _format_row(dict(zip(COLUMNS, COLUMNS, strict=True))))
+        write_text_atomic(path, _header_row())
     t0 = time.perf_counter()
     if progress is not None:
         progress(resumed, len(points))
-    payloads = [{"point": p, "spec": specs[(p["dof"], p["link_mass_kg"], p["link_length_m"])]}
-                for p in todo]
-    done = resumed
+    payloads = [
+        {"point": p, "spec": specs[(p["dof"], p["link_mass_kg"], p["link_length_m"])]} for p in todo
+    ]
     if payloads:
-        with open(path, "a", newline="", encoding="utf-8") as f:
-            for _, row in run_tasks(_run_point, payloads, executor=kind, workers=n,
-                                    scheduler=scheduler):
-                f.write(_format_row(row))
-                f.flush()
-                done += 1
-                if progress is not None:
-                    progress(done, len(points))
-    # all points done: rewrite in product order (atomically), keeping foreign rows
+        _append_runs(path, payloads, kind, n, scheduler, resumed, len(points), progress)
+    ordered = _rewrite_in_order(path, points)
+    return SweepReport(
+        path=path,
+        rows=ordered,
+        computed=len(todo),
+        resumed=resumed,
+        wall_time_s=time.perf_counter() - t0,
+        executor=kind,
+        workers=n,
+    )
+
+
+def _check_output(output: str | os.PathLike[str]) -> Path:
+    """``output`` as a path whose folder exists.
+
+    Raises:
+        FileNotFoundError: the output folder does not exist.
+    """
+    path = Path(output)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"output folder does not exist: {folder}")
+    return path
+
+
+def _grid_specs(grid: SweepGrid) -> dict[tuple[int, float, float], ModelSpec]:
+    """The model spec of every (dof, link mass, link length) of ``grid`` (validates each)."""
+    specs: dict[tuple[int, float, float], ModelSpec] = {}
+    for dof, m, length in itertools.product(grid.dof, grid.link_mass, grid.link_length):
+        specs[(dof, m, length)] = UAM.planar(dof, link_params(dof, m, length)).spec()
+    return specs
+
+
+def _header_row() -> str:
+    """The CSV header line."""
+    return _format_row(dict(zip(COLUMNS, COLUMNS, strict=True)))
+
+
+def _append_runs(
+    path: Path,
+    payloads: list[dict[str, Any]],
+    kind: ExecutorKind,
+    n: int,
+    scheduler: Any,
+    done: int,
+    total: int,
+    progress: Callable[[int, int], None] | None,
+) -> None:
+    """Run ``payloads`` and append each row to ``path`` as it finishes (one flush per row)."""
+    with open(path, "a", newline="", encoding="utf-8") as f:
+        for _, row in run_tasks(
+            _run_point, payloads, executor=kind, workers=n, scheduler=scheduler
+        ):
+            f.write(_format_row(row))
+            f.flush()
+            done += 1
+            if progress is not None:
+                progress(done, total)
+
+
+def _rewrite_in_order(path: Path, points: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Rewrite ``path`` atomically in the order of ``points``, keeping foreign rows last.
+
+    Returns:
+        The rows of ``points``, in order.
+    """
     rows = read_sweep(path)
-    by_key: dict[tuple, dict] = {}
+    by_key: dict[tuple[Any, ...], dict[str, Any]] = {}
     for r in rows:
         by_key.setdefault(row_key(r), r)
     point_keys = [row_key(p) for p in points]
     ordered = [by_key[k] for k in point_keys]
     wanted = set(point_keys)
     others = [r for k, r in by_key.items() if k not in wanted]
-    text = "".join([_format_row(dict(zip(COLUMNS, COLUMNS, strict=True)))]
-                   + [_format_row(r) for r in ordered + others])
+    text = "".join([_header_row()] + [_format_row(r) for r in ordered + others])
     write_text_atomic(path, text)
-    return SweepReport(path=path, rows=ordered, computed=len(todo), resumed=resumed,
-                       wall_time_s=time.perf_counter() - t0, executor=kind, workers=n)
+    return ordered
 
 
 def grid_from_strings(
@@ -398,7 +511,8 @@ def grid_from_strings(
     Raises:
         ParameterError: an unparsable or invalid value (one line).
     """
-    def split(text: str, name: str, cast) -> list:
+
+    def split(text: str, name: str, cast: Callable[[str], Any]) -> list[Any]:
         items = [s.strip() for s in str(text).split(",") if s.strip()]
         if not items:
             raise ParameterError(f"sweep: empty list of {name} values")
@@ -410,11 +524,16 @@ def grid_from_strings(
                 raise ParameterError(f"sweep: bad {name} value {s!r} in {text!r}") from None
         return out
 
-    kwargs: dict[str, Sequence] = {}
-    for name, text, cast in (("k0", k0, float), ("dof", dof, float),
-                             ("trajectory", trajectory, str), ("controller", controller, str),
-                             ("dt", dt, float), ("link_mass", link_mass, float),
-                             ("link_length", link_length, float)):
+    kwargs: dict[str, Sequence[Any]] = {}
+    for name, text, cast in (
+        ("k0", k0, float),
+        ("dof", dof, float),
+        ("trajectory", trajectory, str),
+        ("controller", controller, str),
+        ("dt", dt, float),
+        ("link_mass", link_mass, float),
+        ("link_length", link_length, float),
+    ):
         if text is not None:
             kwargs[name] = split(text, name.replace("_", " "), cast)
     return SweepGrid(**kwargs)

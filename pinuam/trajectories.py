@@ -19,13 +19,29 @@ acceleration is ``v_max / t_a`` (0.040 m/s² for the paper's stages).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, SupportsFloat, cast
 
 import numpy as np
 
 from .enums import normalize_name
 from .errors import TrajectoryError, require_positive
+
+__all__ = [
+    "PAPER_STAGES",
+    "PAPER_TA",
+    "TRAJECTORIES",
+    "Circle",
+    "Ray",
+    "Trajectory",
+    "Waypoints",
+    "circle",
+    "get_trajectory",
+    "horizontal_line",
+    "tilted_line",
+    "trapezoid",
+]
 
 #: Acceleration time of the paper's line stages [s].
 PAPER_TA = 0.79
@@ -53,7 +69,9 @@ class Trajectory:
         return [(0.0, float(self.duration))]
 
 
-def trapezoid(t: np.ndarray, distance: float, duration: float, ta: float):
+def trapezoid(
+    t: np.ndarray, distance: float, duration: float, ta: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 21 along one axis: arc length ``s(t)`` [m] and speed ``ds/dt`` [m/s].
 
     ``v_max = distance / (duration - ta)`` so that the stage covers ``distance``
@@ -92,7 +110,7 @@ class Waypoints(Trajectory):
     """
 
     points: np.ndarray
-    durations: tuple
+    durations: Sequence[float]
     ta: float = PAPER_TA
     name: str = "waypoints"
     duration: float = field(init=False)
@@ -124,7 +142,8 @@ class Waypoints(Trajectory):
         self.duration = float(sum(durs))
         self._t0 = np.concatenate([[0.0], np.cumsum(durs)])
 
-    def sample(self, t):
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement [m] and velocity [m/s] in W at the times ``t`` [s] → two (N, 3) arrays."""
         t = np.asarray(t, dtype=float)
         p = np.zeros((t.size, 3))
         v = np.zeros((t.size, 3))
@@ -146,7 +165,8 @@ class Waypoints(Trajectory):
             for i, T in enumerate(self.durations)
         ]
 
-    def describe(self):
+    def describe(self) -> dict[str, Any]:
+        """Name, duration [s], ``ta`` [s], waypoints [m] and stage durations [s], JSON-ready."""
         return {
             "trajectory": self.name,
             "duration_s": self.duration,
@@ -199,7 +219,8 @@ class Circle(Trajectory):
         if self.duration / self.n_stages <= 2 * self.ta:
             raise TrajectoryError("each circle stage must last more than twice ta")
 
-    def sample(self, t):
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement [m] and velocity [m/s] in W at the times ``t`` [s] → two (N, 3) arrays."""
         t = np.asarray(t, dtype=float)
         r = 0.5 * self.diameter
         T = self.duration / self.n_stages
@@ -216,7 +237,8 @@ class Circle(Trajectory):
         )
         return p, v
 
-    def describe(self):
+    def describe(self) -> dict[str, Any]:
+        """Name, duration [s], diameter [m], stages and ``ta`` [s], JSON-ready."""
         return {
             "trajectory": self.name,
             "duration_s": self.duration,
@@ -243,7 +265,7 @@ class Ray(Trajectory):
             stages' peak speed ``0.1 / (3.95 - 0.79)`` = 0.0316 m/s.
     """
 
-    direction: object = 0.0
+    direction: float | Sequence[float] | np.ndarray = 0.0
     ta: float = PAPER_TA
     speed: float = 0.1 / (PAPER_STAGES[0] - PAPER_TA)
     name: str = "ray"
@@ -252,7 +274,7 @@ class Ray(Trajectory):
     def __post_init__(self) -> None:
         d = self.direction
         if np.ndim(d) == 0:
-            a = float(d)
+            a = float(cast(SupportsFloat, d))
             u = np.array([math.cos(a), 0.0, math.sin(a)])
         else:
             u = np.asarray(d, dtype=float).reshape(-1)
@@ -268,17 +290,19 @@ class Ray(Trajectory):
 
     @property
     def acceleration(self) -> float:
-        """[m/s²]"""
+        """Acceleration of the first phase, ``speed / ta`` [m/s²]."""
         return self.speed / self.ta
 
-    def sample(self, t):
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement [m] and velocity [m/s] in W at the times ``t`` [s] → two (N, 3) arrays."""
         t = np.maximum(np.asarray(t, dtype=float), 0.0)
         a = self.acceleration
         s = np.where(t < self.ta, 0.5 * a * t**2, 0.5 * a * self.ta**2 + self.speed * (t - self.ta))
         sd = np.where(t < self.ta, a * t, self.speed)
         return s[:, None] * self.unit, sd[:, None] * self.unit
 
-    def describe(self):
+    def describe(self) -> dict[str, Any]:
+        """Name, unit direction in W, ``ta`` [s] and speed [m/s], JSON-ready."""
         return {
             "trajectory": self.name,
             "direction": self.unit.tolist(),
@@ -291,7 +315,9 @@ class Ray(Trajectory):
         return [(0.0, math.inf)]
 
 
-def horizontal_line(amplitude: float = 0.1, stages=PAPER_STAGES, ta: float = PAPER_TA) -> Waypoints:
+def horizontal_line(
+    amplitude: float = 0.1, stages: Sequence[float] = PAPER_STAGES, ta: float = PAPER_TA
+) -> Waypoints:
     """Trajectory 1: right ``+amplitude``, left to ``-amplitude``, back to the start (x in W)."""
     a = float(amplitude)
     pts = [[0, 0, 0], [a, 0, 0], [-a, 0, 0], [0, 0, 0]]
@@ -299,7 +325,7 @@ def horizontal_line(amplitude: float = 0.1, stages=PAPER_STAGES, ta: float = PAP
 
 
 def tilted_line(
-    dx: float = 0.1, dz: float = 0.02, stages=PAPER_STAGES, ta: float = PAPER_TA
+    dx: float = 0.1, dz: float = 0.02, stages: Sequence[float] = PAPER_STAGES, ta: float = PAPER_TA
 ) -> Waypoints:
     """Trajectory 2: to the right-bottom ``(+dx, -dz)``, to the top-left ``(-dx, +dz)``, back."""
     pts = [[0, 0, 0], [dx, 0, -dz], [-dx, 0, dz], [0, 0, 0]]
@@ -314,14 +340,14 @@ def circle(
 
 
 #: The paper's trajectories by name.
-TRAJECTORIES = {
+TRAJECTORIES: dict[str, Callable[[], Trajectory]] = {
     "horizontal-line": horizontal_line,
     "tilted-line": tilted_line,
     "circle": circle,
 }
 
 
-def get_trajectory(name) -> Trajectory:
+def get_trajectory(name: str | Trajectory) -> Trajectory:
     """A trajectory by name (``horizontal-line``, ``tilted-line``, ``circle``), or ``name`` itself.
 
     Raises:

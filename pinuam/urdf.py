@@ -16,6 +16,7 @@ The UAM is meant to be loaded with a ``JointModelFreeFlyer`` root (see
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,15 @@ from lxml import etree
 
 from .fileio import write_text_atomic
 from .params import PaperParams
+
+__all__ = [
+    "GENERATED_HEADER",
+    "URDF_DIR_NAME",
+    "committed_urdf_name",
+    "planar_uam_robot",
+    "planar_uam_urdf",
+    "write_planar_uam_urdf",
+]
 
 #: Folder of the committed URDFs, relative to the repository root.
 URDF_DIR_NAME = "urdf"
@@ -41,7 +51,9 @@ _LINK_RADIUS = 0.015  # [m]
 _MOTOR_RADIUS = 0.03  # [m]
 
 
-def _origin(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
+def _origin(
+    xyz: Sequence[float] = (0.0, 0.0, 0.0), rpy: Sequence[float] = (0.0, 0.0, 0.0)
+) -> np.ndarray:
     """Homogeneous 4x4 transform from a translation [m] and roll-pitch-yaw [rad]."""
     cr, sr = np.cos(rpy[0]), np.sin(rpy[0])
     cp, sp = np.cos(rpy[1]), np.sin(rpy[1])
@@ -60,11 +72,15 @@ def _origin(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
     return np.round(T, 12) + 0.0
 
 
-def _material(name: str, rgba) -> yourdfpy.Material:
+def _material(name: str, rgba: Sequence[float]) -> yourdfpy.Material:
+    """A named URDF material of colour ``rgba`` (components in [0, 1])."""
     return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.asarray(rgba, float)))
 
 
-def _inertial(mass: float, com, ixx: float, iyy: float, izz: float) -> yourdfpy.Inertial:
+def _inertial(
+    mass: float, com: Sequence[float], ixx: float, iyy: float, izz: float
+) -> yourdfpy.Inertial:
+    """Mass [kg] at ``com`` [m] in the link frame, principal inertias [kg·m²] on its axes."""
     # yourdfpy turns an Inertial without a tensor into zero inertia: always give it.
     return yourdfpy.Inertial(
         origin=_origin(com), mass=float(mass), inertia=np.diag([ixx, iyy, izz]).astype(float)
@@ -72,6 +88,7 @@ def _inertial(mass: float, com, ixx: float, iyy: float, izz: float) -> yourdfpy.
 
 
 def _uav_visuals() -> list[yourdfpy.Visual]:
+    """The octocopter's visuals: body box, 8 rotor arms and 8 rotor discs."""
     body = yourdfpy.Material(name="uav_grey")
     visuals = [
         yourdfpy.Visual(
@@ -111,6 +128,7 @@ def _uav_visuals() -> list[yourdfpy.Visual]:
 
 
 def _link_visuals(i: int, p: PaperParams) -> list[yourdfpy.Visual]:
+    """The visuals of link ``i``: a tube along -z and the joint motor."""
     return [
         yourdfpy.Visual(
             name=f"link_{i}_tube",

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from .control.registry import USES_OBJECTIVE, canonical_controller
+from .enums import ExecutorKind
 from .errors import ControllerError, ParameterError, require_nonnegative, require_positive
 from .executors import cached_uam, choose_executor, run_tasks
 from .fileio import output_mode, write_text_atomic  # noqa: F401 (re-exported)
@@ -42,6 +43,24 @@ from .params import PAPER_K0
 from .result import STOP_REASONS, Result
 from .sim import StopCriteria, default_dt, simulate
 from .trajectories import PAPER_TA, Ray
+
+__all__ = [
+    "CSV_COLUMNS",
+    "DEFAULT_T_CAP",
+    "PAPER_RAYS",
+    "REQUIRED_REASONS",
+    "SECTION5_EE_ERROR",
+    "SECTION5_JOINT_SPEED",
+    "SECTION5_UAV_TRANSLATION",
+    "SECTORS",
+    "RayResult",
+    "ScanSettings",
+    "WorkspaceScan",
+    "compare",
+    "polygon_area",
+    "ray_angles",
+    "scan",
+]
 
 #: Section 5 thresholds: joint speed [rad/s], UAV horizontal translation [m], EE error [m].
 SECTION5_JOINT_SPEED = 2.0
@@ -54,14 +73,30 @@ PAPER_RAYS = 720
 #: Stop reasons always present in :meth:`WorkspaceScan.stop_counts` (the Figure 19 colours).
 REQUIRED_REASONS = ("joint_speed", "uav_translation", "ee_error", "time_cap")
 #: Direction sectors of :meth:`WorkspaceScan.sectors`: name -> [start, end) ray angle [deg].
-SECTORS = {"right": (-45.0, 45.0), "up": (45.0, 135.0), "left": (135.0, 225.0),
-           "down": (225.0, 315.0)}
+SECTORS = {
+    "right": (-45.0, 45.0),
+    "up": (45.0, 135.0),
+    "left": (135.0, 225.0),
+    "down": (225.0, 315.0),
+}
 
 #: Columns of :meth:`WorkspaceScan.write_csv`.
 CSV_COLUMNS = (
-    "index", "angle_rad", "angle_deg", "dir_x", "dir_y", "dir_z",
-    "stop_x_m", "stop_y_m", "stop_z_m", "stop_reason", "stop_time_s", "distance_m",
-    "uav_translation_m", "max_joint_speed_radps", "max_ee_error_m",
+    "index",
+    "angle_rad",
+    "angle_deg",
+    "dir_x",
+    "dir_y",
+    "dir_z",
+    "stop_x_m",
+    "stop_y_m",
+    "stop_z_m",
+    "stop_reason",
+    "stop_time_s",
+    "distance_m",
+    "uav_translation_m",
+    "max_joint_speed_radps",
+    "max_ee_error_m",
 )
 
 
@@ -101,7 +136,8 @@ class ScanSettings:
         """Acceleration of the first phase [m/s²]."""
         return self.speed / self.ta
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The settings as a JSON-ready dict, with the derived ``acceleration`` [m/s²]."""
         d = asdict(self)
         d["q0"] = list(self.q0)
         d["acceleration"] = self.acceleration
@@ -141,15 +177,21 @@ class RayResult:
         """The stop reason, with every ``"error: ..."`` folded into ``"error"``."""
         return "error" if self.stop_reason.startswith("error") else self.stop_reason
 
-    def csv_row(self) -> dict:
+    def csv_row(self) -> dict[str, Any]:
+        """The ray as one row of :data:`CSV_COLUMNS` (floats as ``repr``, exact round trip)."""
         return {
-            "index": self.index, "angle_rad": repr(self.angle_rad),
+            "index": self.index,
+            "angle_rad": repr(self.angle_rad),
             "angle_deg": repr(math.degrees(self.angle_rad)),
-            "dir_x": repr(self.direction[0]), "dir_y": repr(self.direction[1]),
+            "dir_x": repr(self.direction[0]),
+            "dir_y": repr(self.direction[1]),
             "dir_z": repr(self.direction[2]),
-            "stop_x_m": repr(self.stop_point[0]), "stop_y_m": repr(self.stop_point[1]),
-            "stop_z_m": repr(self.stop_point[2]), "stop_reason": self.stop_reason,
-            "stop_time_s": repr(self.stop_time_s), "distance_m": repr(self.distance_m),
+            "stop_x_m": repr(self.stop_point[0]),
+            "stop_y_m": repr(self.stop_point[1]),
+            "stop_z_m": repr(self.stop_point[2]),
+            "stop_reason": self.stop_reason,
+            "stop_time_s": repr(self.stop_time_s),
+            "distance_m": repr(self.distance_m),
             "uav_translation_m": repr(self.uav_translation_m),
             "max_joint_speed_radps": repr(self.max_joint_speed_radps),
             "max_ee_error_m": repr(self.max_ee_error_m),
@@ -213,8 +255,12 @@ class WorkspaceScan:
         for r in self.rays:
             counts[r.reason_group] = counts.get(r.reason_group, 0) + 1
         order = list(REQUIRED_REASONS) + [s for s in STOP_REASONS if s not in REQUIRED_REASONS]
-        return dict(sorted(counts.items(), key=lambda kv: (
-            order.index(kv[0]) if kv[0] in order else len(order), kv[0])))
+        return dict(
+            sorted(
+                counts.items(),
+                key=lambda kv: (order.index(kv[0]) if kv[0] in order else len(order), kv[0]),
+            )
+        )
 
     def polygon(self) -> np.ndarray:
         """Reachable-region boundary: stop points ``(x, z)`` in W [m], by increasing ray angle."""
@@ -231,13 +277,17 @@ class WorkspaceScan:
         p = self.polygon() - np.asarray(self.W_p_EE0)[[0, 2]]
         if not len(p):
             return {"x_min_m": 0.0, "x_max_m": 0.0, "z_min_m": 0.0, "z_max_m": 0.0}
-        return {"x_min_m": float(p[:, 0].min()), "x_max_m": float(p[:, 0].max()),
-                "z_min_m": float(p[:, 1].min()), "z_max_m": float(p[:, 1].max())}
+        return {
+            "x_min_m": float(p[:, 0].min()),
+            "x_max_m": float(p[:, 0].max()),
+            "z_min_m": float(p[:, 1].min()),
+            "z_max_m": float(p[:, 1].max()),
+        }
 
-    def sectors(self) -> dict[str, dict]:
+    def sectors(self) -> dict[str, dict[str, Any]]:
         """Per direction sector (:data:`SECTORS`): ray count, stop counts, distances [m]."""
         deg = np.mod(np.degrees(self.angles) + 45.0, 360.0) - 45.0  # in [-45, 315)
-        out = {}
+        out: dict[str, dict[str, Any]] = {}
         for name, (lo, hi) in SECTORS.items():
             sel = [r for r, a in zip(self.rays, deg, strict=True) if lo <= a < hi]
             d = np.array([r.distance_m for r in sel])
@@ -253,7 +303,7 @@ class WorkspaceScan:
             }
         return out
 
-    def to_dict(self, include_rays: bool = False) -> dict:
+    def to_dict(self, include_rays: bool = False) -> dict[str, Any]:
         """The JSON summary of ``pinuam workspace --json`` (SI units)."""
         d = self.distances
         out: dict[str, Any] = {
@@ -277,7 +327,7 @@ class WorkspaceScan:
             out["ray_results"] = [asdict(r) for r in self.rays]
         return out
 
-    def write_csv(self, path: str | os.PathLike) -> Path:
+    def write_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write one row per ray (:data:`CSV_COLUMNS`) atomically (temporary file renamed).
 
         Raises:
@@ -308,16 +358,25 @@ def ray_angles(rays: int) -> np.ndarray:
 # ---------------------------------------------------------------------- worker
 def _simulate_ray(uam: UAM, settings: ScanSettings, angle: float) -> tuple[Ray, Result]:
     """One ray of the scan on ``uam``."""
-    stop = StopCriteria(settings.max_joint_speed, settings.max_uav_translation,
-                        settings.max_ee_error)
+    stop = StopCriteria(
+        settings.max_joint_speed, settings.max_uav_translation, settings.max_ee_error
+    )
     ray = Ray(direction=angle, ta=settings.ta, speed=settings.speed)
     k0 = settings.k0 if settings.controller in USES_OBJECTIVE else None
-    return ray, simulate(uam, ray, settings.controller, dt=settings.dt, k0=k0,
-                         q0=np.array(settings.q0), t_max=settings.t_cap, stop=stop,
-                         eq17=settings.eq17)
+    return ray, simulate(
+        uam,
+        ray,
+        settings.controller,
+        dt=settings.dt,
+        k0=k0,
+        q0=np.array(settings.q0),
+        t_max=settings.t_cap,
+        stop=stop,
+        eq17=settings.eq17,
+    )
 
 
-def _ray_task(payload: dict) -> dict:
+def _ray_task(payload: dict[str, Any]) -> dict[str, Any]:
     """One ray in a worker: rebuild (or reuse) the UAM, simulate, return a RayResult dict."""
     settings = ScanSettings(**payload["settings"])
     index, angle = payload["index"], payload["angle"]
@@ -328,7 +387,8 @@ def _ray_task(payload: dict) -> dict:
         p = res.W_p_EE[-1]
         m = res.metrics().as_dict()
         return {
-            "index": index, "angle_rad": angle,
+            "index": index,
+            "angle_rad": angle,
             "direction": tuple(float(x) for x in ray.unit),
             "stop_point": tuple(float(x) for x in p),
             "stop_reason": str(res.stop_reason),
@@ -341,17 +401,22 @@ def _ray_task(payload: dict) -> dict:
     except Exception as exc:  # a failed ray is data, not a lost scan
         msg = " ".join(str(exc).split())
         return {
-            "index": index, "angle_rad": angle,
+            "index": index,
+            "angle_rad": angle,
             "direction": (math.cos(angle), 0.0, math.sin(angle)),
-            "stop_point": start, "stop_reason": f"error: {type(exc).__name__}: {msg}",
-            "stop_time_s": 0.0, "distance_m": 0.0, "uav_translation_m": 0.0,
-            "max_joint_speed_radps": 0.0, "max_ee_error_m": 0.0,
+            "stop_point": start,
+            "stop_reason": f"error: {type(exc).__name__}: {msg}",
+            "stop_time_s": 0.0,
+            "distance_m": 0.0,
+            "uav_translation_m": 0.0,
+            "max_joint_speed_radps": 0.0,
+            "max_ee_error_m": 0.0,
         }
 
 
 # ---------------------------------------------------------------------- driver
 def scan(
-    uam,
+    uam: UAM,
     rays: int = PAPER_RAYS,
     controller: str = "nullspace",
     *,
@@ -365,9 +430,9 @@ def scan(
     ta: float = PAPER_TA,
     speed: float | None = None,
     acceleration: float | None = None,
-    q0=None,
+    q0: np.ndarray | None = None,
     eq17: str = "full",
-    executor: str = "auto",
+    executor: str | ExecutorKind = ExecutorKind.AUTO,
     workers: int | None = None,
     scheduler: Any = None,
     progress: Callable[[int, int], None] | None = None,
@@ -410,44 +475,121 @@ def scan(
         ControllerError: unknown controller, or one that needs a redundant arm.
         PinuamError: Dask missing or the scheduler unreachable.
     """
+    angle_list = _scan_angles(rays, angles)
+    controller = _scan_controller(controller)
+    k0 = require_nonnegative("k0", k0)
+    t_cap = require_positive("t_cap", t_cap, "s")
+    ray0 = _first_ray(ta, speed, acceleration)
+    stop = StopCriteria(max_joint_speed, max_uav_translation, max_ee_error)
+    kind, n = choose_executor(
+        executor, workers=workers, scheduler=scheduler, n_tasks=len(angle_list)
+    )
+    settings, ee_start = _probe_settings(
+        uam, ray0, controller, dt=dt, k0=k0, t_cap=t_cap, stop=stop, q0=q0, eq17=eq17
+    )
+    return _run_scan(uam, settings, ee_start, angle_list, kind, n, scheduler, progress)
+
+
+def _scan_angles(rays: int, angles: Sequence[float] | None) -> list[float]:
+    """The ray directions [rad]: ``angles``, else ``rays`` equally spaced ones.
+
+    Raises:
+        ParameterError: ``rays`` not a positive integer, or ``angles`` empty or not finite.
+    """
     if angles is None:
         if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or rays < 1:
             raise ParameterError(f"rays must be a positive integer, got {rays!r}")
-        angle_list = [float(a) for a in ray_angles(int(rays))]
-    else:
-        angle_list = [float(a) for a in np.atleast_1d(np.asarray(angles, dtype=float))]
-        if not angle_list or not all(math.isfinite(a) for a in angle_list):
-            raise ParameterError(
-                f"angles must be a non-empty list of finite radians, got {angles!r}"
-            )
+        return [float(a) for a in ray_angles(int(rays))]
+    angle_list = [float(a) for a in np.atleast_1d(np.asarray(angles, dtype=float))]
+    if not angle_list or not all(math.isfinite(a) for a in angle_list):
+        raise ParameterError(f"angles must be a non-empty list of finite radians, got {angles!r}")
+    return angle_list
+
+
+def _scan_controller(controller: str) -> str:
+    """The canonical name of the scan's controller.
+
+    Raises:
+        ControllerError: not a name (workers need a picklable controller), or unknown.
+    """
     if not isinstance(controller, str):
         raise ControllerError("scan() takes a controller name (it is shipped to worker processes)")
-    controller = canonical_controller(controller)
-    k0 = require_nonnegative("k0", k0)
-    t_cap = require_positive("t_cap", t_cap, "s")
+    return canonical_controller(controller)
+
+
+def _first_ray(ta: float, speed: float | None, acceleration: float | None) -> Ray:
+    """The ray along +x with the scan's ``ta`` [s] and ``speed`` [m/s] (or ``acceleration``).
+
+    Raises:
+        ParameterError: bad ``ta``, ``speed`` or ``acceleration``, or both of the last two.
+    """
     ta = require_positive("ta", ta, "s")
     if speed is not None and acceleration is not None:
         raise ParameterError("give the ray's speed or its acceleration, not both")
     if acceleration is not None:
         speed = require_positive("acceleration", acceleration, "m/s²") * ta
-    ray0 = Ray(0.0, ta=ta) if speed is None else Ray(0.0, ta=ta, speed=speed)
-    stop = StopCriteria(max_joint_speed, max_uav_translation, max_ee_error)
-    kind, n = choose_executor(executor, workers=workers, scheduler=scheduler,
-                              n_tasks=len(angle_list))
+    return Ray(0.0, ta=ta) if speed is None else Ray(0.0, ta=ta, speed=speed)
+
+
+def _probe_settings(
+    uam: UAM,
+    ray0: Ray,
+    controller: str,
+    *,
+    dt: float | None,
+    k0: float,
+    t_cap: float,
+    stop: StopCriteria,
+    q0: np.ndarray | None,
+    eq17: str,
+) -> tuple[ScanSettings, tuple[float, float, float]]:
+    """The :class:`ScanSettings` and the EE start in W [m], from one step on ``uam``.
+
+    The step on the caller's model validates the rest (controller vs DOF, ``dt``, ``k0``,
+    ``q0``) and resolves the defaults (``dt``, ``q0``).
+    """
     if dt is None:
         dt = default_dt(uam)
-    # one step on the caller's model validates the rest (controller vs DOF, dt, k0, q0)
-    probe = simulate(uam, ray0, controller, dt=dt, k0=k0 if controller in USES_OBJECTIVE else None,
-                     q0=q0, t_max=dt, stop=stop, eq17=eq17)
+    probe = simulate(
+        uam,
+        ray0,
+        controller,
+        dt=dt,
+        k0=k0 if controller in USES_OBJECTIVE else None,
+        q0=q0,
+        t_max=dt,
+        stop=stop,
+        eq17=eq17,
+    )
     settings = ScanSettings(
-        controller=controller, dt=float(dt), k0=float(k0), t_cap=t_cap,
+        controller=controller,
+        dt=float(dt),
+        k0=float(k0),
+        t_cap=t_cap,
         max_joint_speed=float(stop.max_joint_speed),
         max_uav_translation=float(stop.max_uav_translation),
-        max_ee_error=float(stop.max_ee_error), ta=ta, speed=float(ray0.speed),
-        q0=probe.meta.q0, eq17=probe.meta.eq17,
+        max_ee_error=float(stop.max_ee_error),
+        ta=float(ray0.ta),
+        speed=float(ray0.speed),
+        q0=probe.meta.q0,
+        eq17=probe.meta.eq17,
     )
+    x, y, z = (float(v) for v in probe.W_p_EE[0])
+    return settings, (x, y, z)
+
+
+def _run_scan(
+    uam: UAM,
+    settings: ScanSettings,
+    ee_start: tuple[float, float, float],
+    angle_list: list[float],
+    kind: ExecutorKind,
+    n: int,
+    scheduler: Any,
+    progress: Callable[[int, int], None] | None,
+) -> WorkspaceScan:
+    """Run one ray per angle on the executor ``kind`` and collect the :class:`WorkspaceScan`."""
     spec = uam.spec()
-    ee_start = tuple(float(x) for x in probe.W_p_EE[0])
     base = {"spec": spec, "settings": asdict(settings), "ee_start": ee_start}
     payloads = [dict(base, index=i, angle=a) for i, a in enumerate(angle_list)]
 
@@ -461,13 +603,19 @@ def scan(
             progress(done, len(payloads))
     wall = time.perf_counter() - t0
     return WorkspaceScan(
-        robot=uam.name, n_dof=uam.n_dof, settings=settings, W_p_EE0=ee_start,
-        rays=tuple(r for r in results if r is not None), wall_time_s=wall, executor=kind,
-        workers=n, spec=spec,
+        robot=uam.name,
+        n_dof=uam.n_dof,
+        settings=settings,
+        W_p_EE0=ee_start,
+        rays=tuple(r for r in results if r is not None),
+        wall_time_s=wall,
+        executor=kind,
+        workers=n,
+        spec=spec,
     )
 
 
-def compare(a: WorkspaceScan, b: WorkspaceScan) -> dict:
+def compare(a: WorkspaceScan, b: WorkspaceScan) -> dict[str, Any]:
     """Compare two scans over the same directions (e.g. 3 vs 4 DOF).
 
     Returns:

@@ -1,1 +1,3 @@
 """Subcommands of the ``pinuam`` CLI (one module each, ``register(subparsers)``)."""
+
+__all__: list[str] = []

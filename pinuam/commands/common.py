@@ -6,9 +6,20 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable
+from typing import Any
 
 from ..errors import ParameterError
 from ..model import UAM
+
+__all__ = [
+    "add_executor_arguments",
+    "add_robot_arguments",
+    "json_safe",
+    "parse_list",
+    "print_json",
+    "uam_from_args",
+]
 
 
 def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> None:
@@ -33,10 +44,18 @@ def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> Non
 
 def add_executor_arguments(p: argparse.ArgumentParser) -> None:
     """``--workers N``, ``--scheduler tcp://HOST:PORT`` and ``--no-progress`` (many runs)."""
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: all cores; 1 = in-process)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                   help="run on an existing Dask distributed cluster (pip install 'pinuam[dask]')")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: all cores; 1 = in-process)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run on an existing Dask distributed cluster (pip install 'pinuam[dask]')",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
@@ -66,7 +85,7 @@ def uam_from_args(args: argparse.Namespace) -> UAM:
     return UAM.planar(dof if dof is not None else getattr(args, "default_dof", 4))
 
 
-def json_safe(obj):
+def json_safe(obj: Any) -> Any:
     """``obj`` with every non-finite float (inf, nan) as ``None``: strict JSON has neither."""
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
@@ -77,15 +96,19 @@ def json_safe(obj):
     return obj
 
 
-def print_json(obj) -> None:
+def print_json(obj: Any) -> None:
     """Print ``obj`` as strict JSON (non-finite numbers become ``null``)."""
     json.dump(json_safe(obj), sys.stdout, indent=2, sort_keys=False, allow_nan=False)
     sys.stdout.write("\n")
 
 
-def parse_list(text: str, cast=float, name: str = "value") -> list:
-    """``"0,500,2000"`` → ``[0.0, 500.0, 2000.0]`` with a one-line error on bad items."""
-    out = []
+def parse_list(text: str, cast: Callable[[str], Any] = float, name: str = "value") -> list[Any]:
+    """``"0,500,2000"`` → ``[0.0, 500.0, 2000.0]`` with a one-line error on bad items.
+
+    Raises:
+        ValueError: an item ``cast`` rejects, or no item at all.
+    """
+    out: list[Any] = []
     for item in str(text).split(","):
         item = item.strip()
         if not item:

@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from ..dynamics import partition
 from .common import add_robot_arguments, print_json, uam_from_args
 
+__all__ = ["register", "run"]
 
-def register(sub) -> None:
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``info`` subcommand."""
     p = sub.add_parser("info", help="print the model: bodies, masses, H_b and H_bm at q = 0")
     add_robot_arguments(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Print the model from the parsed arguments (text or ``--json``); 0 on success."""
     uam = uam_from_args(args)
     q = uam.configuration(np.zeros(uam.n_dof))
     part = partition(uam, q, np.zeros(uam.model.nv))

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 
 from ..fileio import check_output_folder
-from ..paper import CASES, format_tables, report, run_cases
+from ..paper import CASES, Case, format_tables, report, run_cases
+from ..result import Result
 from .common import print_json
 
+__all__ = ["register", "run"]
 
-def register(sub) -> None:
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``paper`` subcommand."""
     p = sub.add_parser("paper", help="reproduce Tables 4-7 (12 simulations)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
@@ -19,12 +24,13 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run the 12 paper cases and print Tables 4-7 (and write the figures); 0 on success."""
     if args.figures:
         check_output_folder(args.figures, "--figures")  # before the 12 runs
     t0 = time.perf_counter()
 
-    def progress(i, n, case, res):
+    def progress(i: int, n: int, case: Case, res: Result) -> None:
         if args.quiet:
             return
         bar = "#" * i + "." * (n - i)
