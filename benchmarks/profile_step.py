@@ -21,8 +21,19 @@ from pinuam.control import ik
 
 # substrings of a loop line -> category of the summary
 CATEGORIES = (
-    ("pinocchio", ("joint_jacobians(", "frame_jacobian(", "frame_placement(", "subtree_jacobian(",
-                   "se3_of(", "crba(", "rnea(", "integrate(")),
+    (
+        "pinocchio",
+        (
+            "joint_jacobians(",
+            "frame_jacobian(",
+            "frame_placement(",
+            "subtree_jacobian(",
+            "se3_of(",
+            "crba(",
+            "rnea(",
+            "integrate(",
+        ),
+    ),
     ("IK controller (eq. 9-11)", ("ctrl.joint_velocity",)),
     ("eq. 17", ("B_v_e", "V_des_l", "rx, ry, rz", "vx, vy", "(r00", "r0", "v_l = ")),
     ("hover PID (eq. 4-5)", ("uav.update", "W_zdot", "f_ctrl[2:]")),

@@ -130,6 +130,7 @@ class PlantKind(StrEnum):
     """Which plant advances the state."""
 
     PAPER = "paper"  #: Section 3.2: prescribed joint rates, eq. 16 base, semi-implicit Euler
+    FULL = "full"  #: rotors, joint servos and Pinocchio's ABA (:mod:`pinuam.sim.full_plant`)
 
 
 class ExecutorKind(StrEnum):

@@ -33,6 +33,7 @@ __all__ = [
     "TRAJECTORY_NAMES",
     "Case",
     "CaseKey",
+    "format_plant_comparison",
     "format_tables",
     "mean_reductions",
     "paper_metrics",
@@ -204,6 +205,43 @@ def format_tables(results: dict[CaseKey, Result], markdown: bool = False) -> str
     title = "Table 7 — maximum EE position error: ours (paper)"
     lines += _table(title, head, _ee_error_rows(metrics, cols), markdown)
     lines += _reduction_lines(metrics)
+    return "\n".join(lines).lstrip("\n")
+
+
+def format_plant_comparison(
+    paper_plant: dict[CaseKey, Result], full_plant: dict[CaseKey, Result], markdown: bool = False
+) -> str:
+    """Tables 4-7 under the full plant beside the paper plant: each cell ``paper → full``.
+
+    Args:
+        paper_plant: The 12 cases under the paper's plant (:func:`run_cases`).
+        full_plant: The same cases under the full plant (``run_cases(plant="full")``).
+        markdown: Markdown tables.
+    """
+    pm = {k: r.metrics().as_dict() for k, r in paper_plant.items()}
+    fm = {k: r.metrics().as_dict() for k, r in full_plant.items()}
+    cols = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
+    head = ["", *(f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in cols)]
+    rows_of = (*_ROWS, ("max_ee_error_m", "Max EE error", "mm", 1e3))
+    lines: list[str] = []
+    for traj in TRAJECTORY_NAMES:
+        rows = []
+        for key, label, unit, scale in rows_of:
+            row = [f"{label} [{unit}]"]
+            for d, c in cols:
+                a, b = pm.get((traj, d, c)), fm.get((traj, d, c))
+                cell = f"{_fmt(a[key], scale) if a else '—'} → {_fmt(b[key], scale) if b else '—'}"
+                stop = b["stop_reason"] if b else ""
+                row.append(cell + ("" if stop in ("completed", "") else f" ({stop})"))
+            rows.append(row)
+        title = f"Table {TABLE_OF[traj]} — {traj}: paper plant → full plant"
+        lines += _table(title, head, rows, markdown)
+    for name, m in (("paper plant", pm), ("full plant", fm)):
+        red = mean_reductions(m)
+        lines.append(
+            f"Mean reduction of max horizontal base displacement, {name}: "
+            f"{red['mean_reduction_base_displacement']:.0%}"
+        )
     return "\n".join(lines).lstrip("\n")
 
 

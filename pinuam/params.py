@@ -84,7 +84,8 @@ class PaperParams:
         x0: Joint 1 position along the UAV body x axis [m] (Table 1: 0).
         z0: Joint 1 position along the UAV body z axis [m] (Table 1: -0.2).
         joint_limit: Symmetric joint position limit written into the URDF [rad]. The
-            paper neglects joint limits; the default (pi) is never reached.
+            paper neglects joint limits; the default 2 pi is never reached (joint 3 of
+            the 4-DOF arm passes pi on the null-space circle: pi would be crossed).
         joint_velocity_limit: Joint speed limit written into the URDF [rad/s].
     """
 
@@ -103,7 +104,7 @@ class PaperParams:
     a_link_cog: float = 0.117
     x0: float = 0.0
     z0: float = -0.2
-    joint_limit: float = math.pi
+    joint_limit: float = 2 * math.pi
     joint_velocity_limit: float = 10.0
 
     def __post_init__(self) -> None:

@@ -45,6 +45,7 @@ from .enums import StopReason
 from .fileio import atomic_output
 from .model import ModelKind, ModelSpec
 from .params import PaperParams
+from .violations import Violation
 
 __all__ = ["METRIC_KEYS", "STOP_REASONS", "Metrics", "Result", "RunMeta", "quat_to_matrix"]
 
@@ -144,6 +145,8 @@ class RunMeta:
         trajectory_spec: Its parameters (``Trajectory.describe()``).
         stages: Start and end times of the trajectory's stages [s].
         plant: The plant that advanced the state (:class:`~pinuam.enums.PlantKind`).
+        plant_spec: Its description (for the full plant: rotors, gravity, rates, the
+            model's URDF text, disturbances: what another engine needs to replay it).
         dt: Time step [s].
         k0: Null-space weight of eq. 11 (0 when unused).
         gradient: How the objective's gradient was computed.
@@ -163,6 +166,7 @@ class RunMeta:
     trajectory_spec: dict[str, Any] = field(default_factory=dict)
     stages: tuple[tuple[float, float], ...] = ()
     plant: str = "paper"
+    plant_spec: dict[str, Any] = field(default_factory=dict)
     k0: float = 0.0
     gradient: str = "analytic"
     eq17: str = "full"
@@ -235,6 +239,9 @@ class Result:
         stop_reason: Why it ended (:class:`~pinuam.enums.StopReason`).
         wall_time_s: Wall-clock time of the loop [s].
         extras: Further per-row arrays a plant recorded (saved under their keys).
+        violations: Every physical limit the run crossed
+            (:func:`pinuam.violations.check_run`): joint position, speed and torque,
+            rotor saturation, divergence.
     """
 
     t: np.ndarray
@@ -253,6 +260,7 @@ class Result:
     meta: RunMeta
     wall_time_s: float = float("nan")
     extras: dict[str, np.ndarray] = field(default_factory=dict)
+    violations: tuple[Violation, ...] = ()
 
     def __repr__(self) -> str:
         """A one-line summary: what ran, how long, and how it ended."""
@@ -375,6 +383,7 @@ class Result:
             )
         meta = self.meta.to_dict()
         meta.update(stop_reason=str(self.stop_reason), wall_time_s=self.wall_time_s)
+        meta["violations"] = [v.to_dict() for v in self.violations]
         arrays: dict[str, Any] = self.arrays()
         with atomic_output(path, suffix=".tmp.npz") as tmp:
             np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
@@ -407,6 +416,7 @@ class Result:
                 reason = "not an .npz archive"
             raise ValueError(f"{path} is not a pinuam result file ({reason})") from None
         stop = meta.pop("stop_reason", "completed")
+        violations = tuple(Violation.from_dict(v) for v in meta.pop("violations", []))
         wall = meta.pop("wall_time_s", None)
         return cls(
             **arrays,
@@ -414,6 +424,7 @@ class Result:
             wall_time_s=float("nan") if wall is None else float(wall),
             meta=RunMeta.from_dict(meta),
             extras=extras,
+            violations=violations,
         )
 
 

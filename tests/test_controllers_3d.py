@@ -12,15 +12,24 @@ from pinuam.cli import main
 from pinuam.commands.simulate import parse_task_axes
 from pinuam.trajectories import Waypoints, horizontal_line
 
-METRICS = ("max_rotation_rad", "max_translation_right_m", "max_translation_left_m",
-           "max_torque_Nm", "max_ee_error_m", "max_joint_speed_radps")
+METRICS = (
+    "max_rotation_rad",
+    "max_translation_right_m",
+    "max_translation_left_m",
+    "max_torque_Nm",
+    "max_ee_error_m",
+    "max_joint_speed_radps",
+)
 
 
-@pytest.mark.parametrize("n, trajectory, controller", [
-    (4, "circle", "nullspace"),
-    (3, "tilted-line", "pseudoinverse"),
-    (3, "horizontal-line", "generalized-jacobian-nullspace"),
-])
+@pytest.mark.parametrize(
+    "n, trajectory, controller",
+    [
+        (4, "circle", "nullspace"),
+        (3, "tilted-line", "pseudoinverse"),
+        (3, "horizontal-line", "generalized-jacobian-nullspace"),
+    ],
+)
 def test_planar_uam_through_the_3d_path_gives_the_planar_numbers(n, trajectory, controller):
     uam = UAM.planar(n)
     planar = simulate(uam, trajectory, controller)
@@ -56,8 +65,17 @@ def test_out_of_plane_waypoints_on_a_planar_arm_are_not_tracked(uam4):
     assert r.stop_reason == "singular" and r.n_steps == 0
 
 
-@pytest.mark.parametrize("text, axes", [("xz", (0, 2)), ("x,z", (0, 2)), ("xyz", (0, 1, 2)),
-                                        ("0,2", (0, 2)), ("zx", (0, 2)), ("X Y Z", (0, 1, 2))])
+@pytest.mark.parametrize(
+    "text, axes",
+    [
+        ("xz", (0, 2)),
+        ("x,z", (0, 2)),
+        ("xyz", (0, 1, 2)),
+        ("0,2", (0, 2)),
+        ("zx", (0, 2)),
+        ("X Y Z", (0, 1, 2)),
+    ],
+)
 def test_task_axes_parser(text, axes):
     assert parse_task_axes(text) == axes
 

@@ -41,11 +41,19 @@ def test_choose_executor():
     assert executors.choose_executor("auto", workers=4, n_tasks=2) == ("process", 2)
     assert executors.choose_executor("auto", workers=4, n_tasks=1) == ("serial", 1)
     assert executors.choose_executor("auto", workers=2, scheduler="tcp://127.0.0.1:8786") == (
-        "dask", 2)
+        "dask",
+        2,
+    )
     assert executors.choose_executor("serial", workers=8) == ("serial", 1)
-    for bad in ({"executor": "threads"}, {"workers": 0}, {"workers": True},
-                {"executor": "dask"}, {"executor": "process", "scheduler": "tcp://h:1"},
-                {"scheduler": "tcp://host"}, {"scheduler": "tcp://host:99999"}):
+    for bad in (
+        {"executor": "threads"},
+        {"workers": 0},
+        {"workers": True},
+        {"executor": "dask"},
+        {"executor": "process", "scheduler": "tcp://h:1"},
+        {"scheduler": "tcp://host"},
+        {"scheduler": "tcp://host:99999"},
+    ):
         with pytest.raises(ParameterError) as exc:
             executors.choose_executor(**bad)
         assert "\n" not in str(exc.value)
@@ -61,8 +69,11 @@ def test_a_raising_task_propagates_and_the_pool_shuts_down():
     with pytest.raises(RuntimeError, match="task 3 failed"):
         list(executors.run_tasks(_fail_on_three, range(6), workers=2))
     # the pool's workers are gone
-    assert not [p for p in __import__("multiprocessing").active_children()
-                if "Process" in type(p).__name__ and p.is_alive()]
+    assert not [
+        p
+        for p in __import__("multiprocessing").active_children()
+        if "Process" in type(p).__name__ and p.is_alive()
+    ]
 
 
 def test_cached_uam_once_per_thread(uam3):
@@ -104,8 +115,7 @@ def test_default_path_does_not_import_dask():
         "    assert not bad, bad\n"
         "    print('ok')\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
 
@@ -125,8 +135,9 @@ def test_progress_bar_without_a_terminal():
 @pytest.fixture(scope="module")
 def dask_cluster():
     distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    )
     try:
         yield cluster
     finally:
@@ -168,13 +179,47 @@ def test_cli_workspace_and_sweep_on_dask(dask_cluster, tmp_path, capsys):
     from pinuam.cli import main
 
     addr = dask_cluster.scheduler_address
-    assert main(["workspace", "--dof", "3", "--rays", "4", "--t-cap", "0.5", "--scheduler",
-                 addr, "--json", "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "workspace",
+                "--dof",
+                "3",
+                "--rays",
+                "4",
+                "--t-cap",
+                "0.5",
+                "--scheduler",
+                addr,
+                "--json",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     d = json.loads(capsys.readouterr().out)
     assert d["executor"] == "dask" and d["rays"] == 4 and d["stop_counts"]["time_cap"] == 4
     out = tmp_path / "s.csv"
-    assert main(["sweep", "--k0", "0,2000", "--dof", "3", "--t-max", "0.2", "--scheduler", addr,
-                 "--output", str(out), "--json", "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "--k0",
+                "0,2000",
+                "--dof",
+                "3",
+                "--t-max",
+                "0.2",
+                "--scheduler",
+                addr,
+                "--output",
+                str(out),
+                "--json",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     d = json.loads(capsys.readouterr().out)
     assert d["executor"] == "dask" and d["computed"] == 2
 
@@ -188,9 +233,22 @@ def test_sigterm_leaves_no_worker_process_behind():
     import time
 
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pinuam", "workspace", "--dof", "3", "--rays", "400",
-         "--workers", "2", "--no-progress"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+        [
+            sys.executable,
+            "-m",
+            "pinuam",
+            "workspace",
+            "--dof",
+            "3",
+            "--rays",
+            "400",
+            "--workers",
+            "2",
+            "--no-progress",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
     )
     pgid = os.getpgid(proc.pid)
     try:

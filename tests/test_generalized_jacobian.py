@@ -23,8 +23,7 @@ def test_momentum_coupling_term_is_umetani_yoshida():
     kin = step_kinematics(uam, q_arm, W_R_B=R, W_p_B=(1.0, 2.0, 3.0))
     part = partition(uam, kin.q, np.zeros(uam.model.nv))
     gj = GeneralizedJacobian(second_order=False, drift="momentum")
-    np.testing.assert_allclose(gj.coupling(kin), np.linalg.solve(part.H_b, part.H_bm),
-                               atol=1e-12)
+    np.testing.assert_allclose(gj.coupling(kin), np.linalg.solve(part.H_b, part.H_bm), atol=1e-12)
     J_star, v_star = gj.task(kin, np.array([0.01, 0.02, -0.03]))
     B_J = kin.B_J_full
     expected = B_J[:3, 6:] - B_J[:3, :6] @ np.linalg.solve(part.H_b, part.H_bm)
@@ -76,8 +75,10 @@ def test_one_step_base_prediction_matches_the_loop(case):
     assert err_pred < (0.1 if case == "free-floating" else 0.02) * err_prev
     if case == "free-floating":  # the base did move, the CoM did not (momentum is zero)
         data = uam.model.createData()
-        c0, c1 = (pin.centerOfMass(uam.model, data, np.concatenate([r.W_p_B[i], r.W_quat_B[i],
-                                                                    r.q[i]])) for i in (0, -1))
+        c0, c1 = (
+            pin.centerOfMass(uam.model, data, np.concatenate([r.W_p_B[i], r.W_quat_B[i], r.q[i]]))
+            for i in (0, -1)
+        )
         assert np.abs(r.W_p_B[-1] - r.W_p_B[0]).max() > 1e-3
         np.testing.assert_allclose(c1, c0, atol=1e-4)
 
@@ -88,11 +89,15 @@ def test_generalized_jacobian_tracks_better_than_the_pseudoinverse(n, trajectory
     pinv = simulate(uam, trajectory, "pseudoinverse")
     gj = simulate(uam, trajectory, "generalized-jacobian")
     assert gj.stop_reason == pinv.stop_reason == "completed"
-    assert gj.metrics().as_dict()["max_ee_error_m"] < 0.5 * pinv.metrics().as_dict()["max_ee_error_m"]
+    assert (
+        gj.metrics().as_dict()["max_ee_error_m"] < 0.5 * pinv.metrics().as_dict()["max_ee_error_m"]
+    )
     # and with the null-space term on top, against eq. 10-11
     ns = simulate(uam, trajectory, "nullspace")
     gjn = simulate(uam, trajectory, "generalized-jacobian-nullspace")
-    assert gjn.metrics().as_dict()["max_ee_error_m"] < 0.5 * ns.metrics().as_dict()["max_ee_error_m"]
+    assert (
+        gjn.metrics().as_dict()["max_ee_error_m"] < 0.5 * ns.metrics().as_dict()["max_ee_error_m"]
+    )
     # the CoG objective still works through the generalized null space
     left = lambda r: r.metrics().as_dict()["max_translation_left_m"]  # noqa: E731
     assert left(gjn) < 0.6 * left(pinv)

@@ -106,11 +106,14 @@ def tight():
     return uam, JointLimits(q0 - 0.15, q0 + 0.15, qd_max=0.3)
 
 
-@pytest.mark.parametrize("make, qd_max", [
-    (lambda lim: NullSpace(CogOffset(), 2e3, limits=lim), 0.3),
-    (lambda lim: GeneralizedJacobian(CogOffset(), k0=2e3, limits=lim), 0.3),
-    (lambda lim: Pseudoinverse(limits=lim), 0.04),
-])
+@pytest.mark.parametrize(
+    "make, qd_max",
+    [
+        (lambda lim: NullSpace(CogOffset(), 2e3, limits=lim), 0.3),
+        (lambda lim: GeneralizedJacobian(CogOffset(), k0=2e3, limits=lim), 0.3),
+        (lambda lim: Pseudoinverse(limits=lim), 0.04),
+    ],
+)
 def test_tight_limits_are_never_exceeded(make, qd_max):
     uam = UAM.planar(4)
     q0 = paper_posture(uam)
@@ -146,8 +149,12 @@ def test_starting_outside_the_limits_is_a_clear_error(tight):
 
 def test_make_controller_passes_limits(tight):
     _, lim = tight
-    for name in ("pseudoinverse", "nullspace", "generalized-jacobian",
-                 "generalized-jacobian-nullspace"):
+    for name in (
+        "pseudoinverse",
+        "nullspace",
+        "generalized-jacobian",
+        "generalized-jacobian-nullspace",
+    ):
         c = make_controller(name, limits=lim)
         assert c.limits is lim and "limits" in c.describe()
     assert make_controller("nullspace").limits is None

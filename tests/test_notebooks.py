@@ -33,8 +33,21 @@ def test_notebooks_run_with_nbmake():
     pytest.importorskip("nbmake")
     pytest.importorskip("ipykernel")
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider",
-         "--nbmake-timeout=120", str(NOTEBOOKS)],
-        capture_output=True, text=True, timeout=600, cwd=NOTEBOOKS.parent)
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "--nbmake",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "--nbmake-timeout=120",
+            str(NOTEBOOKS),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=NOTEBOOKS.parent,
+    )
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
     assert f"{len(list(NOTEBOOKS.glob('*.ipynb')))} passed" in proc.stdout

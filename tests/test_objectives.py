@@ -46,8 +46,13 @@ def test_step_kinematics_matches_the_loop(uam4):
     class Spy(NullSpace):
         def joint_velocity(self, kin, v):
             if kin.k == 1:
-                seen.update(J=kin.B_J_task.copy(), pG=kin.B_p_G.copy(), JG=kin.B_J_G.copy(),
-                            Jf=kin.B_J_full.copy(), q=kin.q_arm.copy())
+                seen.update(
+                    J=kin.B_J_task.copy(),
+                    pG=kin.B_p_G.copy(),
+                    JG=kin.B_J_G.copy(),
+                    Jf=kin.B_J_full.copy(),
+                    q=kin.q_arm.copy(),
+                )
             return super().joint_velocity(kin, v)
 
     simulate(uam4, "circle", Spy(CogOffset()), t_max=0.01)
@@ -158,7 +163,8 @@ def test_weighted_sum_is_linear_in_its_terms(hextilt):
     expected = cog.gradient(kin) + 0.1 * lim.gradient(kin) - 2.0 * man.gradient(kin)
     np.testing.assert_allclose(s.gradient(kin), expected)
     assert s.value(kin) == pytest.approx(
-        cog.value(kin) + 0.1 * lim.value(kin) - 2.0 * man.value(kin))
+        cog.value(kin) + 0.1 * lim.value(kin) - 2.0 * man.value(kin)
+    )
     fd_check(hextilt, s, q, (0, 1, 2), rtol=1e-5, atol=1e-9)
     assert "0.1*joint-limits" in s.name
     with pytest.raises(ControllerError):

@@ -11,8 +11,8 @@ import pytest
 import pinuam
 from pinuam import UAM, ControllerError, ModelError, simulate
 from pinuam.cli import main
-from pinuam.params import PaperParams
 from pinuam.kinematics import BodyKinematics
+from pinuam.params import PaperParams
 from pinuam.posture import MIN_INVERSE_CONDITION, balanced_posture
 from pinuam.robots import ROBOTS, robot_spec, robot_urdf_path, spec_of
 from pinuam.trajectories import Waypoints
@@ -140,11 +140,23 @@ def test_hextilt_null_space_lowers_the_base_displacement_on_a_3d_line(hextilt):
     assert arm_induced(null) < 0.6 * arm_induced(pinv)
 
 
-@pytest.mark.parametrize("controller", ["pseudoinverse", "nullspace", "generalized-jacobian",
-                                        "generalized-jacobian-nullspace"])
+@pytest.mark.parametrize(
+    "controller",
+    ["pseudoinverse", "nullspace", "generalized-jacobian", "generalized-jacobian-nullspace"],
+)
 def test_hextilt_runs_from_the_cli(controller, capsys):
-    args = ["simulate", "--robot", "hextilt_flying_arm_5", "--trajectory", "horizontal-line",
-            "--controller", controller, "--json", "--t-max", "0.5"]
+    args = [
+        "simulate",
+        "--robot",
+        "hextilt_flying_arm_5",
+        "--trajectory",
+        "horizontal-line",
+        "--controller",
+        controller,
+        "--json",
+        "--t-max",
+        "0.5",
+    ]
     assert main(args) == 0
     m = json.loads(capsys.readouterr().out)
     assert m["stop_reason"] == "time_cap" and m["max_ee_error_m"] < 1e-3
@@ -181,13 +193,46 @@ def test_planar_arm_from_a_urdf_file(tmp_path):
 
 
 def test_workspace_and_view_take_a_robot(tmp_path, capsys):
-    assert main(["workspace", "--robot", "hextilt_flying_arm_5", "--rays", "4", "--workers", "1",
-                 "--t-cap", "0.5", "--no-progress", "--json"]) == 0
+    assert (
+        main(
+            [
+                "workspace",
+                "--robot",
+                "hextilt_flying_arm_5",
+                "--rays",
+                "4",
+                "--workers",
+                "1",
+                "--t-cap",
+                "0.5",
+                "--no-progress",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["rays"] == 4 and out["robot"] == "hextilt_flying_arm_5"
     assert sum(out["stop_counts"].values()) == 4
     html = tmp_path / "borinot.html"
-    assert main(["view", "--robot", "borinot_flying_arm_2", "--controller", "pseudoinverse",
-                 "--trajectory", "horizontal-line", "--t-max", "0.5", "--strobe", "2",
-                 "--html", str(html)]) == 0
+    assert (
+        main(
+            [
+                "view",
+                "--robot",
+                "borinot_flying_arm_2",
+                "--controller",
+                "pseudoinverse",
+                "--trajectory",
+                "horizontal-line",
+                "--t-max",
+                "0.5",
+                "--strobe",
+                "2",
+                "--html",
+                str(html),
+            ]
+        )
+        == 0
+    )
     assert html.stat().st_size > 500_000  # three.js inlined + the robot's meshes

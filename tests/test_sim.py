@@ -61,9 +61,11 @@ def test_same_inputs_give_bit_identical_results(uam4):
 
 def test_analytic_and_finite_difference_gradients_agree(uam4):
     a = pinuam.simulate(uam4, "horizontal-line", "nullspace").metrics().as_dict()
-    b = pinuam.simulate(
-        uam4, "horizontal-line", "nullspace", gradient="finite-difference"
-    ).metrics().as_dict()
+    b = (
+        pinuam.simulate(uam4, "horizontal-line", "nullspace", gradient="finite-difference")
+        .metrics()
+        .as_dict()
+    )
     for key in METRIC_KEYS[:6]:
         assert b[key] == pytest.approx(a[key], rel=1e-3), key
 
@@ -234,7 +236,11 @@ def test_float_eq17_equals_the_jacobian_form(uam4):
 
 def test_ee_gain_feedback_reduces_the_error(uam4):
     a = pinuam.simulate(uam4, "circle", "pseudoinverse").metrics().as_dict()["max_ee_error_m"]
-    b = pinuam.simulate(uam4, "circle", "pseudoinverse", ee_gain=5.0).metrics().as_dict()["max_ee_error_m"]
+    b = (
+        pinuam.simulate(uam4, "circle", "pseudoinverse", ee_gain=5.0)
+        .metrics()
+        .as_dict()["max_ee_error_m"]
+    )
     assert b < 0.5 * a
 
 
@@ -269,15 +275,46 @@ def test_cli_output_paths_are_checked_before_the_work(tmp_path, capsys):
     a_file.write_text("x")
     assert main(["paper", "--quiet", "--figures", str(a_file)]) == 2  # before the 12 runs
     assert "is a file" in capsys.readouterr().err
-    assert main(["workspace", "--dof", "3", "--rays", "4", "--no-progress",
-                 "--output", str(tmp_path / "missing" / "ws.csv")]) == 2
+    assert (
+        main(
+            [
+                "workspace",
+                "--dof",
+                "3",
+                "--rays",
+                "4",
+                "--no-progress",
+                "--output",
+                str(tmp_path / "missing" / "ws.csv"),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "folder does not exist" in err and err.count("\n") == 1
 
 
 def test_cli_json_is_strict(capsys):
-    assert main(["workspace", "--dof", "3", "--rays", "2", "--workers", "1", "--no-progress",
-                 "--t-cap", "0.5", "--max-ee-error", "off", "--json"]) == 0
+    assert (
+        main(
+            [
+                "workspace",
+                "--dof",
+                "3",
+                "--rays",
+                "2",
+                "--workers",
+                "1",
+                "--no-progress",
+                "--t-cap",
+                "0.5",
+                "--max-ee-error",
+                "off",
+                "--json",
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "Infinity" not in text and "NaN" not in text
     json.loads(text)  # strict parsers accept it

@@ -155,8 +155,15 @@ def test_run_meta_round_trips_through_the_result_file(tmp_path, uam3):
 
 
 def test_an_old_result_file_without_a_model_spec_still_loads():
-    old = {"robot": "planar-4dof", "controller": "nullspace", "trajectory": "circle",
-           "dt": 0.002, "k0": 2000.0, "q0": [0.1, 0.2, 0.3, 0.4], "task_axes": [0, 2]}
+    old = {
+        "robot": "planar-4dof",
+        "controller": "nullspace",
+        "trajectory": "circle",
+        "dt": 0.002,
+        "k0": 2000.0,
+        "q0": [0.1, 0.2, 0.3, 0.4],
+        "task_axes": [0, 2],
+    }
     meta = RunMeta.from_dict(old)
     assert meta.model is not None and meta.model.kind is ModelKind.GENERATED
     assert meta.model.params.n_dof == 4 and meta.n_dof == 4 and meta.robot == "planar-4dof"
@@ -276,5 +283,9 @@ def test_a_plant_of_ones_own_plugs_in_without_touching_the_loop(tmp_path, uam3):
 
 def test_stop_criteria_record_round_trip():
     s = StopCriteria.workspace()
-    assert s.to_dict() == {"max_joint_speed": 2.0, "max_uav_translation": 0.02,
-                           "max_ee_error": 0.005, "max_tilt": 1.0}
+    assert s.to_dict() == {
+        "max_joint_speed": 2.0,
+        "max_uav_translation": 0.02,
+        "max_ee_error": 0.005,
+        "max_tilt": 1.0,
+    }

@@ -31,8 +31,12 @@ def strip_wall(rows):
 
 
 def test_grid_normalises_and_orders():
-    g = grid_from_strings(k0="0, 500,500", dof="3,4", trajectory="Horizontal_Line,circle",
-                          controller="pinv,null-space")
+    g = grid_from_strings(
+        k0="0, 500,500",
+        dof="3,4",
+        trajectory="Horizontal_Line,circle",
+        controller="pinv,null-space",
+    )
     assert g.k0 == (0.0, 500.0)  # duplicates dropped
     assert g.dof == (3, 4)
     assert g.trajectory == ("horizontal-line", "circle")
@@ -93,7 +97,10 @@ def test_sweep_rows_hold_parameters_and_every_metric(tmp_path):
     rows = read_sweep(tmp_path / "s.csv")
     assert rows == rep.rows
     assert [(r["k0"], r["dof"], r["controller"]) for r in rows][:3] == [
-        (0.0, 3, "pseudoinverse"), (0.0, 3, "nullspace"), (0.0, 4, "pseudoinverse")]
+        (0.0, 3, "pseudoinverse"),
+        (0.0, 3, "nullspace"),
+        (0.0, 4, "pseudoinverse"),
+    ]
     assert all(r["sim_time_s"] == pytest.approx(T_MAX) for r in rows)
     # pseudoinverse ignores k0: identical metrics for k0 = 0 and 2000
     assert strip_wall([rows[0]])[0] | {"k0": 0} == strip_wall([rows[4]])[0] | {"k0": 0}
@@ -134,8 +141,7 @@ def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path):
         f.write("0.0,4,horizontal-line,nullspace,0.002,0.6")
 
     calls = []
-    resumed = run_sweep(GRID, part, t_max=T_MAX, workers=1,
-                        progress=lambda d, t: calls.append(d))
+    resumed = run_sweep(GRID, part, t_max=T_MAX, workers=1, progress=lambda d, t: calls.append(d))
     assert resumed.resumed == 3 and resumed.computed == 5
     assert calls[0] == 3 and calls[-1] == 8
     assert strip_wall(resumed.rows) == strip_wall(full.rows)
@@ -175,8 +181,22 @@ def test_process_sweep_equals_serial(tmp_path):
 
 def test_cli_sweep(tmp_path, capsys):
     out = tmp_path / "sweep.csv"
-    args = ["sweep", "--k0", "0,2000", "--dof", "3", "--trajectory", "horizontal-line",
-            "--t-max", "0.2", "--workers", "1", "--output", str(out), "--json"]
+    args = [
+        "sweep",
+        "--k0",
+        "0,2000",
+        "--dof",
+        "3",
+        "--trajectory",
+        "horizontal-line",
+        "--t-max",
+        "0.2",
+        "--workers",
+        "1",
+        "--output",
+        str(out),
+        "--json",
+    ]
     assert main(args) == 0
     cap = capsys.readouterr()
     d = json.loads(cap.out)

@@ -25,8 +25,9 @@ pytestmark = [
 
 @pytest.fixture(scope="module")
 def runs(uam4):
-    return {c: pinuam.simulate(uam4, "circle", c, t_max=4.0) for c in ("pseudoinverse",
-                                                                        "nullspace")}
+    return {
+        c: pinuam.simulate(uam4, "circle", c, t_max=4.0) for c in ("pseudoinverse", "nullspace")
+    }
 
 
 def _pixels(png) -> np.ndarray:

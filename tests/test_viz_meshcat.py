@@ -27,8 +27,9 @@ from pinuam.viz.style import rgb_int
 @pytest.fixture(scope="module")
 def circle_runs(uam4):
     """Both controllers on the circle, 3 s of it (enough motion, quick)."""
-    return {c: pinuam.simulate(uam4, "circle", c, t_max=3.0) for c in ("pseudoinverse",
-                                                                        "nullspace")}
+    return {
+        c: pinuam.simulate(uam4, "circle", c, t_max=3.0) for c in ("pseudoinverse", "nullspace")
+    }
 
 
 def synthetic_result(uam, q_start, q_end, n=51, duration=2.0, controller="pseudoinverse"):
@@ -43,12 +44,22 @@ def synthetic_result(uam, q_start, q_end, n=51, duration=2.0, controller="pseudo
     ee = np.array(ee)
     z6, z3 = np.zeros((n, 6)), np.zeros((n, 3))
     quat = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-    return Result(t=t, W_p_B=z3.copy(), W_quat_B=quat, B_nu_B=z6, B_a_B=z6.copy(), q=q,
-                  qd=np.gradient(q, t, axis=0), W_p_EE=ee, W_p_EE_des=ee.copy(),
-                  U=np.zeros((n, 4)), B_w_arm=z6.copy(), B_p_G=z3.copy(),
-                  stop_reason="completed",
-                  meta=run_meta({"robot": uam.name, "controller": controller,
-                                 "dt": float(t[1] - t[0])}))
+    return Result(
+        t=t,
+        W_p_B=z3.copy(),
+        W_quat_B=quat,
+        B_nu_B=z6,
+        B_a_B=z6.copy(),
+        q=q,
+        qd=np.gradient(q, t, axis=0),
+        W_p_EE=ee,
+        W_p_EE_des=ee.copy(),
+        U=np.zeros((n, 4)),
+        B_w_arm=z6.copy(),
+        B_p_G=z3.copy(),
+        stop_reason="completed",
+        meta=run_meta({"robot": uam.name, "controller": controller, "dt": float(t[1] - t[0])}),
+    )
 
 
 def run_meta(d: dict):
@@ -168,8 +179,9 @@ def test_strobe_page_is_self_contained(circle_runs, uam4, tmp_path):
     assert "MeshCat.Viewer" in html and "http://" not in html.split("<script>")[0]
     # three.js is inlined, and no command loads anything but data: URLs
     assert html.count("<script src") == 0
-    assert re.findall(r'fetch\("([a-z]+):', html) and set(re.findall(r'fetch\("([a-z]+):',
-                                                                        html)) == {"data"}
+    assert re.findall(r'fetch\("([a-z]+):', html) and set(
+        re.findall(r'fetch\("([a-z]+):', html)
+    ) == {"data"}
     path = mv.write_html(html, tmp_path / "strobe.html")
     size = path.stat().st_size
     assert 0.85e6 < size < 1.6e6  # meshcat's JS (0.85 MB) + a small scene
@@ -189,8 +201,9 @@ def test_mesh_robot_ghosts_use_our_material_and_embed_each_mesh_once():
     mv.draw_strobe(vis, r, uam, StrobeStyle(n_ghosts=3))
     scene = scene_commands(vis)["/meshcat/pinuam/strobe"][0]["object"]
     assert not any(g["type"].startswith("_meshfile") for g in scene["geometries"])
-    meshes = [g for g in scene["geometries"] if g["type"] == "BufferGeometry"
-              and "index" in g["data"]]
+    meshes = [
+        g for g in scene["geometries"] if g["type"] == "BufferGeometry" and "index" in g["data"]
+    ]
     assert len(meshes) == len(uam.visual_model.geometryObjects)
     materials = {m["uuid"]: m for m in scene["materials"]}
     run = children(scene["object"])[0]
@@ -277,9 +290,26 @@ def _server_pid(stderr_text: str) -> int:
 
 def test_cli_open_with_timeout_leaves_no_server(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "pinuam.cli", "view", "--dof", "3", "--t-max", "1",
-         "--controller", "nullspace", "--open", "--timeout", "1"],
-        capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        [
+            sys.executable,
+            "-m",
+            "pinuam.cli",
+            "view",
+            "--dof",
+            "3",
+            "--t-max",
+            "1",
+            "--controller",
+            "nullspace",
+            "--open",
+            "--timeout",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().startswith("http://127.0.0.1:")
     pid = _server_pid(proc.stderr)
@@ -291,9 +321,24 @@ def test_cli_open_with_timeout_leaves_no_server(tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_cli_open_stops_the_server_on_ctrl_c_and_sigterm(sig, tmp_path):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pinuam.cli", "view", "--dof", "3", "--t-max", "0.5",
-         "--controller", "pseudoinverse", "--open"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+        [
+            sys.executable,
+            "-m",
+            "pinuam.cli",
+            "view",
+            "--dof",
+            "3",
+            "--t-max",
+            "0.5",
+            "--controller",
+            "pseudoinverse",
+            "--open",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+    )
     try:
         url = proc.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:")

@@ -19,8 +19,10 @@ from pinuam.viz import plots
 @pytest.fixture(scope="module")
 def line_runs(uam3):
     """Both controllers, 5 s of the horizontal line (stage 1 and part of stage 2)."""
-    return {c: pinuam.simulate(uam3, "horizontal-line", c, t_max=5.0)
-            for c in ("pseudoinverse", "nullspace")}
+    return {
+        c: pinuam.simulate(uam3, "horizontal-line", c, t_max=5.0)
+        for c in ("pseudoinverse", "nullspace")
+    }
 
 
 def assert_png(path, min_size=(400, 300)) -> np.ndarray:
@@ -47,7 +49,9 @@ def test_timeseries_has_one_column_per_controller_and_the_paper_rows(line_runs, 
     fig = plots.plot_timeseries(line_runs, path=tmp_path / "ts.png", dpi=80)
     axes = np.array(fig.axes).reshape(6, 2)
     assert [ax.get_title() for ax in axes[0]] == [
-        "minimum joint velocities (eq. 9)", "gradient projection (eq. 10-15)"]
+        "minimum joint velocities (eq. 9)",
+        "gradient projection (eq. 10-15)",
+    ]
     labels = [ax.get_ylabel() for ax in axes[:, 0]]
     assert labels[0].startswith("joint angles") and labels[-1].startswith("EE error")
     assert any("torque" in s for s in labels) and any("φ" in s for s in labels)
@@ -69,12 +73,16 @@ def test_strobe_figure_draws_the_arm_in_paper_colours(line_runs, uam3, tmp_path)
     assert paper_colour_pixels(a, (0x1F, 0x3F, 0xBF)) > 500  # links, blue
     assert paper_colour_pixels(a, (0xD6, 0x27, 0x28)) > 50  # EE, red
     # the last pose drawn in stage 1 is the arm at the end of stage 1
-    ee_line = [ln for ln in axes[0, 1].get_lines() if ln.get_color() == plots.EE_COLOR
-               and ln.get_marker() == "o"]
+    ee_line = [
+        ln
+        for ln in axes[0, 1].get_lines()
+        if ln.get_color() == plots.EE_COLOR and ln.get_marker() == "o"
+    ]
     r = line_runs["nullspace"]
     k = int(np.searchsorted(r.t, 3.95 - 1e-9))
-    assert np.allclose([ee_line[-1].get_xdata()[0], ee_line[-1].get_ydata()[0]],
-                       r.W_p_EE[k, [0, 2]], atol=1e-9)
+    assert np.allclose(
+        [ee_line[-1].get_xdata()[0], ee_line[-1].get_ydata()[0]], r.W_p_EE[k, [0, 2]], atol=1e-9
+    )
     with pytest.raises(ParameterError, match="per_stage"):
         plots.plot_strobe(line_runs, uam3, per_stage=0)
     with pytest.raises(ModelError):
@@ -92,8 +100,10 @@ def test_write_paper_figures_names_and_files(line_runs, tmp_path):
     results = {("horizontal-line", 3, c): r for c, r in line_runs.items()}
     out = tmp_path / "figs"
     paths = plots.write_paper_figures(out, results, dpi=60, trajectories=False)
-    assert [p.name for p in paths] == ["fig07_strobe_horizontal-line_3dof.png",
-                                       "fig08_timeseries_horizontal-line_3dof.png"]
+    assert [p.name for p in paths] == [
+        "fig07_strobe_horizontal-line_3dof.png",
+        "fig08_timeseries_horizontal-line_3dof.png",
+    ]
     for p in paths:
         assert_png(p, (300, 300))
     assert plots.figure_numbers("circle", 4) == (17, 18)
@@ -105,8 +115,24 @@ def test_write_paper_figures_names_and_files(line_runs, tmp_path):
 # ---------------------------------------------------------------------------- CLI
 def test_cli_plot_writes_the_figure(tmp_path, capsys):
     out = tmp_path / "fig.png"
-    assert main(["plot", "--dof", "3", "--trajectory", "circle", "--t-max", "2",
-                 "--out", str(out), "--dpi", "60"]) == 0
+    assert (
+        main(
+            [
+                "plot",
+                "--dof",
+                "3",
+                "--trajectory",
+                "circle",
+                "--t-max",
+                "2",
+                "--out",
+                str(out),
+                "--dpi",
+                "60",
+            ]
+        )
+        == 0
+    )
     assert_png(out, (300, 300))
     assert "wrote" in capsys.readouterr().err
 
@@ -124,14 +150,17 @@ def test_cli_view_writes_a_page_from_a_saved_run(tmp_path, line_runs, capsys):
     assert "set_animation" in page_commands(anim.read_text())
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["view", "--result", "missing.npz", "--html", "x.html"], "result file not found"),
-    (["view", "--controller", "lqr", "--html", "x.html"], "unknown controller 'lqr'"),
-    (["view", "--strobe", "-2", "--html", "x.html"], "--strobe must be >= 0"),
-    (["view", "--html", "no/such/dir/x.html"], "output folder does not exist"),
-    (["plot", "--result", "missing.npz"], "result file not found"),
-    (["plot", "--dpi", "0"], "--dpi must be positive"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["view", "--result", "missing.npz", "--html", "x.html"], "result file not found"),
+        (["view", "--controller", "lqr", "--html", "x.html"], "unknown controller 'lqr'"),
+        (["view", "--strobe", "-2", "--html", "x.html"], "--strobe must be >= 0"),
+        (["view", "--html", "no/such/dir/x.html"], "output folder does not exist"),
+        (["plot", "--result", "missing.npz"], "result file not found"),
+        (["plot", "--dpi", "0"], "--dpi must be positive"),
+    ],
+)
 def test_cli_bad_input_is_one_line_error(argv, message, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(argv) == 2

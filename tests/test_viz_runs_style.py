@@ -168,7 +168,7 @@ def test_a_palette_colour_is_the_same_in_matplotlib_and_meshcat(line_run, uam3):
 
 
 def test_marker_sizes_follow_the_palette(uam4):
-    from pinuam.viz.meshcat.scene import marker_radii
+    from pinuam.viz.meshcat.markers import marker_radii
 
     radii = marker_radii(uam4, uam4.configuration(np.array([0.3, -1.6, 2.6, -1.6])))
     assert set(radii) == set(style.MARKERS)

@@ -197,8 +197,24 @@ def test_nullspace_needs_a_redundant_arm():
 # ---------------------------------------------------------------------- CLI
 def test_cli_workspace_json_csv_plot(tmp_path, capsys):
     out, png = tmp_path / "ws.csv", tmp_path / "ws.png"
-    code = main(["workspace", "--dof", "3", "--rays", "6", "--t-cap", "1.5", "--workers", "1",
-                 "--json", "--output", str(out), "--plot", str(png)])
+    code = main(
+        [
+            "workspace",
+            "--dof",
+            "3",
+            "--rays",
+            "6",
+            "--t-cap",
+            "1.5",
+            "--workers",
+            "1",
+            "--json",
+            "--output",
+            str(out),
+            "--plot",
+            str(png),
+        ]
+    )
     assert code == 0
     captured = capsys.readouterr()
     d = json.loads(captured.out)

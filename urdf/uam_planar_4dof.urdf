@@ -225,28 +225,28 @@
     <child link="link_1"/>
     <origin xyz="0.0 0.0 -0.2" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit effort="100.0" velocity="10.0" lower="-3.141592653589793" upper="3.141592653589793"/>
+    <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
     <child link="link_2"/>
     <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit effort="100.0" velocity="10.0" lower="-3.141592653589793" upper="3.141592653589793"/>
+    <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="joint_3" type="revolute">
     <parent link="link_2"/>
     <child link="link_3"/>
     <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit effort="100.0" velocity="10.0" lower="-3.141592653589793" upper="3.141592653589793"/>
+    <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="joint_4" type="revolute">
     <parent link="link_3"/>
     <child link="link_4"/>
     <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit effort="100.0" velocity="10.0" lower="-3.141592653589793" upper="3.141592653589793"/>
+    <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="ee_joint" type="fixed">
     <parent link="link_4"/>

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -36,7 +36,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from pinuam.errors import ParameterError
 
+if TYPE_CHECKING:
+    from ..model import UAM
+
 __all__ = [
+    "default_rotors",
     "ROBOT_ROTORS",
     "ROTORS_K_TORQUE",
     "ROTORS_TAU_DOWN",
@@ -483,6 +487,11 @@ def paper_default(m_total: float = 6.7, gravity: float = 9.81) -> RotorSet:
     return RotorSet(rs.rotors, f"paper_default (quad X, T/W {PAPER_THRUST_TO_WEIGHT:g})")
 
 
+#: Motor time constant of the IRI multicopters [s] (``PepMS/hidro_robots``
+#: ``robots/common/xacro/multicopter.xacro``, ``timeConstantUp``/``Down``).
+HIDRO_TAU = 0.005
+
+
 def _hextilt() -> RotorSet:
     r"""The tilted hexarotor of ``hextilt_flying_arm_5``.
 
@@ -492,8 +501,12 @@ def _hextilt() -> RotorSet:
     thrust axis is the rotated :math:`e_z`, tilted 36.2 deg), ``spin_direction``,
     ``max_thrust`` 10.3437818 N (1100 rad/s), ``min_thrust`` 0.0854858 N (100 rad/s),
     ``cf`` 8.54858e-6 N/(rad/s)² and ``cm`` 1.3677728e-7, so
-    :math:`k_\tau = c_m / c_f` = 0.016 m. The file has no motor time constants: the
-    RotorS defaults 1/80 s and 1/40 s are used.
+    :math:`k_\tau = c_m / c_f` = 0.016 m. The file has no motor time constants: we use
+    those of its laboratory's sister platform, Borinot (``PepMS/hidro_robots``,
+    ``robots/common/xacro/multicopter.xacro``, the RotorS motor plugin's
+    ``timeConstantUp``/``Down`` = 0.005 s), not the RotorS defaults 1/80 s and 1/40 s:
+    with those, this 1.7 kg platform under the paper's IK (which ignores the arm's
+    reaction on the base) is unstable (``docs/real_plant.md``).
     """
     cf, cm = 8.54858e-06, 1.3677728e-7
     data = (
@@ -521,8 +534,8 @@ def _hextilt() -> RotorSet:
                 cm / cf,
                 0.0854858,
                 10.3437818,
-                ROTORS_TAU_UP,
-                ROTORS_TAU_DOWN,
+                HIDRO_TAU,
+                HIDRO_TAU,
                 cf,
             )
         )
@@ -551,7 +564,7 @@ def _borinot() -> RotorSet:
     * ``thrust_min`` = kf * 100² = 0.03847 N: the armed idle speed 100 rad/s
       (``zero_position_armed``, ``definition.urdf.xacro``).
     """
-    kf, k_tau, w_max, w_idle, tau = 3.847e-6, 0.016894178436859097, 2236.0, 100.0, 0.005
+    kf, k_tau, w_max, w_idle, tau = 3.847e-6, 0.016894178436859097, 2236.0, 100.0, HIDRO_TAU
     xy = (
         (0.0, -0.185), (0.0, 0.185), (0.1602146997, 0.0925),
         (-0.1602146997, -0.0925), (0.1602146997, -0.0925), (-0.1602146997, 0.0925),
@@ -669,3 +682,19 @@ class MotorState:
             rotors.thrust_max,
         )
         return MotorState(new)
+
+
+def default_rotors(uam: UAM) -> RotorSet | None:
+    """The rotor set a model flies with, or ``None`` where none is known.
+
+    Its robot's layout (:func:`for_robot`), or the paper's quad X for a generated planar
+    UAM (:func:`paper_default`).
+    """
+    from ..robots import spec_of
+
+    spec = spec_of(uam)
+    if spec is not None and spec.name in ROBOT_ROTORS:
+        return for_robot(spec.name)
+    if uam.params is not None:
+        return paper_default(uam.m_total, uam.gravity)
+    return None

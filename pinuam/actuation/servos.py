@@ -201,6 +201,52 @@ class JointServos:
         tau_sat = np.clip(tau, -lim, lim)
         return ServoTorque(tau_sat, np.abs(tau) > lim, tau)
 
+    def floating_base_torque(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        q_ref: np.ndarray,
+        qd_ref: np.ndarray,
+        qdd_ref: np.ndarray,
+        B_f_base: np.ndarray,
+    ) -> ServoTorque:
+        r"""Computed torque on the floating-base model, saturated at the effort limits.
+
+        With a free base the arm does not see ``M_mm``: the base rows of the dynamics,
+        :math:`H_b a_b + H_{bm}\ddot q + h_b = F`, give the base acceleration, and the arm
+        rows become
+
+        .. math::
+
+            \tau = (H_m - H_{bm}^T H_b^{-1} H_{bm})\,a_{cmd} + h_m
+                   - H_{bm}^T H_b^{-1} (h_b - F), \qquad
+            a_{cmd} = \ddot q_{ref} + k_p (q_{ref} - q) + k_d (\dot q_{ref} - \dot q)
+
+        (``h`` = ``nonLinearEffects``, gravity included once). ``F`` is the wrench the
+        onboard controller commanded on the base (the allocation's target; the rotors'
+        actual wrench lags it): with the actual wrench and exact model this makes
+        :math:`\ddot q = a_{cmd}` exactly. Plain computed torque with ``M_mm`` (method
+        :meth:`torque`) overestimates the arm's inertia on a light base and tracks poorly.
+
+        Args:
+            q: Full configuration (nq,).
+            v: Full velocity (nv,), base twist LOCAL.
+            q_ref: Arm joint reference [rad] (n,).
+            qd_ref: Arm rate reference [rad/s] (n,).
+            qdd_ref: Arm acceleration reference [rad/s²] (n,).
+            B_f_base: Commanded wrench on the base at its origin, in B (6) [N, N·m].
+        """
+        uam, d = self.uam, self.data
+        M = pin.crba(uam.model, d, q)
+        h = pin.nonLinearEffects(uam.model, d, q, v)
+        H_bm = M[:6, 6:]
+        G = d.Ycrb[1].inverse() @ H_bm  # H_b^-1 H_bm: Ycrb[1] is H_b after the CRBA
+        M_eff = M[6:, 6:] - H_bm.T @ G
+        a_cmd = qdd_ref + self.gains.kp * (q_ref - q[7:]) + self.gains.kd * (qd_ref - v[6:])
+        tau = M_eff @ a_cmd + h[6:] - G.T @ (h[:6] - B_f_base)
+        lim = self.effort_limit
+        return ServoTorque(np.clip(tau, -lim, lim), np.abs(tau) > lim, tau)
+
     def clip_rate(self, qd_cmd: ArrayLike) -> RateClip:
         """Clip a joint-rate command [rad/s] to the velocity limits and report which clipped."""
         qd = np.asarray(qd_cmd, dtype=float)

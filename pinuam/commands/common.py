@@ -7,12 +7,15 @@ import json
 import math
 import sys
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TextIO
 
 from ..errors import ParameterError
 from ..model import UAM
 
 __all__ = [
+    "add_plant_arguments",
+    "plant_from_args",
+    "report_run",
     "add_executor_arguments",
     "add_robot_arguments",
     "json_safe",
@@ -120,3 +123,90 @@ def parse_list(text: str, cast: Callable[[str], Any] = float, name: str = "value
     if not out:
         raise ValueError(f"empty list of {name}s")
     return out
+
+
+def add_plant_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``plant`` group: ``--plant``, ``--physics-dt``, ``--wind``, ``--noise``, ...."""
+    from ..enums import PlantKind
+    from ..sim.disturbances import NOISE_PRESETS, WIND_PRESETS
+
+    g = p.add_argument_group("plant (docs/real_plant.md)")
+    g.add_argument(
+        "--plant",
+        default="paper",
+        choices=PlantKind.values(),
+        help="paper: the paper's ideal UAV and prescribed joints (default); full: "
+        "rotors with limits and lag, joint servos, Pinocchio's forward dynamics",
+    )
+    g.add_argument(
+        "--physics-dt",
+        type=float,
+        default=None,
+        help="physics step of the full plant [s] (default 1e-3)",
+    )
+    g.add_argument(
+        "--wind", default=None, help=f"wind on the UAV (full plant): {', '.join(WIND_PRESETS)}"
+    )
+    g.add_argument(
+        "--noise", default=None, help=f"sensor noise (full plant): {', '.join(NOISE_PRESETS)}"
+    )
+    g.add_argument(
+        "--mismatch",
+        default=None,
+        metavar="mass=F,inertia=F,cog=F",
+        help="plant bodies differ from the controllers' model by these factors",
+    )
+    g.add_argument("--seed", type=int, default=0, help="seed of wind gusts and noise")  # fmt: skip
+
+
+def plant_from_args(args: argparse.Namespace) -> Any:
+    """The plant of :func:`add_plant_arguments` (a name or a configured FullPlant).
+
+    Raises:
+        ParameterError: full-plant options with ``--plant paper``, or bad names/values.
+    """
+    from ..enums import PlantKind, parse_enum
+    from ..sim.disturbances import ModelMismatch, SensorNoise, Wind
+    from ..sim.full_plant import FullPlant
+
+    kind = parse_enum(PlantKind, args.plant, "plant")
+    extra = {"--physics-dt": args.physics_dt, "--wind": args.wind, "--noise": args.noise,
+             "--mismatch": args.mismatch}  # fmt: skip
+    given = [k for k, v in extra.items() if v is not None]
+    if kind is PlantKind.PAPER:
+        if given:
+            raise ParameterError(f"{', '.join(given)} only apply to --plant full")
+        return "paper"
+    kw: dict[str, Any] = {}
+    if args.physics_dt is not None:
+        kw["physics_dt"] = args.physics_dt
+    if args.wind is not None:
+        kw["wind"] = Wind.preset(args.wind, args.seed)
+    if args.noise is not None:
+        kw["noise"] = SensorNoise.preset(args.noise, args.seed)
+    if args.mismatch is not None:
+        kw["mismatch"] = ModelMismatch.parse(args.mismatch)
+    return FullPlant(**kw)
+
+
+def report_run(result: Any, trajectory: Any = None, stream: TextIO | None = None) -> int:
+    """Warn on stderr of every kind of limit the run crossed; the exit status.
+
+    One ``warning:`` line per kind of violation (:func:`pinuam.violations.summary_lines`),
+    one for a trajectory that does not start at rest; exit status 3 when the run
+    diverged, else 0.
+    """
+    from ..trajectories import get_trajectory
+    from ..violations import summary_lines, trajectory_start_warning
+
+    out = stream if stream is not None else sys.stderr
+    if trajectory is not None:
+        line = trajectory_start_warning(get_trajectory(trajectory), result.dt)
+        if line:
+            print(line if line.startswith("warning") else f"warning: {line}", file=out)
+    for line in summary_lines(result.violations):
+        print(line, file=out)
+    if str(result.stop_reason) == "diverged":
+        print(f"error: the run diverged at t = {result.t[-1]:.3f} s", file=out)
+        return 3
+    return 0

@@ -6,10 +6,11 @@ import argparse
 import sys
 import time
 
+from ..enums import Eq17Variant, PlantKind
 from ..fileio import check_output_folder
-from ..paper import CASES, Case, format_tables, report, run_cases
+from ..paper import CASES, Case, format_plant_comparison, format_tables, report, run_cases
 from ..result import Result
-from .common import print_json
+from .common import print_json, report_run
 
 __all__ = ["register", "run"]
 
@@ -21,6 +22,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
     p.add_argument("--figures", metavar="DIR", help="also write the paper's figures into DIR")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument(
+        "--plant",
+        default="paper",
+        choices=PlantKind.values(),
+        help="full: also run the 12 cases under the full plant (rotors, servos, "
+        "forward dynamics) and print Tables 4-7 side by side",
+    )
+    p.add_argument(
+        "--eq17",
+        default="full",
+        choices=Eq17Variant.values(),
+        help="eq. 17 variant for every case (reproduction study, docs/reproduction.md)",
+    )
     p.set_defaults(func=run)
 
 
@@ -41,12 +55,26 @@ def run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    results = run_cases(CASES, progress=progress)
+    results = run_cases(CASES, progress=progress, eq17=args.eq17)
+    full = None
+    if args.plant == PlantKind.FULL:
+        full = run_cases(CASES, progress=progress, eq17=args.eq17, plant="full")
     if args.json:
-        print_json(report(results))
+        out = report(results)
+        if full is not None:
+            out["full_plant"] = report(full)
+        print_json(out)
     else:
         print(format_tables(results, markdown=args.markdown))
-        print(f"\n12 runs of 15 s simulated time in {time.perf_counter() - t0:.1f} s wall time.")
+        if full is not None:
+            print()
+            print(format_plant_comparison(results, full, markdown=args.markdown))
+        n = len(results) + (len(full) if full else 0)
+        print(f"\n{n} runs of 15 s simulated time in {time.perf_counter() - t0:.1f} s wall time.")
+    status = 0
+    for res in (*results.values(), *(full.values() if full else ())):
+        status = max(status, report_run(res))
+    return status
     if args.figures:
         from ..viz.plots import write_paper_figures
 

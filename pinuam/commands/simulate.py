@@ -5,16 +5,26 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..control.base import IKController
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, make_objective
 from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
 from ..enums import Eq17Variant, GradientMode
 from ..errors import ParameterError
 from ..fileio import check_output_path
+from ..model import UAM
 from ..sim import simulate
 from ..sim.setup import build_controller
 from ..trajectories import TRAJECTORIES
-from .common import add_robot_arguments, parse_list, print_json, uam_from_args
+from .common import (
+    add_plant_arguments,
+    add_robot_arguments,
+    parse_list,
+    plant_from_args,
+    print_json,
+    report_run,
+    uam_from_args,
+)
 
 __all__ = ["parse_task_axes", "register", "run"]
 
@@ -49,6 +59,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add_run_arguments(p)
     _add_task_arguments(p)
     _add_limit_arguments(p)
+    add_plant_arguments(p)
     p.add_argument("--t-max", type=float, default=None, help="simulated-time cap [s]")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.add_argument("--output", "-o", help="write the run to this .npz file")
@@ -150,13 +161,8 @@ def _add_limit_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run one simulation from the parsed arguments; 0 on success."""
-    if args.output:
-        check_output_path(args.output, "--output")
-    uam = uam_from_args(args)
-    planar = uam.is_planar if args.planar is None else args.planar
-    task_axes = parse_task_axes(args.task_axes) if args.task_axes is not None else None
+def _controller(args: argparse.Namespace, uam: UAM, planar: bool) -> IKController:
+    """The IK controller of the arguments (objective, limits, k0, gradient)."""
     name = canonical_controller(args.controller)
     objective = None
     if args.objective is not None:
@@ -170,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
         limits = JointLimits.from_uam(uam, qd_max=args.qd_max, margin=args.q_margin)
     elif args.q_margin:
         raise ParameterError("--q-margin needs --limits (or --qd-max)")
-    ctrl = build_controller(
+    return build_controller(
         uam,
         name,
         planar=planar,
@@ -179,13 +185,25 @@ def run(args: argparse.Namespace) -> int:
         gradient=None if objective is not None else args.gradient,
         limits=limits,
     )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run one simulation from the parsed arguments; 0, or 3 when the run diverged."""
+    if args.output:
+        check_output_path(args.output, "--output")
+    uam = uam_from_args(args)
+    planar = uam.is_planar if args.planar is None else args.planar
+    task_axes = parse_task_axes(args.task_axes) if args.task_axes is not None else None
+    ctrl = _controller(args, uam, planar)
+    plant = plant_from_args(args)
     q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
     result = simulate(
         uam,
         args.trajectory,
         ctrl,
+        plant=plant,
         dt=args.dt,
-        q0=q0,  # type: ignore[arg-type]  # a list: simulate() takes any sequence
+        q0=q0,
         eq17=args.eq17,
         t_max=args.t_max,
         planar=planar,
@@ -197,6 +215,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result.metrics().as_dict())
     else:
-        print(f"{uam.name} · {args.trajectory} · {result.meta.controller}")
+        print(f"{uam.name} · {args.trajectory} · {result.meta.controller} · {result.meta.plant}")
         print(result.summary())
-    return 0
+    return report_run(result, args.trajectory)

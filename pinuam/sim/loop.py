@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import __version__
 from ..control.base import IKController, Objective
@@ -37,8 +38,10 @@ from ..model import UAM
 from ..params import HoverGains
 from ..result import Result, RunMeta
 from ..trajectories import Trajectory, get_trajectory
+from ..violations import check_run
 from .options import SimOptions, StopCriteria
-from .plant import PaperPlant, Plant
+from .plant import Plant
+from .plants import make_plant
 from .recorder import Recorder
 from .setup import RunPlan, build_controller, build_uav, check_redundancy, initial_posture, plan_run
 from .step import Eq17Fn, StopChecks, make_eq17
@@ -64,7 +67,8 @@ class _Run:
 
 def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     """Steps 1..N of Section 3.2 from ``q`` at rest; returns the stop reason and the last row."""
-    v = run.kin.v  # the velocity the controllers read, advanced in place by the plant
+    v = run.kin.v  # the true velocity, advanced in place by the plant
+    observe = run.plant.observe
     body, kin, ctrl, uav, plant, rec = run.body, run.kin, run.ctrl, run.uav, run.plant, run.rec
     eq17, stops, dt, rows = run.eq17, run.stops, run.plan.dt, run.body.rows
     Q, V, A, F, EE, PG = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl, rec.B_r_EE, rec.B_p_G
@@ -72,22 +76,24 @@ def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     assert f_ctrl is not None
     check_speed = stops.check_speed
     for k in range(1, run.plan.n_steps + 1):
-        body.update(kin, q, k)  # kinematics of the state k-1, in B
+        q_obs, v_obs = observe(q, v)  # what the controllers see (the state without noise)
+        body.update(kin, q_obs, k)  # kinematics of the state k-1, in B
+        kin.v = v_obs
         EE[k - 1] = kin.B_r_EE
         PG[k - 1] = kin.B_p_G
         R_l = kin.W_R_B.tolist()
         reason = stops.before_step(kin, R_l, k - 1)
         if reason is not None:
             return reason, k - 1
-        v_l = v.tolist()
+        v_l = v_obs.tolist()
         B_v_e = eq17(k, kin, R_l, v_l)  # step 2: eq. 17
         # step 4 (state k-1 only, so it may come first): hover PID, eq. 4-5 -> eq. 19
-        f_ctrl[2:] = uav.command(q, v_l, R_l, dt)
+        f_ctrl[2:] = uav.command(q_obs, v_l, R_l, dt)
         try:  # steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
             qd = ctrl.joint_velocity(kin, B_v_e[rows])
+            q, a_b = plant.step(k, q, v, qd, f_ctrl)  # step 5
         except StopSimulation as stop:
             return StopReason(stop.reason), k - 1
-        q, a_b = plant.step(k, q, v, qd, f_ctrl)  # step 5
         Q[k] = q
         V[k] = v
         A[k] = a_b
@@ -118,8 +124,8 @@ def simulate(
     controller: str | IKController = "nullspace",
     *,
     options: SimOptions | None = None,
-    plant: Plant | None = None,
-    q0: np.ndarray | None = None,
+    plant: Plant | str | None = None,
+    q0: ArrayLike | None = None,
     k0: float | None = None,
     objective: Objective | None = None,
     gradient: str | GradientMode | None = None,
@@ -145,7 +151,8 @@ def simulate(
         options: The run's :class:`SimOptions`; or give its fields (``dt``, ``t_max``,
             ``stop``, ``eq17``, ``ee_gain``, ``planar``, ``task_axes``, ``trim``) as
             keywords, documented there.
-        plant: What advances the state; default :class:`~pinuam.sim.plant.PaperPlant`.
+        plant: What advances the state: ``"paper"`` (default, :class:`PaperPlant`),
+            ``"full"`` (:class:`~pinuam.sim.full_plant.FullPlant`) or a :class:`Plant`.
         q0: Initial joint angles [rad]; default the paper's posture or a balanced one.
         k0: Null-space weight of eq. 11 for a controller given by name (paper: 2e3).
         objective: Secondary objective for a controller given by name (default the CoG
@@ -170,31 +177,26 @@ def simulate(
     given: dict[str, Any] = {"dt": dt, "t_max": t_max, "stop": stop, "eq17": eq17}
     given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim)
     opts = _options(options, given)
+    the_plant = make_plant(plant)
     traj = get_trajectory(trajectory)
-    plan = plan_run(uam, traj, opts)
+    plan = plan_run(uam, traj, opts, the_plant.default_dt(uam))
     ctrl = build_controller(
         uam, controller, planar=plan.planar, k0=k0, objective=objective, gradient=gradient
     )
     check_redundancy(uam, ctrl, plan.task_axes)
     q_arm0 = initial_posture(uam, q0, plan.planar, plan.task_axes)
     q = uam.configuration(q_arm0)
+    if uav is None and gains is None:
+        uav = the_plant.uav_controller(uam, q, planar=plan.planar)
     hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav)
-    run = _assemble(uam, traj, plan, opts, ctrl, hover, plant or PaperPlant(), q)
+    run = _assemble(uam, traj, plan, opts, ctrl, hover, the_plant, q)
     wall0 = time.perf_counter()
     reason, last = _loop(run, q)
     wall = time.perf_counter() - wall0
     meta = _meta(uam, traj, ctrl, run.plant, opts, plan, q_arm0)
-    extras = run.plant.records(last)
-    return run.rec.result(
-        last,
-        run.body,
-        plan.t,
-        run.W_p_des,
-        stop_reason=reason,
-        meta=meta,
-        wall_time_s=wall,
-        extras=extras,
-    )
+    result = run.rec.result(last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant)
+    result.violations = check_run(result, uam, rotors=run.plant.rotor_model(uam))
+    return result
 
 
 def _assemble(
@@ -244,6 +246,7 @@ def _meta(
         trajectory_spec=traj.describe(),
         stages=tuple((a, min(b, T)) for a, b in traj.stages() if a < T),
         plant=str(plant.kind),
+        plant_spec=plant.describe(),
         dt=plan.dt,
         k0=float(ctrl.k0) if ctrl.uses_objective else 0.0,
         gradient=str(getattr(obj, "mode", GradientMode.ANALYTIC)),

@@ -19,7 +19,7 @@ with rotors, servos and full forward dynamics plugs in behind the same two metho
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -28,6 +28,8 @@ from ..dynamics import base_acceleration
 from ..enums import PlantKind
 
 if TYPE_CHECKING:
+    from ..actuation.rotors import RotorSet
+    from ..control.uav import UAVController
     from ..model import UAM
 
 __all__ = ["PaperPlant", "Plant"]
@@ -75,6 +77,41 @@ class Plant(ABC):
     def records(self, last: int) -> dict[str, np.ndarray]:
         """Extra per-row arrays for the result, rows ``0..last`` (none by default)."""
         return {}
+
+    def default_dt(self, uam: UAM) -> float | None:
+        """The control step this plant runs at by default [s]; ``None``: the robot's."""
+        return None
+
+    def uav_controller(self, uam: UAM, q: np.ndarray, *, planar: bool) -> UAVController | None:
+        """The UAV controller this plant flies ``uam`` with; ``None``: the paper's PID."""
+        return None
+
+    def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state the controllers see (the true state by default, no sensor noise)."""
+        return q, v
+
+    def wrench_state(self, last: int) -> NamedTuple | None:
+        """Rotation, twist and applied base wrench of each row's base acceleration.
+
+        ``None`` (the default): row ``k``'s acceleration was computed at the state ``k-1``
+        with the control wrench of step ``k``, as in the paper's plant.
+        """
+        return None
+
+    def describe(self) -> dict[str, Any]:
+        """A JSON-ready description recorded with the run."""
+        return {"plant": str(self.kind)}
+
+    def rotor_model(self, uam: UAM) -> RotorSet | None:
+        """The rotors against whose limits a run is checked: the robot's known layout.
+
+        The paper's plant makes any wrench; its runs are checked against the rotors the
+        robot would have (:func:`~pinuam.actuation.rotors.for_robot`, or the paper's quad
+        X for the generated arms), ``None`` where none is known.
+        """
+        from ..actuation.rotors import default_rotors
+
+        return default_rotors(uam)
 
 
 class PaperPlant(Plant):

@@ -17,6 +17,8 @@ from ..result import Result, RunMeta, quat_to_matrix
 
 if TYPE_CHECKING:
     from ..model import UAM
+    from .plant import Plant
+    from .setup import RunPlan
 
 __all__ = ["Recorder"]
 
@@ -58,20 +60,23 @@ class Recorder:
         self,
         last: int,
         body: BodyKinematics,
-        t: np.ndarray,
+        plan: RunPlan,
         W_p_EE_des: np.ndarray,
-        *,
         stop_reason: str,
         meta: RunMeta,
         wall_time_s: float,
-        extras: dict[str, np.ndarray] | None = None,
+        plant: Plant,
     ) -> Result:
-        """The :class:`Result` of rows ``0..last``.
+        """The :class:`Result` of rows ``0..last``, with the plant's extra arrays.
 
-        The arm wrench of row ``k >= 1`` is evaluated at the state ``k-1`` (rotation and
-        twist) with the acceleration and control of step ``k``: the state at which
-        eq. 16 computed them (:func:`~pinuam.dynamics.arm_wrench_series`).
+        The arm wrench of row ``k`` is evaluated with the state and applied wrench at
+        which the plant computed that row's base acceleration
+        (:func:`~pinuam.dynamics.arm_wrench_series`): for the paper's plant the state
+        ``k-1`` with the control wrench of step ``k`` (eq. 16), for others what
+        :meth:`Plant.wrench_state` reports.
         """
+        t = plan.t
+        extras = plant.records(last)
         frame = body.frame(self.Q[last, 7:])  # kinematics of the last recorded state
         self.B_r_EE[last] = frame.B_r_EE
         self.B_p_G[last] = frame.B_p_G
@@ -80,10 +85,14 @@ class Recorder:
         R_all = quat_to_matrix(Q[:, 3:7])
         W_p_EE = Q[:, :3] + np.einsum("nij,nj->ni", R_all, self.B_r_EE[sl])  # B_r_EE -> W
         nu = self.V[sl, :6]
-        # row k's step ran eq. 16 at the state k-1: shift rotation and twist by one row
-        R_step = np.concatenate([R_all[:1], R_all[:-1]])
-        nu_step = np.concatenate([nu[:1], nu[:-1]])
-        w_arm = arm_wrench_series(self.uam, R_step, nu_step, self.B_a_B[sl], self.B_f_ctrl[sl])
+        ws = plant.wrench_state(last)
+        if ws is None:  # row k's step ran eq. 16 at the state k-1: shift by one row
+            R_step = np.concatenate([R_all[:1], R_all[:-1]])
+            nu_step = np.concatenate([nu[:1], nu[:-1]])
+            B_f = self.B_f_ctrl[sl]
+        else:
+            R_step, nu_step, B_f = ws
+        w_arm = arm_wrench_series(self.uam, R_step, nu_step, self.B_a_B[sl], B_f)
         return Result(
             t=t[sl].copy(),
             W_p_B=Q[:, :3].copy(),
@@ -100,5 +109,5 @@ class Recorder:
             stop_reason=stop_reason,
             meta=meta,
             wall_time_s=wall_time_s,
-            extras=dict(extras or {}),
+            extras=extras,
         )

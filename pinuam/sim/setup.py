@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..control.base import IKController, Objective
 from ..control.limits import JointLimits
@@ -71,14 +72,18 @@ class RunPlan:
     end_reason: StopReason
 
 
-def plan_run(uam: UAM, traj: Trajectory, options: SimOptions) -> RunPlan:
+def plan_run(
+    uam: UAM, traj: Trajectory, options: SimOptions, plant_dt: float | None = None
+) -> RunPlan:
     """Resolve the robot defaults of ``options`` for ``uam`` and ``traj``.
+
+    The time step is ``options.dt``, else the plant's (``plant_dt``), else the robot's.
 
     Raises:
         ParameterError: open-ended trajectory without ``t_max``, or ``dt`` longer than
             the time to simulate.
     """
-    dt = default_dt(uam) if options.dt is None else float(options.dt)
+    dt = float(options.dt) if options.dt is not None else plant_dt or default_dt(uam)
     T = traj.duration if options.t_max is None else min(traj.duration, options.t_max)
     if not math.isfinite(T):
         raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
@@ -165,7 +170,7 @@ def check_redundancy(uam: UAM, ctrl: IKController, task_axes: tuple[int, ...]) -
 
 
 def initial_posture(
-    uam: UAM, q0: np.ndarray | None, planar: bool, task_axes: tuple[int, ...]
+    uam: UAM, q0: ArrayLike | None, planar: bool, task_axes: tuple[int, ...]
 ) -> np.ndarray:
     """The initial joint angles [rad]: ``q0``, else the paper's or a balanced posture.
 

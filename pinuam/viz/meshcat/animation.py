@@ -21,6 +21,7 @@ from ..runs import Results
 from ..style import GHOST_RGBA
 from .draw import check_ghosts, check_rgba, draw_run_static, make_runs
 from .geometry import robot_parts
+from .markers import add_marker, marker_radii
 from .offline import offline_visualizer
 from .scene import (
     ROOT,
@@ -28,11 +29,9 @@ from .scene import (
     Run,
     SceneLayout,
     SceneObject,
-    add_marker,
     frame_camera,
     joint_placements,
     layout_runs,
-    marker_radii,
     scene_floor,
     translation,
 )

@@ -26,6 +26,7 @@ from .._common import configuration, ghost_indices
 from ..runs import Results, run_labels, run_uams
 from ..style import EE_DESIRED_COLOR, EE_PATH_COLOR, GHOST_RGBA
 from .geometry import line_geometry
+from .markers import add_markers, marker_radii
 from .offline import offline_visualizer
 from .scene import (
     ROOT,
@@ -33,11 +34,9 @@ from .scene import (
     Run,
     SceneLayout,
     SceneObject,
-    add_markers,
     add_robot,
     frame_camera,
     layout_runs,
-    marker_radii,
     scene_floor,
 )
 

@@ -1,0 +1,353 @@
+r"""The full plant: rotors, joint servos and Pinocchio's forward dynamics (ABA).
+
+Rotors with limits and lag, joint servos with torque limits, and ABA on the free-flyer
+model.
+
+One control step of ``dt`` (the loop's rate, 500 Hz by default) runs ``n = dt / h``
+physics steps of ``h`` (1 kHz by default). Per control step:
+
+1. the UAV controller's wrench ``[0, 0, U1, tau]`` is allocated to rotor thrust commands
+   within their limits (:class:`~pinuam.actuation.Allocator`, attitude before altitude);
+2. the IK's joint rates ``qd_cmd`` (clipped to the joint speed limits) define the servo
+   reference ``q_ref(t) = q_ref,k-1 + qd_cmd (t - t_k-1)``, ``qdd_ref = (qd_cmd -
+   qd_cmd,k-1) / dt``.
+
+Per physics step (semi-implicit Euler, first order in ``h``; ``docs/real_plant.md``
+shows the convergence):
+
+3. the servos' computed torque on the floating-base model
+   (:meth:`~pinuam.actuation.JointServos.floating_base_torque`: the arm's inertia as seen
+   with a free base, ``H_m - H_bm^T H_b^-1 H_bm``, times the PD-corrected reference
+   acceleration, plus the bias with the rotor wrench the motor model predicts from the
+   commands), saturated at the effort limits;
+4. the motors' first-order response (RotorS time constants) moves each thrust toward its
+   command (:func:`~pinuam.actuation.rotors.motor_step`, exact for a held command);
+5. ``a = ABA(q, v, [0, tau_arm], f_ext)`` with the rotor wrench ``A T`` plus the wind on
+   the base body (joint 1, in its LOCAL frame B), gravity inside ABA;
+6. ``v += a h``, ``q = integrate(q, v h)``.
+
+Rows (one per control step): row ``k`` records the state ``k``, the inputs applied from
+it (thrusts, joint torques, external wrench) and ``a``, the acceleration ABA computed
+from that state and those inputs (Pinocchio's LOCAL convention). With ``h = dt`` the
+rows replay exactly in another engine: ``v_k+1 = v_k + a_k dt``, ``q_k+1 = q_k (+) v_k+1
+dt``. ``B_a_B`` keeps the paper plant's meaning: row ``k``, the base acceleration of the
+step that reached it (from the state ``k-1``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ..actuation.allocation import Allocator
+from ..actuation.rotors import RotorSet, default_rotors, motor_step
+from ..actuation.servos import JointServos, ServoGains
+from ..control.se3 import GeometricController
+from ..control.uav import UAVController
+from ..enums import PlantKind, StopReason
+from ..errors import ParameterError, StopSimulation, require_positive
+from .disturbances import ModelMismatch, SensorNoise, Wind, WindProcess, perturbed_model
+from .plant import Plant
+
+if TYPE_CHECKING:
+    from ..model import UAM
+
+__all__ = ["FullPlant", "WrenchState"]
+
+
+class WrenchState(NamedTuple):
+    """The state and applied wrench with which each row's base acceleration was computed.
+
+    Attributes:
+        W_R_B: Base orientations (N, 3, 3).
+        B_nu_B: Base twists, LOCAL in B (N, 6).
+        B_f_applied: Every wrench applied on the base at its origin, in B (N, 6).
+    """
+
+    W_R_B: np.ndarray
+    B_nu_B: np.ndarray
+    B_f_applied: np.ndarray
+
+
+@dataclass
+class _Rows:
+    """Per-row records of the full plant."""
+
+    rotor_thrust: np.ndarray
+    rotor_thrust_cmd: np.ndarray
+    rotor_thrust_setpoint: np.ndarray
+    joint_torque: np.ndarray
+    B_f_ext: np.ndarray
+    a: np.ndarray
+    quat: np.ndarray
+    nu: np.ndarray
+    B_f_applied: np.ndarray
+
+
+class FullPlant(Plant):
+    """Rotors, servos and forward dynamics behind the plant interface (module docstring).
+
+    Args:
+        rotors: The rotor set; default :func:`default_rotors` of the model.
+        physics_dt: Physics step ``h`` [s] (1 kHz by default); the control step must be a
+            whole multiple of it.
+        control_dt: The control step the loop uses by default [s] (500 Hz).
+        servo_gains: Joint servo gains; default :meth:`ServoGains.default`.
+        effort_limit: Joint torque limits [N·m]; default the URDF's.
+        velocity_limit: Joint speed limits [rad/s]; default the URDF's.
+        wind: Wind on the base.
+        noise: Sensor noise on the state the controllers see.
+        mismatch: How the plant's bodies differ from the controllers' model.
+    """
+
+    kind = PlantKind.FULL
+
+    def __init__(
+        self,
+        rotors: RotorSet | None = None,
+        *,
+        physics_dt: float = 1e-3,
+        control_dt: float = 2e-3,
+        servo_gains: ServoGains | None = None,
+        effort_limit: np.ndarray | float | None = None,
+        velocity_limit: np.ndarray | float | None = None,
+        wind: Wind | None = None,
+        noise: SensorNoise | None = None,
+        mismatch: ModelMismatch | None = None,
+    ) -> None:
+        for name, value, cls in (
+            ("rotors", rotors, RotorSet),
+            ("servo_gains", servo_gains, ServoGains),
+            ("wind", wind, Wind),
+            ("noise", noise, SensorNoise),
+            ("mismatch", mismatch, ModelMismatch),
+        ):
+            if value is not None and not isinstance(value, cls):
+                raise ParameterError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+        self.rotors = rotors
+        self.physics_dt = require_positive("physics_dt", physics_dt, "s")
+        self.control_dt = require_positive("control_dt", control_dt, "s")
+        self.servo_gains = servo_gains or ServoGains.default()
+        self.effort_limit, self.velocity_limit = effort_limit, velocity_limit
+        self.wind, self.noise, self.mismatch = wind or Wind(), noise or SensorNoise(), mismatch
+
+    # ------------------------------------------------------------------ set-up
+    def default_dt(self, uam: UAM) -> float | None:
+        """The control step [s] (500 Hz by default)."""
+        return self.control_dt
+
+    def uav_controller(self, uam: UAM, q: np.ndarray, *, planar: bool) -> UAVController | None:
+        """The geometric SE(3) controller for a 3D robot; ``None`` (the paper's PID) if planar."""
+        if uam.is_planar:
+            return None
+        data = uam.model.createData()
+        H_b = pin.crba(uam.model, data, q)[:6, :6]
+        g_b = pin.computeGeneralizedGravity(uam.model, data, q)[:6]
+        R = pin.XYZQUATToSE3(q[:7]).rotation
+        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        return GeometricController(
+            uam.m_total, uam.gravity, H_b[3:, 3:], q[:3], yaw, B_tau_trim=g_b[3:]
+        )
+
+    def reset(self, uam: UAM, q0: np.ndarray, dt: float, n_steps: int) -> None:
+        """Bind the model, check the rotors and rates, allocate the rows, hover at rest.
+
+        Raises:
+            ParameterError: a rotor set that cannot make the hover thrust, or a control
+                step that is not a whole multiple of the physics step.
+        """
+        n_sub = int(round(dt / self.physics_dt))
+        if n_sub < 1 or abs(n_sub * self.physics_dt - dt) > 1e-9 * dt:
+            raise ParameterError(
+                f"the control step dt = {dt} s must be a whole multiple of physics_dt = "
+                f"{self.physics_dt} s"
+            )
+        self.uam, self.dt, self.n_sub, self.h = uam, float(dt), n_sub, float(dt) / n_sub
+        rotor_set = self.rotors or default_rotors(uam)
+        if rotor_set is None:
+            raise ParameterError(
+                f"{uam.name}: no rotor layout is known for this model; give FullPlant(rotors=...)"
+            )
+        self.rotor_set = rotor_set
+        self.rotor_set.check_hover(uam.m_total, uam.gravity)
+        self.alloc = Allocator(self.rotor_set)
+        self.A = self.rotor_set.allocation_matrix()
+        self.servos = JointServos(uam, self.servo_gains, self.effort_limit, self.velocity_limit)
+        mis = self.mismatch
+        self.model = perturbed_model(uam.model, mis) if mis and mis.active else uam.model
+        self.data = self.model.createData()
+        self.fext = pin.StdVec_Force()
+        for _ in range(self.model.njoints):
+            self.fext.append(pin.Force.Zero())
+        self.wind_proc = WindProcess(self.wind, self.h)
+        self.rng = np.random.default_rng(self.noise.seed)
+        r, n, nv = len(self.rotor_set), uam.n_dof, uam.model.nv
+        N = n_steps + 1
+        self.rows = _Rows(*(np.zeros((N, c)) for c in (r, r, r, n, 6, nv, 4, 6, 6)))
+        # the unsaturated demand of the allocation (its weighted pseudoinverse)
+        self._demand = np.linalg.pinv(self.alloc.W @ self.A) @ self.alloc.W
+        self.q_ref = np.array(q0[7:], dtype=float)
+        self.qd_cmd_prev = np.zeros(n)
+        self.thrust = np.zeros(r)
+
+    # ------------------------------------------------------------------ rows and steps
+    def initial_acceleration(
+        self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray
+    ) -> np.ndarray:
+        """The hover at rest: motors settled at the thrusts of ``B_f_ctrl``, servos holding."""
+        self.thrust = self.alloc.allocate(B_f_ctrl[2:]).thrust.copy()
+        self._hold = (B_f_ctrl.copy(), self.thrust.copy(), np.zeros(self.uam.n_dof))
+        self._q_end, self._v_end = q, v
+        zero = np.zeros(self.uam.n_dof)
+        return self._physics(q, v, self.q_ref, zero, zero)[:6]
+
+    def step(
+        self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One control step: allocation, then ``n`` physics steps (module docstring).
+
+        Row ``k-1`` records the state ``k-1`` with the inputs applied from it (the first
+        physics step); the returned base acceleration is that of the first physics step.
+        """
+        if not np.all(np.isfinite(B_f_ctrl)):
+            raise StopSimulation(f"step {k}: non-finite control wrench", StopReason.DIVERGED)
+        qd_cmd = self.servos.clip_rate(qd_cmd).qd
+        qdd_ref = (qd_cmd - self.qd_cmd_prev) / self.dt
+        self.qd_cmd_prev = qd_cmd
+        setpoint = self.alloc.allocate(B_f_ctrl[2:]).thrust
+        self._hold = (B_f_ctrl.copy(), setpoint, qd_cmd)
+        h, rs = self.h, self.rotor_set
+        a_first = np.zeros(6)
+        for s in range(self.n_sub):
+            self.thrust = motor_step(
+                self.thrust, setpoint, h, rs.tau_up, rs.tau_down, rs.thrust_min, rs.thrust_max
+            )
+            a = self._physics(q, v, self.q_ref + qd_cmd * (s * h), qd_cmd, qdd_ref)
+            if s == 0:  # row k-1: its state and the inputs applied from it
+                self._record_row(k - 1, q, v, a, B_f_ctrl, setpoint)
+                a_first = a[:6]
+            v += a * h
+            q = pin.integrate(self.model, q, v * h)
+        self.q_ref = self.q_ref + qd_cmd * self.dt
+        self._q_end, self._v_end = q, v
+        return q, a_first
+
+    def _physics(
+        self, q: np.ndarray, v: np.ndarray, q_ref: np.ndarray, qd_ref: np.ndarray,
+        qdd_ref: np.ndarray,
+    ) -> np.ndarray:  # fmt: skip
+        """Servo torques, rotor and external wrench, ABA: the acceleration at ``(q, v)``."""
+        # the servos' base wrench: the rotor thrust the motor model predicts from the
+        # commands (equal to the actual thrust here; the wind is unknown to them)
+        F_rotor = self.A @ self.thrust
+        servo = self.servos.floating_base_torque(q, v, q_ref, qd_ref, qdd_ref, F_rotor)
+        R = pin.XYZQUATToSE3(q[:7]).rotation
+        B_f = R.T @ self.wind_proc.step()  # wind at the UAV CoG
+        self._B_f_ext = np.concatenate([B_f, np.cross(self.uam.B_p_CoGbase, B_f)])
+        self._B_f_applied = F_rotor + self._B_f_ext
+        self.fext[1] = pin.Force(self._B_f_applied)
+        tau = np.concatenate([np.zeros(6), servo.tau])
+        self._tau = servo.tau
+        return np.array(pin.aba(self.model, self.data, q, v, tau, self.fext))
+
+    def _record_row(
+        self, k: int, q: np.ndarray, v: np.ndarray, a: np.ndarray, B_f_ctrl: np.ndarray,
+        setpoint: np.ndarray,
+    ) -> None:  # fmt: skip
+        """Row ``k``: state ``k``, the inputs applied from it and the acceleration they give."""
+        rows = self.rows
+        rows.rotor_thrust_cmd[k] = self._demand @ B_f_ctrl  # the unsaturated demand
+        rows.rotor_thrust_setpoint[k] = setpoint
+        rows.rotor_thrust[k] = self.thrust
+        rows.joint_torque[k] = self._tau
+        rows.B_f_ext[k] = self._B_f_ext
+        rows.a[k] = a
+        rows.quat[k] = q[3:7]
+        rows.nu[k] = v[:6]
+        rows.B_f_applied[k] = self._B_f_applied
+
+    def _finish_row(self, last: int) -> None:
+        """Row ``last`` (no step left from it): its state with the last command held."""
+        B_f_ctrl, setpoint, qd_cmd = self._hold
+        rs = self.rotor_set
+        self.thrust = motor_step(
+            self.thrust, setpoint, self.h, rs.tau_up, rs.tau_down, rs.thrust_min, rs.thrust_max
+        )
+        q, v = self._q_end, self._v_end
+        a = self._physics(q, v, self.q_ref, qd_cmd, np.zeros(self.uam.n_dof))
+        self._record_row(last, q, v, a, B_f_ctrl, setpoint)
+
+    # ------------------------------------------------------------------ observation, records
+    def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state the controllers see: ``(q, v)`` with the sensor noise added."""
+        nz = self.noise
+        if not nz.active:
+            return q, v
+        rng, n = self.rng, self.uam.n_dof
+        q_obs, v_obs = q.copy(), v.copy()
+        q_obs[:3] += nz.position * rng.standard_normal(3)
+        dR = pin.exp3(nz.attitude * rng.standard_normal(3))
+        R = pin.XYZQUATToSE3(q[:7]).rotation @ dR
+        q_obs[3:7] = pin.Quaternion(R).coeffs()
+        q_obs[7:] += nz.joint * rng.standard_normal(n)
+        v_obs[:3] += nz.velocity * rng.standard_normal(3)
+        v_obs[3:6] += nz.rate * rng.standard_normal(3)
+        v_obs[6:] += nz.joint_rate * rng.standard_normal(n)
+        return q_obs, v_obs
+
+    def records(self, last: int) -> dict[str, np.ndarray]:
+        """The per-row arrays of the result file (``docs/real_plant.md``).
+
+        Row ``k``: the state ``k``, the inputs applied from it (``rotor_thrust`` after the
+        motors' first physics step, ``rotor_thrust_cmd`` the unsaturated demand of the
+        control wrench, ``rotor_thrust_setpoint`` the allocation's thrusts within their
+        limits, ``joint_torque``, ``B_f_ext``) and ``a``, ABA's acceleration from them.
+        """
+        self._finish_row(last)
+        sl = slice(0, last + 1)
+        rows = self.rows
+        return {
+            "rotor_thrust": rows.rotor_thrust[sl].copy(),
+            "rotor_thrust_cmd": rows.rotor_thrust_cmd[sl].copy(),
+            "rotor_thrust_setpoint": rows.rotor_thrust_setpoint[sl].copy(),
+            "joint_torque": rows.joint_torque[sl].copy(),
+            "B_f_ext": rows.B_f_ext[sl].copy(),
+            "a": rows.a[sl].copy(),
+        }
+
+    def rotor_model(self, uam: UAM) -> RotorSet | None:
+        """The rotors of this plant (checked for saturation)."""
+        return getattr(self, "rotor_set", None) or self.rotors or default_rotors(uam)
+
+    def wrench_state(self, last: int) -> WrenchState:
+        """Rotation, twist and applied wrench with which row ``k``'s ``B_a_B`` was computed.
+
+        ``B_a_B[k]`` is the first physics step of step ``k``, from the state ``k-1`` with
+        the inputs of row ``k-1`` (row 0: the hover at rest, row 0's own).
+        """
+        from ..result import quat_to_matrix
+
+        r = self.rows
+        prev = np.r_[0, np.arange(last)]  # row k -> row k-1
+        return WrenchState(quat_to_matrix(r.quat[prev]), r.nu[prev], r.B_f_applied[prev])
+
+    def describe(self) -> dict[str, Any]:
+        """What another engine needs to re-simulate the run (with the model's URDF)."""
+        return {
+            "plant": str(self.kind),
+            "physics_dt_s": self.h,
+            "control_dt_s": self.dt,
+            "integrator": "semi-implicit Euler (v += a h, q = integrate(q, v h))",
+            "rotors": self.rotor_set.to_dict(),
+            "gravity_mps2": [float(x) for x in self.model.gravity.linear],
+            "servo_gains": {"kp": self.servo_gains.kp, "kd": self.servo_gains.kd},
+            "effort_limit_Nm": [float(x) for x in self.servos.effort_limit],
+            "velocity_limit_radps": [float(x) for x in self.servos.velocity_limit],
+            "wind": self.wind.to_dict(),
+            "noise": self.noise.to_dict(),
+            "mismatch": (self.mismatch or ModelMismatch()).to_dict(),
+            "urdf_text": self.uam.urdf_text,
+        }

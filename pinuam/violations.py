@@ -1,0 +1,548 @@
+r"""Physical-limit checks of a run: which joint and rotor limits it crossed, when and how far.
+
+A run can follow its trajectory and still be unphysical: a joint past its URDF range, a
+joint rate or torque the servos cannot make, a rotor asked for more thrust than it has.
+:func:`check_run` lists every such limit once, as a :class:`Violation` with the time of
+its first crossing and the worst value seen; :func:`summary_lines` turns the list into
+one warning line per kind (the CLI prints them on stderr).
+
+Joint torques. A plant with servos records them (``extras["joint_torque"]``). The paper
+plant prescribes the joint motion instead, so :func:`joint_torques` reconstructs the
+torque the joints must have produced by inverse dynamics at the state eq. 16 was
+evaluated at (:func:`step_generalized_forces`):
+
+.. math::
+
+    \tau_k = \mathrm{RNEA}(q_k^\star, v_k^\star, [{}^B a_{B,k};\ \ddot q_k])_{6:}, \quad
+    q_k^\star = (x_{b,k-1}, q_k),\ v_k^\star = (\nu_{b,k-1}, \dot q_k),\
+    \ddot q_k = (\dot q_k - \dot q_{k-1}) / \Delta t,
+
+whose base rows are then the control wrench :math:`[0, 0, U_1, \tau_B]` exactly (eq. 16
+solved for :math:`{}^B a_B`), an independent consistency check.
+
+Rotor thrusts. A plant with rotors records the commanded thrusts
+(``extras["rotor_thrust_cmd"]``); for the paper plant :func:`rotor_thrusts_for` gives
+the thrusts a rotor set would need for each row's control wrench, from the allocator's
+*unsaturated* (weighted pseudoinverse) solution, so that out-of-range thrusts show up.
+
+A value exactly at a limit is not a violation (relative tolerance :data:`REL_TOL`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .enums import StopReason, StrEnum
+from .errors import ParameterError
+
+if TYPE_CHECKING:
+    from .actuation.rotors import RotorSet
+    from .model import UAM
+    from .result import Result
+    from .trajectories import Trajectory
+
+__all__ = [
+    "REL_TOL",
+    "LimitSet",
+    "Violation",
+    "ViolationKind",
+    "check_run",
+    "control_wrenches",
+    "joint_torques",
+    "rotor_thrusts_for",
+    "step_generalized_forces",
+    "summary_lines",
+    "trajectory_start_warning",
+]
+
+Array = NDArray[np.float64]
+
+#: Relative tolerance of every limit check: ``x`` violates ``x <= b`` when
+#: ``x > b + REL_TOL * max(1, |b|)``.
+REL_TOL = 1e-9
+#: URDF effort limits above this [N·m] mean "no limit" (as do 0 and non-finite values).
+EFFORT_NO_LIMIT = 1e10
+
+
+class ViolationKind(StrEnum):
+    """Which kind of limit a :class:`Violation` is about."""
+
+    JOINT_POSITION = "joint_position"  #: a joint angle outside its URDF range [rad]
+    JOINT_SPEED = "joint_speed"  #: a joint rate above its URDF velocity limit [rad/s]
+    JOINT_TORQUE = "joint_torque"  #: a joint torque above its URDF effort limit [N·m]
+    ROTOR_SATURATION = "rotor_saturation"  #: a rotor thrust outside its range [N]
+    DIVERGED = "diverged"  #: non-finite state, or the run stopped as diverged
+
+
+#: Per kind: what is measured (for messages), its unit, and the noun of its index.
+_KIND_TEXT: dict[ViolationKind, tuple[str, str, str]] = {
+    ViolationKind.JOINT_POSITION: ("position", "rad", "joint"),
+    ViolationKind.JOINT_SPEED: ("speed", "rad/s", "joint"),
+    ViolationKind.JOINT_TORQUE: ("torque", "N·m", "joint"),
+    ViolationKind.ROTOR_SATURATION: ("thrust", "N", "rotor"),
+    ViolationKind.DIVERGED: ("tilt", "rad", ""),
+}
+
+#: Per kind: the head of its :func:`summary_lines` line.
+_SUMMARY_HEAD: dict[ViolationKind, str] = {
+    ViolationKind.JOINT_POSITION: "joint position limits crossed",
+    ViolationKind.JOINT_SPEED: "joint speed limits crossed",
+    ViolationKind.JOINT_TORQUE: "joint torque limits crossed",
+    ViolationKind.ROTOR_SATURATION: "rotor thrust limits crossed (saturation)",
+    ViolationKind.DIVERGED: "the run diverged",
+}
+
+
+def _sig3(x: float) -> str:
+    """``x`` to 3 significant figures, trailing zeros kept (``2.90``, ``159``, ``0.0300``)."""
+    if not math.isfinite(x) or x == 0:
+        return f"{x:g}"
+    s = f"{x:#.3g}"
+    if "e" in s:
+        mantissa, exp = s.split("e")
+        return f"{mantissa.rstrip('.')}e{int(exp)}"
+    return s.rstrip(".")
+
+
+def _float_to_json(x: float) -> float | str:
+    """A float for strict JSON: non-finite values as ``"inf"``, ``"-inf"``, ``"nan"``."""
+    return float(x) if math.isfinite(x) else str(float(x))
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One violated limit of a run.
+
+    Attributes:
+        kind: Which limit (:class:`ViolationKind`).
+        index: Joint number 1..n or rotor number 1..r; ``None`` for whole-run kinds
+            (``diverged``).
+        first_time_s: Time of the first violation [s].
+        worst_value: The value farthest past the limit, signed as observed (SI: rad,
+            rad/s, N·m, N; for ``diverged`` the largest finite base tilt [rad]).
+        limit: The bound it crossed (SI, signed: ``-10`` for a joint rate of ``-159``
+            rad/s; ``nan`` for ``diverged``).
+        unit: The unit of ``worst_value`` and ``limit``.
+        other_limit: The opposite bound of the allowed range when it has one (for the
+            message: ``±1.67 rad`` for a symmetric range, ``[0, 32.9] N`` otherwise).
+    """
+
+    kind: ViolationKind
+    index: int | None
+    first_time_s: float
+    worst_value: float
+    limit: float
+    unit: str
+    other_limit: float | None = None
+
+    def _range_text(self) -> str:
+        """The allowed range: ``±1.67 rad``, ``[0, 32.9] N`` or ``1.67 rad``."""
+        lim, other, u = self.limit, self.other_limit, self.unit
+        if other is None or not math.isfinite(other):
+            return f"{_sig3(lim)} {u}"
+        if math.isclose(other, -lim, rel_tol=1e-9, abs_tol=1e-300):
+            return f"±{_sig3(abs(lim))} {u}"
+        lo, hi = sorted((lim, other))
+        return f"[{_sig3(lo)}, {_sig3(hi)}] {u}"
+
+    def describe(self) -> str:
+        """One human line.
+
+        Example: ``joint 3 position reached 2.90 rad at t = 4.12 s (limit ±1.67 rad)``.
+        """
+        t = _sig3(self.first_time_s)
+        if self.kind is ViolationKind.DIVERGED:
+            tilt = f"largest tilt {_sig3(self.worst_value)} {self.unit}"
+            return f"the run diverged at t = {t} s ({tilt})"
+        what, _, noun = _KIND_TEXT[self.kind]
+        return (
+            f"{noun} {self.index} {what} reached {_sig3(self.worst_value)} {self.unit} "
+            f"at t = {t} s (limit {self._range_text()})"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """A strict-JSON dict (non-finite floats as strings), read back by :meth:`from_dict`."""
+        return {
+            "kind": str(self.kind),
+            "index": self.index,
+            "first_time_s": _float_to_json(self.first_time_s),
+            "worst_value": _float_to_json(self.worst_value),
+            "limit": _float_to_json(self.limit),
+            "unit": self.unit,
+            "other_limit": None if self.other_limit is None else _float_to_json(self.other_limit),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Violation:
+        """The violation of :meth:`to_dict`.
+
+        Raises:
+            ParameterError: an unknown kind or a missing key.
+        """
+        try:
+            kind = ViolationKind(str(d["kind"]))
+            other = d.get("other_limit")
+            return cls(
+                kind=kind,
+                index=None if d.get("index") is None else int(d["index"]),
+                first_time_s=float(d["first_time_s"]),
+                worst_value=float(d["worst_value"]),
+                limit=float(d["limit"]),
+                unit=str(d["unit"]),
+                other_limit=None if other is None else float(other),
+            )
+        except (KeyError, ValueError, TypeError) as exc:
+            raise ParameterError(f"not a violation dict ({exc}): {d!r}") from None
+
+
+def _readonly(x: Any, size: int | None, name: str) -> Array:
+    """``x`` as a read-only float vector of ``size`` entries, else :class:`ParameterError`."""
+    a = np.array(x, dtype=float).reshape(-1)
+    if size is not None and a.shape != (size,):
+        raise ParameterError(f"{name} needs {size} values, got {a.shape[0]}")
+    if np.any(np.isnan(a)):
+        raise ParameterError(f"{name} has NaN entries: {a.tolist()}")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class LimitSet:
+    """The limits :func:`check_run` checks (SI; ``inf`` entries mean no limit).
+
+    Attributes:
+        q_lower: Joint position lower limits (n) [rad].
+        q_upper: Joint position upper limits (n) [rad].
+        qd_max: Joint speed limits (n) [rad/s], on ``|qd|``.
+        tau_max: Joint torque (effort) limits (n) [N·m], on ``|tau|``.
+        rotor_thrust_min: Rotor thrust lower limits (r) [N], or ``None`` (no rotor model).
+        rotor_thrust_max: Rotor thrust upper limits (r) [N], or ``None``.
+
+    Raises:
+        ParameterError: arrays of different lengths, NaN entries, or only one of the
+            rotor limits given.
+    """
+
+    q_lower: Array
+    q_upper: Array
+    qd_max: Array
+    tau_max: Array
+    rotor_thrust_min: Array | None = None
+    rotor_thrust_max: Array | None = None
+
+    def __post_init__(self) -> None:
+        """Normalise to read-only float arrays and check the lengths."""
+        s = object.__setattr__
+        n = np.size(self.q_lower)
+        for name in ("q_lower", "q_upper", "qd_max", "tau_max"):
+            s(self, name, _readonly(getattr(self, name), n, name))
+        lo, hi = self.rotor_thrust_min, self.rotor_thrust_max
+        if (lo is None) != (hi is None):
+            raise ParameterError("give both rotor_thrust_min and rotor_thrust_max, or neither")
+        if lo is not None:
+            s(self, "rotor_thrust_min", _readonly(lo, None, "rotor_thrust_min"))
+            s(self, "rotor_thrust_max", _readonly(hi, np.size(lo), "rotor_thrust_max"))
+
+    @property
+    def n_joints(self) -> int:
+        """Number of arm joints."""
+        return int(self.q_lower.size)
+
+    @classmethod
+    def from_uam(cls, uam: UAM, rotors: RotorSet | None = None) -> LimitSet:
+        """The URDF limits of ``uam`` and, when given, the thrust limits of ``rotors``.
+
+        Effort limits of 0, non-finite or above :data:`EFFORT_NO_LIMIT` mean no limit.
+
+        Args:
+            uam: The aerial manipulator (its ``q_lower``, ``q_upper``, ``qd_limit`` and
+                the model's ``effortLimit`` of the arm joints).
+            rotors: The rotor set, or ``None`` for a run without a rotor model.
+        """
+        effort = np.asarray(uam.model.effortLimit, dtype=float)[uam.arm_v_index]
+        tau = np.where(
+            np.isfinite(effort) & (effort > 0) & (effort <= EFFORT_NO_LIMIT), effort, np.inf
+        )
+        return cls(
+            q_lower=uam.q_lower,
+            q_upper=uam.q_upper,
+            qd_max=uam.qd_limit,
+            tau_max=tau,
+            rotor_thrust_min=None if rotors is None else rotors.thrust_min,
+            rotor_thrust_max=None if rotors is None else rotors.thrust_max,
+        )
+
+
+# ---------------------------------------------------------------------------- reconstructions
+def step_generalized_forces(uam: UAM, result: Result) -> Array:
+    r"""Inverse dynamics of every row at the state eq. 16 was evaluated at, (N, nv).
+
+    Row ``k >= 1`` is ``pin.rnea(q*, v*, a)`` at the configuration (base pose of row
+    ``k-1``, joint angles of row ``k``), the velocity (base twist of row ``k-1``, joint
+    rates of row ``k``) and ``a = [B_a_B[k], (qd_k - qd_{k-1}) / dt]``; row 0 uses the
+    row-0 state and no joint acceleration. For a paper-plant run the base rows equal
+    the control wrench ``[0, 0, U1, tau]`` (eq. 16) and the arm rows are the joint
+    torques :func:`joint_torques` returns.
+
+    Args:
+        uam: The model the run used.
+        result: The run.
+
+    Returns:
+        Generalized forces (N, nv): base wrench in B [N, N·m], then joint torques [N·m].
+
+    Raises:
+        ParameterError: the result's joint count is not the model's.
+    """
+    model = uam.model
+    n, N = uam.n_dof, len(result.t)
+    if result.q.shape != (N, n) or model.nq != 7 + n:
+        raise ParameterError(
+            f"{uam.name}: the result has {result.q.shape[1]} joint angles per row, "
+            f"the model {n} (nq = {model.nq})"
+        )
+    prev = np.concatenate([[0], np.arange(N - 1)])  # row k's base state is row k-1's
+    Q = np.column_stack([result.W_p_B[prev], result.W_quat_B[prev], result.q])
+    V = np.column_stack([result.B_nu_B[prev], result.qd])
+    qdd = np.zeros((N, n))
+    if N > 1:
+        qdd[1:] = np.diff(result.qd, axis=0) / result.dt
+    A = np.ascontiguousarray(np.column_stack([result.B_a_B, qdd]))
+    data = model.createData()
+    out = np.empty((N, model.nv))
+    rnea = pin.rnea
+    for k in range(N):
+        out[k] = rnea(model, data, Q[k], V[k], A[k])
+    return out
+
+
+def joint_torques(uam: UAM, result: Result) -> Array:
+    """The torque each arm joint must have produced at each row (N, n) [N·m].
+
+    For a run without recorded joint torques (the paper plant prescribes the joint
+    motion): the arm rows of :func:`step_generalized_forces`.
+    """
+    return step_generalized_forces(uam, result)[:, 6:]
+
+
+def control_wrenches(result: Result) -> Array:
+    """The control wrench ``[0, 0, U1, tau]`` of every row (N, 6), at the base origin in B."""
+    U = np.asarray(result.U, dtype=float)
+    return np.column_stack([np.zeros((len(U), 2)), U])
+
+
+def rotor_thrusts_for(result: Result, rotors: RotorSet) -> Array:
+    """The thrusts ``rotors`` would need for each row's control wrench (N, r) [N].
+
+    The allocator's unsaturated solution: the weighted pseudoinverse
+    ``pinv(W A) W w`` of :class:`~pinuam.actuation.Allocator` (what ``allocate``
+    returns whenever it is within the limits), so thrusts outside the limits stay
+    visible instead of being clipped.
+    """
+    from .actuation.allocation import Allocator
+
+    alloc = Allocator(rotors)
+    M = np.linalg.pinv(alloc.W @ alloc.A) @ alloc.W  # (r, 6)
+    return np.asarray(control_wrenches(result) @ M.T, dtype=float)
+
+
+# ---------------------------------------------------------------------------- checks
+def _exceed(x: Array, lo: Array, hi: Array) -> tuple[Array, Array]:
+    """Amounts (N, m) by which ``x`` is below ``lo`` and above ``hi`` (0 within tolerance)."""
+    with np.errstate(invalid="ignore"):
+        tol_lo = REL_TOL * np.maximum(1.0, np.where(np.isfinite(lo), np.abs(lo), 1.0))
+        tol_hi = REL_TOL * np.maximum(1.0, np.where(np.isfinite(hi), np.abs(hi), 1.0))
+        below = np.where(x < lo - tol_lo, lo - x, 0.0)
+        above = np.where(x > hi + tol_hi, x - hi, 0.0)
+    return np.nan_to_num(below), np.nan_to_num(above)
+
+
+def _range_violations(
+    kind: ViolationKind, t: Array, x: Array, lo: Array, hi: Array
+) -> list[Violation]:
+    """One violation per column of ``x`` (N, m) that leaves ``[lo, hi]``."""
+    below, above = _exceed(x, lo, hi)
+    out = []
+    unit = _KIND_TEXT[kind][1]
+    for j in np.flatnonzero((below > 0).any(axis=0) | (above > 0).any(axis=0)):
+        first = int(np.argmax((below[:, j] > 0) | (above[:, j] > 0)))
+        kb, ka = int(np.argmax(below[:, j])), int(np.argmax(above[:, j]))
+        low_side = below[kb, j] > above[ka, j]
+        k = kb if low_side else ka
+        limit, other = (lo[j], hi[j]) if low_side else (hi[j], lo[j])
+        out.append(
+            Violation(
+                kind=kind,
+                index=int(j) + 1,
+                first_time_s=float(t[first]),
+                worst_value=float(x[k, j]),
+                limit=float(limit),
+                unit=unit,
+                other_limit=float(other) if math.isfinite(other) else None,
+            )
+        )
+    return out
+
+
+def _divergence(result: Result) -> list[Violation]:
+    """A ``diverged`` violation when the run stopped as diverged or has a non-finite state."""
+    state = np.column_stack(
+        [result.W_p_B, result.W_quat_B, result.B_nu_B, result.q, result.qd, result.B_a_B]
+    )
+    bad = ~np.all(np.isfinite(state), axis=1)
+    if not (bad.any() or str(result.stop_reason) == StopReason.DIVERGED):
+        return []
+    first = int(np.argmax(bad)) if bad.any() else len(result.t) - 1
+    tilt = result.tilt[~bad]
+    worst = float(np.max(tilt)) if tilt.size else math.nan
+    return [Violation(ViolationKind.DIVERGED, None, float(result.t[first]), worst, math.nan, "rad")]
+
+
+def _rotor_thrusts(result: Result, limits: LimitSet, rotors: RotorSet | None) -> Array | None:
+    """The thrusts to check: recorded commands, else the reconstruction, else ``None``."""
+    if limits.rotor_thrust_min is None:
+        return None
+    if "rotor_thrust_cmd" in result.extras:
+        T = np.asarray(result.extras["rotor_thrust_cmd"], dtype=float)
+    elif rotors is not None:
+        T = rotor_thrusts_for(result, rotors)
+    else:
+        raise ParameterError(
+            "the limits have rotor thrust limits but the run recorded no rotor thrusts: "
+            "give rotors= to reconstruct them"
+        )
+    if T.shape != (len(result.t), limits.rotor_thrust_min.size):
+        raise ParameterError(
+            f"rotor thrusts of shape {T.shape} do not match {limits.rotor_thrust_min.size} "
+            f"rotor limits over {len(result.t)} rows"
+        )
+    return T
+
+
+def check_run(
+    result: Result, uam: UAM, limits: LimitSet | None = None, rotors: RotorSet | None = None
+) -> tuple[Violation, ...]:
+    """Every physical limit ``result`` violated, one :class:`Violation` per joint or rotor.
+
+    Checks joint positions and speeds (recorded), joint torques (``extras
+    ["joint_torque"]`` when recorded, else :func:`joint_torques`), rotor thrusts
+    (``extras["rotor_thrust_cmd"]`` when recorded, a command outside the limits being
+    saturation, else :func:`rotor_thrusts_for` with ``rotors``) and divergence. Rows with
+    a non-finite state are only reported as ``diverged``.
+
+    Args:
+        result: The run.
+        uam: The model it ran.
+        limits: The limits; default :meth:`LimitSet.from_uam` of ``uam`` and ``rotors``.
+        rotors: The rotor set, to reconstruct the thrusts of a run without a rotor model.
+
+    Returns:
+        The violations, by kind (declaration order of :class:`ViolationKind`), then index.
+
+    Raises:
+        ParameterError: limits of another joint count, rotor limits without recorded or
+            reconstructible thrusts, or mismatched shapes.
+    """
+    if limits is None:
+        limits = LimitSet.from_uam(uam, rotors)
+    n = uam.n_dof
+    if limits.n_joints != n:
+        raise ParameterError(f"the limits are for {limits.n_joints} joints, {uam.name} has {n}")
+    t = np.asarray(result.t, dtype=float)
+    out = _divergence(result)
+    ok = np.all(np.isfinite(np.column_stack([result.q, result.qd, result.B_a_B])), axis=1)
+    ok &= np.all(np.isfinite(np.column_stack([result.W_p_B, result.B_nu_B])), axis=1)
+    t_ok = t[ok]
+
+    def check(kind: ViolationKind, x: Array, lo: Array, hi: Array) -> None:
+        out.extend(_range_violations(kind, t_ok, np.asarray(x, dtype=float)[ok], lo, hi))
+
+    check(ViolationKind.JOINT_POSITION, result.q, limits.q_lower, limits.q_upper)
+    check(ViolationKind.JOINT_SPEED, result.qd, -limits.qd_max, limits.qd_max)
+    if np.any(np.isfinite(limits.tau_max)):
+        tau = result.extras.get("joint_torque")
+        tau = joint_torques(uam, result) if tau is None else np.asarray(tau, dtype=float)
+        check(ViolationKind.JOINT_TORQUE, tau, -limits.tau_max, limits.tau_max)
+    T = _rotor_thrusts(result, limits, rotors)
+    if T is not None:
+        assert limits.rotor_thrust_min is not None and limits.rotor_thrust_max is not None
+        check(ViolationKind.ROTOR_SATURATION, T, limits.rotor_thrust_min, limits.rotor_thrust_max)
+    order = list(ViolationKind)
+    return tuple(sorted(out, key=lambda v: (order.index(v.kind), v.index or 0)))
+
+
+# ---------------------------------------------------------------------------- reporting
+def _severity(v: Violation) -> float:
+    """How far past its limit a violation went, relative to the size of the range."""
+    if v.kind is ViolationKind.DIVERGED:
+        return math.inf
+    scale = max(abs(v.limit), abs(v.other_limit or 0.0), 1e-12)
+    return abs(v.worst_value - v.limit) / scale
+
+
+def summary_lines(violations: Sequence[Violation]) -> list[str]:
+    """One warning line per kind of violation, naming the worst joint or rotor of the kind.
+
+    Example: ``warning: joint position limits crossed: joint 3 reached 2.90 rad at
+    t = 4.12 s (limit ±1.67 rad); 2 joints in all``. The worst is the one farthest past
+    its limit relative to its range; values have 3 significant figures.
+    """
+    lines = []
+    for kind in ViolationKind:
+        group = [v for v in violations if v.kind is kind]
+        if not group:
+            continue
+        head = _SUMMARY_HEAD[kind]
+        worst = max(group, key=_severity)
+        if kind is ViolationKind.DIVERGED:
+            lines.append(f"warning: {worst.describe()}")
+            continue
+        noun = _KIND_TEXT[kind][2]
+        text = (
+            f"{noun} {worst.index} reached {_sig3(worst.worst_value)} {worst.unit} at "
+            f"t = {_sig3(worst.first_time_s)} s (limit {worst._range_text()})"
+        )
+        if len(group) > 1:
+            text += f"; {len(group)} {noun}s in all"
+        lines.append(f"warning: {head}: {text}")
+    return lines
+
+
+def trajectory_start_warning(
+    trajectory: str | Trajectory, dt: float, tol_mps: float = 1e-6
+) -> str | None:
+    """A one-line warning when ``trajectory`` does not start at rest, else ``None``.
+
+    A trajectory whose EE velocity at t = 0 is not ~0 asks the arm to reach that speed
+    in the first step of ``dt``: an acceleration of ``|v(0)| / dt`` and a torque spike
+    (a figure-eight that starts moving gave 4.7 N·m).
+
+    Args:
+        trajectory: A trajectory or its name (:func:`~pinuam.trajectories.get_trajectory`).
+        dt: Time step of the run [s].
+        tol_mps: EE speeds at t = 0 up to this count as at rest [m/s].
+
+    Raises:
+        ParameterError: ``dt`` is not a positive number.
+    """
+    from .trajectories import get_trajectory
+
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"dt must be a positive number of seconds, got {dt!r}")
+    traj = get_trajectory(trajectory)
+    _, v = traj.sample(np.array([0.0]))
+    speed = float(np.linalg.norm(v[0]))
+    if not speed > tol_mps:
+        return None
+    return (
+        f"warning: trajectory {traj.name!r} does not start at rest: the EE speed at t = 0 is "
+        f"{_sig3(speed)} m/s, reached in the first {_sig3(dt)} s step "
+        f"({_sig3(speed / dt)} m/s² of EE acceleration): expect a joint torque spike"
+    )
