@@ -44,15 +44,17 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeAlias
+from typing import TYPE_CHECKING, NamedTuple, TypeAlias
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import ModelError, ParameterError
-from .model import UAM
 from .params import GRAVITY
 from .robots import package_dirs, robots_dir
+
+if TYPE_CHECKING:
+    from .model import UAM
 
 __all__ = [
     "ARMS",
@@ -62,7 +64,8 @@ __all__ = [
     "ComposedURDF",
     "Mount",
     "box_base_urdf",
-    "compose",
+    "ComposedParts",
+    "compose_parts",
     "compose_urdf",
     "mass_budget",
     "mount_se3",
@@ -446,7 +449,25 @@ def _read(part: str | os.PathLike[str], kind: str) -> tuple[str, Path | None, st
     raise ModelError(f"unknown {kind} {key!r}; known: {', '.join(sorted(registry))} or a URDF path")
 
 
-def compose(
+class ComposedParts(NamedTuple):
+    """A base and an arm merged into one URDF, ready for :meth:`pinuam.UAM.compose`.
+
+    Attributes:
+        text: The merged URDF.
+        ee_frame: The (prefixed) end-effector frame.
+        name: Display name.
+        package_dirs: Folders that resolve the parts' meshes.
+        source: Provenance, ``compose:BASE+ARM``.
+    """
+
+    text: str
+    ee_frame: str
+    name: str
+    package_dirs: list[str]
+    source: str
+
+
+def compose_parts(
     base: str | os.PathLike[str],
     arm: str | os.PathLike[str],
     mount: Mount,
@@ -454,24 +475,10 @@ def compose(
     ee_frame: str | None = None,
     name: str | None = None,
     prefix: str = "arm_",
-) -> UAM:
-    """A UAM made of a multirotor ``base`` and an ``arm`` fixed under it at ``mount``.
+) -> ComposedParts:
+    """Merge a multirotor ``base`` and an ``arm`` fixed under it at ``mount`` (one URDF).
 
-    Example: ``compose("iris", "so101", ((0, 0, -0.1), (math.pi, 0, 0)))`` hangs the
-    SO-101 0.1 m below the Iris, its z axis pointing down.
-
-    Args:
-        base: A name of :data:`BASES` or a URDF path (its root link is the UAV body).
-        arm: A name of :data:`ARMS` or a URDF path (its root link is mounted).
-        mount: Arm root placement in the base frame B: a ``pin.SE3`` or
-            ``(xyz [m], rpy [rad])``.
-        ee_frame: End-effector link or joint of the arm URDF (un-prefixed); default
-            the :data:`ARMS` entry's. Required for an arm given as a path.
-        name: Display name; default ``"{base}+{arm}"`` (names) or the file stems.
-        prefix: Prepended to the arm's names in the merged URDF.
-
-    Returns:
-        The UAM; its ``ee_frame`` is the prefixed name, its ``urdf_text`` the merged URDF.
+    :meth:`pinuam.UAM.compose` builds the UAM from it; see there for the arguments.
 
     Raises:
         ModelError: an unknown part, a URDF without one root, a bad mount or EE frame.
@@ -487,21 +494,9 @@ def compose(
         base_text, arm_text, mount, ee_frame, prefix=prefix, name=label,
         base_dir=base_dir, arm_dir=arm_dir,
     )  # fmt: skip
-    try:
-        model = pin.buildModelFromXML(merged.text, pin.JointModelFreeFlyer())
-    except (RuntimeError, ValueError) as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        raise ModelError(f"{label}: the composed URDF does not load: {first}") from None
-    model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
     dirs = [str(d) for d in (base_dir, arm_dir) if d is not None] + package_dirs()
-    return UAM(
-        model,
-        merged.text,
-        merged.ee_frame,
-        name=label,
-        package_dirs=list(dict.fromkeys(dirs)),
-        source=f"compose:{base_label}+{arm_label}",
-    )
+    source = f"compose:{base_label}+{arm_label}"
+    return ComposedParts(merged.text, merged.ee_frame, label, list(dict.fromkeys(dirs)), source)
 
 
 def mass_budget(

@@ -13,6 +13,7 @@ the IK of step ``k`` uses the kinematics of the state ``k-1``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -156,27 +157,38 @@ class BodyKinematics:
         self._root = uam.arm_root_joint
 
     # ------------------------------------------------------------------ hot loop
+    def updater(self) -> Callable[[StepKinematics, np.ndarray, int], None]:
+        """:meth:`update` as a closure over its Pinocchio calls and indices (the hot loop)."""
+        model, data, qb, fid, root = self.model, self.data, self._q_body, self._fid, self._root
+        qb_arm, task_index, c_base, has_c = qb[7:], self._task_index, self._c_base, self._has_c
+        joint_jacobians, frame_jacobian = pin.computeJointJacobians, pin.getFrameJacobian
+        frame_placement, subtree = pin.updateFramePlacement, pin.jacobianSubtreeCenterOfMass
+        se3_of, LWA, com = pin.XYZQUATToSE3, pin.LOCAL_WORLD_ALIGNED, data.com
+
+        def update(kin: StepKinematics, q: np.ndarray, k: int) -> None:
+            qb_arm[:] = q[7:]
+            joint_jacobians(model, data, qb)  # one FK pass for both Jacobians below
+            B_J_full = frame_jacobian(model, data, fid, LWA)
+            kin.B_r_EE = frame_placement(model, data, fid).translation
+            J_G = subtree(model, data, root)
+            # data.com[root] is in WORLD (= B, base at the identity) after the call above
+            kin.B_p_G = com[root] - c_base if has_c else com[root]
+            kin.B_J_full = B_J_full
+            kin.B_J_task = B_J_full[task_index]
+            kin.B_J_G = J_G[:, 6:]
+            kin.W_R_B = se3_of(q[:7]).rotation
+            kin.q = q
+            kin.k = k
+
+        return update
+
     def update(self, kin: StepKinematics, q: np.ndarray, k: int) -> None:
         """Fill ``kin`` with the kinematics of configuration ``q`` (step ``k``), in place.
 
         One FK pass (``computeJointJacobians``) serves both Jacobians; the arrays put in
         ``kin`` may be views into this evaluator's data, valid until the next call.
         """
-        model, data, qb = self.model, self.data, self._q_body
-        qb[7:] = q[7:]
-        pin.computeJointJacobians(model, data, qb)
-        B_J_full = pin.getFrameJacobian(model, data, self._fid, pin.LOCAL_WORLD_ALIGNED)
-        kin.B_r_EE = pin.updateFramePlacement(model, data, self._fid).translation
-        J_G = pin.jacobianSubtreeCenterOfMass(model, data, self._root)
-        # data.com[root] is in WORLD (= B, base at the identity) after the call above
-        com = data.com[self._root]
-        kin.B_p_G = com - self._c_base if self._has_c else com
-        kin.B_J_full = B_J_full
-        kin.B_J_task = B_J_full[self._task_index]
-        kin.B_J_G = J_G[:, 6:]
-        kin.W_R_B = pin.XYZQUATToSE3(q[:7]).rotation
-        kin.q = q
-        kin.k = k
+        self.updater()(kin, q, k)
 
     # ------------------------------------------------------------------ one-off evaluations
     def frame(self, q_arm: np.ndarray) -> BodyFrame:

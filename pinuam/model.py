@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .compose import Mount, compose_parts, mass_budget
 from .enums import StrEnum
 from .errors import ModelError, ParameterError
 from .params import GRAVITY, PaperParams
@@ -344,6 +345,49 @@ class UAM:
             package_dirs=package_dirs(),
             source=f"example-robot-data:{name}",
         )
+
+    @classmethod
+    def compose(
+        cls,
+        base: str | os.PathLike[str],
+        arm: str | os.PathLike[str],
+        mount: Mount,
+        *,
+        ee_frame: str | None = None,
+        name: str | None = None,
+        max_thrust_N: float | None = None,
+    ) -> UAM:
+        """A UAM made of a multirotor ``base`` and an ``arm`` fixed under it at ``mount``.
+
+        Example: ``UAM.compose("iris", "so101", ((0, 0, -0.1), (math.pi, 0, 0)))`` hangs
+        the SO-101 0.1 m below the Iris, its z axis pointing down. The two URDFs are
+        merged into one (:func:`pinuam.compose.compose_parts`; the arm's names prefixed,
+        its joints off the base-to-EE chain locked): the same model as Pinocchio's
+        ``appendModel`` gives (a test checks it), with URDF text to rebuild from.
+
+        Args:
+            base: A name of :data:`pinuam.compose.BASES` or a URDF path (its root link
+                is the UAV body).
+            arm: A name of :data:`pinuam.compose.ARMS` or a URDF path.
+            mount: Arm root placement in the base frame B: a ``pin.SE3`` or
+                ``(xyz [m], rpy [rad])``.
+            ee_frame: End-effector frame of the arm (un-prefixed); default the arm's.
+            name: Display name; default ``"{base}+{arm}"``.
+            max_thrust_N: The rotors' total thrust [N]: checked by
+                :func:`pinuam.compose.mass_budget` (thrust-to-weight at least 1.5).
+
+        Raises:
+            ModelError: an unknown part, a URDF without one root, a bad mount or EE frame.
+            ParameterError: the rotors cannot lift the UAM with the margin.
+        """
+        parts = compose_parts(base, arm, mount, ee_frame=ee_frame, name=name)
+        model = _build_model(parts.text, parts.name)
+        model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        uam = cls(model, parts.text, parts.ee_frame, name=parts.name,
+                  package_dirs=parts.package_dirs, source=parts.source)  # fmt: skip
+        if max_thrust_N is not None:
+            mass_budget(uam, max_thrust_N, uam.gravity)
+        return uam
 
     @classmethod
     def from_spec(cls, spec: ModelSpec | dict[str, Any]) -> UAM:

@@ -10,7 +10,9 @@ import pinocchio as pin
 import pytest
 
 import pinuam
-from pinuam.compose import ARMS, BASES, box_base_urdf, compose, compose_urdf, mass_budget
+from pinuam.compose import ARMS, BASES, box_base_urdf, compose_urdf, mass_budget
+
+compose = pinuam.UAM.compose
 from pinuam.errors import ModelError, ParameterError
 from pinuam.robots import robots_dir
 
@@ -199,3 +201,9 @@ def test_arm_path_needs_ee_frame(tmp_path):
         compose("box", path, DOWN)
     uam = compose("box", path, DOWN, ee_frame="gripper_frame_link", name="mine")
     assert uam.name == "mine" and uam.n_dof == 5
+
+
+def test_compose_checks_the_mass_budget():
+    with pytest.raises(ParameterError, match="thrust-to-weight"):
+        pinuam.UAM.compose("iris", "so101", DOWN, max_thrust_N=25.0)
+    assert pinuam.UAM.compose("iris", "so101", DOWN, max_thrust_N=60.0).n_dof == 5

@@ -68,22 +68,25 @@ class _Run:
 def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     """Steps 1..N of Section 3.2 from ``q`` at rest; returns the stop reason and the last row."""
     v = run.kin.v  # the true velocity, advanced in place by the plant
-    observe = run.plant.observe
-    body, kin, ctrl, uav, plant, rec = run.body, run.kin, run.ctrl, run.uav, run.plant, run.rec
+    observe = None if type(run.plant).observe is Plant.observe else run.plant.observe
+    update, plant_step = run.body.updater(), run.plant.stepper()
+    kin, ctrl, uav, rec = run.kin, run.ctrl, run.uav, run.rec
     eq17, stops, dt, rows = run.eq17, run.stops, run.plan.dt, run.body.rows
     Q, V, A, F, EE, PG = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl, rec.B_r_EE, rec.B_p_G
     f_ctrl = kin.B_f_ctrl
     assert f_ctrl is not None
-    check_speed = stops.check_speed
+    check_speed, thresholds, cos_tilt = stops.check_speed, stops.thresholds, stops.cos_tilt
     for k in range(1, run.plan.n_steps + 1):
-        q_obs, v_obs = observe(q, v)  # what the controllers see (the state without noise)
-        body.update(kin, q_obs, k)  # kinematics of the state k-1, in B
+        # what the controllers see: the state, or with the plant's sensor noise
+        q_obs, v_obs = (q, v) if observe is None else observe(q, v)
+        update(kin, q_obs, k)  # kinematics of the state k-1, in B
         kin.v = v_obs
         EE[k - 1] = kin.B_r_EE
         PG[k - 1] = kin.B_p_G
         R_l = kin.W_R_B.tolist()
-        reason = stops.before_step(kin, R_l, k - 1)
-        if reason is not None:
+        if not R_l[2][2] > cos_tilt:  # tilted past the limit, or a non-finite state
+            return StopReason.DIVERGED, k - 1
+        if thresholds and (reason := stops.before_step(kin, R_l, k - 1)) is not None:
             return reason, k - 1
         v_l = v_obs.tolist()
         B_v_e = eq17(k, kin, R_l, v_l)  # step 2: eq. 17
@@ -91,7 +94,7 @@ def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
         f_ctrl[2:] = uav.command(q_obs, v_l, R_l, dt)
         try:  # steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
             qd = ctrl.joint_velocity(kin, B_v_e[rows])
-            q, a_b = plant.step(k, q, v, qd, f_ctrl)  # step 5
+            q, a_b = plant_step(k, q, v, qd, f_ctrl)  # step 5
         except StopSimulation as stop:
             return StopReason(stop.reason), k - 1
         Q[k] = q

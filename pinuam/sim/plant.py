@@ -19,6 +19,7 @@ with rotors, servos and full forward dynamics plugs in behind the same two metho
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -32,7 +33,12 @@ if TYPE_CHECKING:
     from ..control.uav import UAVController
     from ..model import UAM
 
-__all__ = ["PaperPlant", "Plant"]
+__all__ = ["PaperPlant", "Plant", "StepFn"]
+
+#: ``step(k, q, v, qd_cmd, B_f_ctrl) -> (q_k, B_a_B)``, as :meth:`Plant.step`.
+StepFn = Callable[
+    [int, np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]
+]
 
 
 class Plant(ABC):
@@ -73,6 +79,10 @@ class Plant(ABC):
             ``(q_k, B_a_B)``: the new configuration and the base acceleration of the step
             (6, Pinocchio's LOCAL spatial acceleration in B) [m/s², rad/s²].
         """
+
+    def stepper(self) -> StepFn:
+        """The function the loop calls for :meth:`step` (a faster closure, if a plant has one)."""
+        return self.step
 
     def records(self, last: int) -> dict[str, np.ndarray]:
         """Extra per-row arrays for the result, rows ``0..last`` (none by default)."""
@@ -140,18 +150,29 @@ class PaperPlant(Plant):
         self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Steps 3 and 5 of Section 3.2 (module docstring)."""
-        dt = self.dt
-        self._a_arm[:] = (qd_cmd - self._qd_prev) / dt  # qdd_k
-        self._qd_prev = qd_cmd
-        v[6:] = qd_cmd
-        q_dyn = self._q_dyn
-        q_dyn[:] = q
-        self._q_dyn_arm += qd_cmd * dt
-        # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
-        # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 us vs 4 us)
-        pin.crba(self.model, self.data, q_dyn)
-        a_b = self.data.Ycrb[1].inverse() @ (
-            B_f_ctrl - pin.rnea(self.model, self.data, q_dyn, v, self._a)[:6]
-        )
-        v[:6] += a_b * dt
-        return pin.integrate(self.model, q, v * dt), a_b
+        return self.stepper()(k, q, v, qd_cmd, B_f_ctrl)
+
+    def stepper(self) -> StepFn:
+        """:meth:`step` as a closure over its arrays and Pinocchio calls (the hot loop)."""
+        model, data, dt, a, a_arm = self.model, self.data, self.dt, self._a, self._a_arm
+        q_dyn, q_dyn_arm, Ycrb = self._q_dyn, self._q_dyn_arm, self.data.Ycrb
+        crba, rnea, integrate = pin.crba, pin.rnea, pin.integrate
+        qd_prev = [self._qd_prev]  # the previous command, rebound every step
+
+        def step(
+            k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
+        ) -> tuple[np.ndarray, np.ndarray]:
+            nonlocal q_dyn_arm
+            a_arm[:] = (qd_cmd - qd_prev[0]) / dt  # qdd_k
+            qd_prev[0] = qd_cmd
+            v[6:] = qd_cmd
+            q_dyn[:] = q
+            q_dyn_arm += qd_cmd * dt
+            # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
+            # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 vs 4 us)
+            crba(model, data, q_dyn)
+            a_b = Ycrb[1].inverse() @ (B_f_ctrl - rnea(model, data, q_dyn, v, a)[:6])
+            v[:6] += a_b * dt
+            return integrate(model, q, v * dt), a_b
+
+        return step

@@ -130,6 +130,8 @@ class StopChecks:
         self._tmax = stop.max_uav_translation
         self._check_err = math.isfinite(self._emax)
         self._check_trans = math.isfinite(self._tmax)
+        #: An EE-error or translation threshold is set (the tilt is checked regardless).
+        self.thresholds = self._check_err or self._check_trans
         self._P_des = W_p_des
         self._x0, self._y0 = float(W_p_B0[0]), float(W_p_B0[1])
 
