@@ -139,6 +139,7 @@ class PaperPlant(Plant):
         self._q_dyn = np.array(q0, dtype=float)  # (x_b,k-1, q_k): the configuration of step 5
         self._q_dyn_arm = self._q_dyn[7:]
         self._qd_prev = np.zeros(n)
+        self._fn = self._closure()  # one closure per run: it holds the previous command
 
     def initial_acceleration(
         self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray
@@ -150,10 +151,19 @@ class PaperPlant(Plant):
         self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Steps 3 and 5 of Section 3.2 (module docstring)."""
-        return self.stepper()(k, q, v, qd_cmd, B_f_ctrl)
+        return self._fn(k, q, v, qd_cmd, B_f_ctrl)
 
     def stepper(self) -> StepFn:
-        """:meth:`step` as a closure over its arrays and Pinocchio calls (the hot loop)."""
+        """:meth:`step` as a closure over its arrays and Pinocchio calls (the hot loop).
+
+        A subclass that overrides :meth:`step` gets its own ``step`` back.
+        """
+        if type(self).step is not PaperPlant.step:
+            return self.step
+        return self._fn
+
+    def _closure(self) -> StepFn:
+        """The closure behind :meth:`stepper`."""
         model, data, dt, a, a_arm = self.model, self.data, self.dt, self._a, self._a_arm
         q_dyn, q_dyn_arm, Ycrb = self._q_dyn, self._q_dyn_arm, self.data.Ycrb
         crba, rnea, integrate = pin.crba, pin.rnea, pin.integrate
