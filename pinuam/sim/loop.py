@@ -104,7 +104,9 @@ def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
         if check_speed and stops.joint_speed_exceeded(qd):
             return StopReason.JOINT_SPEED, k
     last = run.plan.n_steps
-    return (run.plan.end_reason if np.all(np.isfinite(Q[last])) else StopReason.DIVERGED), last
+    x, y = Q[last, 3], Q[last, 4]  # the final state passes the same tilt check (R_22)
+    ok = np.all(np.isfinite(Q[last])) and 1.0 - 2.0 * (x * x + y * y) > cos_tilt
+    return (run.plan.end_reason if ok else StopReason.DIVERGED), last
 
 
 def _options(options: SimOptions | None, given: dict[str, Any]) -> SimOptions:
