@@ -35,7 +35,14 @@ from pinuam.errors import ParameterError
 
 from ..model import UAM
 
-__all__ = ["DEFAULT_BANDWIDTH_HZ", "JointServos", "RateClip", "ServoGains", "ServoTorque"]
+__all__ = [
+    "FloatingBaseModel",
+    "DEFAULT_BANDWIDTH_HZ",
+    "JointServos",
+    "RateClip",
+    "ServoGains",
+    "ServoTorque",
+]
 
 Array = NDArray[np.float64]
 
@@ -103,6 +110,22 @@ class ServoTorque(NamedTuple):
     tau: Array
     saturated: NDArray[np.bool_]
     tau_unsaturated: Array
+
+
+class FloatingBaseModel(NamedTuple):
+    """The arm's dynamics as seen with a free base, at one state (in LOCAL coordinates).
+
+    Attributes:
+        M_eff: ``H_m - H_bm^T H_b^-1 H_bm`` (n x n) [kg·m², ...].
+        G_T: ``(H_b^-1 H_bm)^T`` (n x 6).
+        h_m: Arm rows of ``nonLinearEffects`` (n) [N·m].
+        h_b: Base rows of ``nonLinearEffects`` (6) [N, N·m], in B.
+    """
+
+    M_eff: NDArray[np.float64]
+    G_T: NDArray[np.float64]
+    h_m: NDArray[np.float64]
+    h_b: NDArray[np.float64]
 
 
 class RateClip(NamedTuple):
@@ -201,6 +224,20 @@ class JointServos:
         tau_sat = np.clip(tau, -lim, lim)
         return ServoTorque(tau_sat, np.abs(tau) > lim, tau)
 
+    def floating_base_model(self, q: np.ndarray, v: np.ndarray) -> FloatingBaseModel:
+        """The model terms of :meth:`floating_base_torque` at the state ``(q, v)``.
+
+        One CRBA and one ``nonLinearEffects``; a servo that runs its model at a slower
+        rate than its PD reuses them (:class:`~pinuam.sim.full_plant.FullPlant` does, at
+        the control rate).
+        """
+        uam, d = self.uam, self.data
+        M = pin.crba(uam.model, d, q)
+        h = pin.nonLinearEffects(uam.model, d, q, v)
+        H_bm = M[:6, 6:]
+        G = d.Ycrb[1].inverse() @ H_bm  # H_b^-1 H_bm: Ycrb[1] is H_b after the CRBA
+        return FloatingBaseModel(M[6:, 6:] - H_bm.T @ G, G.T.copy(), h[6:].copy(), h[:6].copy())
+
     def floating_base_torque(
         self,
         q: np.ndarray,
@@ -209,6 +246,7 @@ class JointServos:
         qd_ref: np.ndarray,
         qdd_ref: np.ndarray,
         B_f_base: np.ndarray,
+        model: FloatingBaseModel | None = None,
     ) -> ServoTorque:
         r"""Computed torque on the floating-base model, saturated at the effort limits.
 
@@ -222,11 +260,10 @@ class JointServos:
                    - H_{bm}^T H_b^{-1} (h_b - F), \qquad
             a_{cmd} = \ddot q_{ref} + k_p (q_{ref} - q) + k_d (\dot q_{ref} - \dot q)
 
-        (``h`` = ``nonLinearEffects``, gravity included once). ``F`` is the wrench the
-        onboard controller commanded on the base (the allocation's target; the rotors'
-        actual wrench lags it): with the actual wrench and exact model this makes
-        :math:`\ddot q = a_{cmd}` exactly. Plain computed torque with ``M_mm`` (method
-        :meth:`torque`) overestimates the arm's inertia on a light base and tracks poorly.
+        (``h`` = ``nonLinearEffects``, gravity included once). ``F`` is the wrench on the
+        base the servos assume (the rotors'): with the actual wrench and the exact model
+        this makes :math:`\ddot q = a_{cmd}` exactly. Plain computed torque with ``M_mm``
+        (method :meth:`torque`) overestimates the arm's inertia on a light base.
 
         Args:
             q: Full configuration (nq,).
@@ -234,18 +271,16 @@ class JointServos:
             q_ref: Arm joint reference [rad] (n,).
             qd_ref: Arm rate reference [rad/s] (n,).
             qdd_ref: Arm acceleration reference [rad/s²] (n,).
-            B_f_base: Commanded wrench on the base at its origin, in B (6) [N, N·m].
+            B_f_base: Wrench on the base at its origin, in B (6) [N, N·m].
+            model: The model terms (:meth:`floating_base_model`); default at ``(q, v)``.
         """
-        uam, d = self.uam, self.data
-        M = pin.crba(uam.model, d, q)
-        h = pin.nonLinearEffects(uam.model, d, q, v)
-        H_bm = M[:6, 6:]
-        G = d.Ycrb[1].inverse() @ H_bm  # H_b^-1 H_bm: Ycrb[1] is H_b after the CRBA
-        M_eff = M[6:, 6:] - H_bm.T @ G
-        a_cmd = qdd_ref + self.gains.kp * (q_ref - q[7:]) + self.gains.kd * (qd_ref - v[6:])
-        tau = M_eff @ a_cmd + h[6:] - G.T @ (h[:6] - B_f_base)
+        m = model if model is not None else self.floating_base_model(q, v)
+        g = self.gains
+        a_cmd = qdd_ref + g.kp * (q_ref - q[7:]) + g.kd * (qd_ref - v[6:])
+        tau = m.M_eff @ a_cmd + m.h_m - m.G_T @ (m.h_b - B_f_base)
         lim = self.effort_limit
-        return ServoTorque(np.clip(tau, -lim, lim), np.abs(tau) > lim, tau)
+        sat = np.minimum(np.maximum(tau, -lim), lim)
+        return ServoTorque(sat, np.abs(tau) > lim, tau)
 
     def clip_rate(self, qd_cmd: ArrayLike) -> RateClip:
         """Clip a joint-rate command [rad/s] to the velocity limits and report which clipped."""

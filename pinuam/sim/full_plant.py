@@ -19,7 +19,8 @@ shows the convergence):
    (:meth:`~pinuam.actuation.JointServos.floating_base_torque`: the arm's inertia as seen
    with a free base, ``H_m - H_bm^T H_b^-1 H_bm``, times the PD-corrected reference
    acceleration, plus the bias with the rotor wrench the motor model predicts from the
-   commands), saturated at the effort limits;
+   commands), saturated at the effort limits. The PD runs at the physics rate, the
+   servos' model terms (CRBA, ``nonLinearEffects``) at the control rate;
 4. the motors' first-order response (RotorS time constants) moves each thrust toward its
    command (:func:`~pinuam.actuation.rotors.motor_step`, exact for a held command);
 5. ``a = ABA(q, v, [0, tau_arm], f_ext)`` with the rotor wrench ``A T`` plus the wind on
@@ -43,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..actuation.allocation import Allocator
-from ..actuation.rotors import RotorSet, default_rotors, motor_step
+from ..actuation.rotors import RotorSet, default_rotors, motor_step  # noqa: F401 (docs)
 from ..actuation.servos import JointServos, ServoGains
 from ..control.se3 import GeometricController
 from ..control.uav import UAVController
@@ -187,8 +188,15 @@ class FullPlant(Plant):
         r, n, nv = len(self.rotor_set), uam.n_dof, uam.model.nv
         N = n_steps + 1
         self.rows = _Rows(*(np.zeros((N, c)) for c in (r, r, r, n, 6, nv, 4, 6, 6)))
-        # the unsaturated demand of the allocation (its weighted pseudoinverse)
+        # the unsaturated demand of the allocation (its weighted pseudoinverse), and what
+        # the step needs to skip the bounded solve and the motor model's exponentials
         self._demand = np.linalg.pinv(self.alloc.W @ self.A) @ self.alloc.W
+        self._lb, self._ub = self.rotor_set.thrust_min, self.rotor_set.thrust_max
+        self._alpha_up = 1.0 - np.exp(-self.h / self.rotor_set.tau_up)
+        self._alpha_down = 1.0 - np.exp(-self.h / self.rotor_set.tau_down)
+        self._v_min = float(np.min(self.servos.velocity_limit))
+        self._tau_full = np.zeros(uam.model.nv)
+        self._B_f_ext = np.zeros(6)
         self.q_ref = np.array(q0[7:], dtype=float)
         self.qd_cmd_prev = np.zeros(n)
         self.thrust = np.zeros(r)
@@ -199,6 +207,7 @@ class FullPlant(Plant):
     ) -> np.ndarray:
         """The hover at rest: motors settled at the thrusts of ``B_f_ctrl``, servos holding."""
         self.thrust = self.alloc.allocate(B_f_ctrl[2:]).thrust.copy()
+        self._servo_model = self.servos.floating_base_model(q, v)
         self._hold = (B_f_ctrl.copy(), self.thrust.copy(), np.zeros(self.uam.n_dof))
         self._q_end, self._v_end = q, v
         zero = np.zeros(self.uam.n_dof)
@@ -212,22 +221,30 @@ class FullPlant(Plant):
         Row ``k-1`` records the state ``k-1`` with the inputs applied from it (the first
         physics step); the returned base acceleration is that of the first physics step.
         """
-        if not np.all(np.isfinite(B_f_ctrl)):
+        if not np.isfinite(B_f_ctrl).all():
             raise StopSimulation(f"step {k}: non-finite control wrench", StopReason.DIVERGED)
-        qd_cmd = self.servos.clip_rate(qd_cmd).qd
+        if np.abs(qd_cmd).max() > self._v_min:  # clip to the joint speed limits
+            qd_cmd = self.servos.clip_rate(qd_cmd).qd
         qdd_ref = (qd_cmd - self.qd_cmd_prev) / self.dt
         self.qd_cmd_prev = qd_cmd
-        setpoint = self.alloc.allocate(B_f_ctrl[2:]).thrust
+        demand = self._demand @ B_f_ctrl  # the pseudoinverse thrusts, unsaturated
+        if (demand < self._lb).any() or (demand > self._ub).any():
+            setpoint = self.alloc.allocate(B_f_ctrl[2:]).thrust  # attitude before altitude
+        else:
+            setpoint = demand
         self._hold = (B_f_ctrl.copy(), setpoint, qd_cmd)
-        h, rs = self.h, self.rotor_set
+        h, a_up, a_down = self.h, self._alpha_up, self._alpha_down
         a_first = np.zeros(6)
         for s in range(self.n_sub):
-            self.thrust = motor_step(
-                self.thrust, setpoint, h, rs.tau_up, rs.tau_down, rs.thrust_min, rs.thrust_max
+            # the motors: exact first-order response to the held setpoint (motor_step)
+            self.thrust = self.thrust + np.where(setpoint > self.thrust, a_up, a_down) * (
+                setpoint - self.thrust
             )
+            if s == 0:  # the servos' model at the control rate, from the state k-1
+                self._servo_model = self.servos.floating_base_model(q, v)
             a = self._physics(q, v, self.q_ref + qd_cmd * (s * h), qd_cmd, qdd_ref)
             if s == 0:  # row k-1: its state and the inputs applied from it
-                self._record_row(k - 1, q, v, a, B_f_ctrl, setpoint)
+                self._record_row(k - 1, q, v, a, demand, setpoint)
                 a_first = a[:6]
             v += a * h
             q = pin.integrate(self.model, q, v * h)
@@ -243,23 +260,27 @@ class FullPlant(Plant):
         # the servos' base wrench: the rotor thrust the motor model predicts from the
         # commands (equal to the actual thrust here; the wind is unknown to them)
         F_rotor = self.A @ self.thrust
-        servo = self.servos.floating_base_torque(q, v, q_ref, qd_ref, qdd_ref, F_rotor)
-        R = pin.XYZQUATToSE3(q[:7]).rotation
-        B_f = R.T @ self.wind_proc.step()  # wind at the UAV CoG
-        self._B_f_ext = np.concatenate([B_f, np.cross(self.uam.B_p_CoGbase, B_f)])
-        self._B_f_applied = F_rotor + self._B_f_ext
+        servo = self.servos.floating_base_torque(
+            q, v, q_ref, qd_ref, qdd_ref, F_rotor, self._servo_model
+        )
+        if self.wind_proc.active:
+            R = pin.XYZQUATToSE3(q[:7]).rotation
+            B_f = R.T @ self.wind_proc.step()  # wind at the UAV CoG
+            self._B_f_ext = np.concatenate([B_f, np.cross(self.uam.B_p_CoGbase, B_f)])
+            self._B_f_applied = F_rotor + self._B_f_ext
+        else:
+            self._B_f_applied = F_rotor
         self.fext[1] = pin.Force(self._B_f_applied)
-        tau = np.concatenate([np.zeros(6), servo.tau])
-        self._tau = servo.tau
-        return np.array(pin.aba(self.model, self.data, q, v, tau, self.fext))
+        self._tau_full[6:] = self._tau = servo.tau
+        return np.array(pin.aba(self.model, self.data, q, v, self._tau_full, self.fext))
 
     def _record_row(
-        self, k: int, q: np.ndarray, v: np.ndarray, a: np.ndarray, B_f_ctrl: np.ndarray,
+        self, k: int, q: np.ndarray, v: np.ndarray, a: np.ndarray, demand: np.ndarray,
         setpoint: np.ndarray,
     ) -> None:  # fmt: skip
         """Row ``k``: state ``k``, the inputs applied from it and the acceleration they give."""
         rows = self.rows
-        rows.rotor_thrust_cmd[k] = self._demand @ B_f_ctrl  # the unsaturated demand
+        rows.rotor_thrust_cmd[k] = demand  # the unsaturated demand
         rows.rotor_thrust_setpoint[k] = setpoint
         rows.rotor_thrust[k] = self.thrust
         rows.joint_torque[k] = self._tau
@@ -277,8 +298,9 @@ class FullPlant(Plant):
             self.thrust, setpoint, self.h, rs.tau_up, rs.tau_down, rs.thrust_min, rs.thrust_max
         )
         q, v = self._q_end, self._v_end
+        self._servo_model = self.servos.floating_base_model(q, v)
         a = self._physics(q, v, self.q_ref, qd_cmd, np.zeros(self.uam.n_dof))
-        self._record_row(last, q, v, a, B_f_ctrl, setpoint)
+        self._record_row(last, q, v, a, self._demand @ B_f_ctrl, setpoint)
 
     # ------------------------------------------------------------------ observation, records
     def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
