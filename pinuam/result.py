@@ -26,6 +26,29 @@ key              shape      content
 ``B_w_arm``      (N, 6)     wrench of the arm on the UAV at its CoG in B [N, N·m]
 ``B_p_G``        (N, 3)     arm CoG relative to the UAV CoG in B [m]
 ===============  =========  ==================================================
+
+The full plant (:class:`~pinuam.sim.full_plant.FullPlant`) adds, row ``k`` being the
+state ``k`` and the inputs applied from it (``docs/real_plant.md``):
+
+==========================  =========  ===============================================
+key                         shape      content
+==========================  =========  ===============================================
+``rotor_thrust``            (N, r)     actual thrust of each rotor [N]
+``rotor_thrust_cmd``        (N, r)     commanded thrust: the control wrench's demand [N]
+``rotor_thrust_setpoint``   (N, r)     the allocation's thrusts within the limits [N]
+``joint_torque``            (N, n)     joint torque after saturation [N·m]
+``B_f_ext``                 (N, 6)     other external wrench on the base (wind), at the
+                                       base origin in B, force then torque [N, N·m]
+``a``                       (N, nv)    generalized acceleration ABA computed from the
+                                       row's state and inputs (Pinocchio LOCAL)
+==========================  =========  ===============================================
+
+``meta`` (:class:`RunMeta`, JSON) holds the model's :class:`~pinuam.model.ModelSpec`,
+the controller, trajectory and options, the violations, and for the full plant
+``plant_spec``: the rotor set (per rotor ``position_B``, ``axis_B``, ``spin``,
+``k_torque``, ``thrust_min``, ``thrust_max``, ``tau_up``, ``tau_down``), gravity, the
+physics and control steps, the servo gains and limits, the disturbances and the
+model's URDF text: what another engine needs to re-simulate the run.
 """
 
 from __future__ import annotations
@@ -42,12 +65,23 @@ from typing import Any
 import numpy as np
 
 from .enums import StopReason
-from .fileio import atomic_output
+from .fileio import atomic_output, check_output_path
 from .model import ModelKind, ModelSpec
 from .params import PaperParams
 from .violations import Violation
 
-__all__ = ["METRIC_KEYS", "STOP_REASONS", "Metrics", "Result", "RunMeta", "quat_to_matrix"]
+__all__ = [
+    "METRIC_KEYS",
+    "REDUCTIONS",
+    "STOP_REASONS",
+    "Metrics",
+    "Result",
+    "RunMeta",
+    "format_comparison",
+    "format_sig",
+    "metric_reductions",
+    "quat_to_matrix",
+]
 
 #: Stop reasons a run can end with (the values of :class:`~pinuam.enums.StopReason`).
 STOP_REASONS = StopReason.values()
@@ -87,6 +121,104 @@ class Metrics:
     def max_translation_m(self) -> float:
         """The larger of the two horizontal displacements [m]."""
         return max(self.max_translation_right_m, self.max_translation_left_m)
+
+    def format(self) -> str:
+        """The metrics for people: one per line, in the paper's units, 3 significant figures.
+
+        Rotation in mrad, translations and EE error in mm, torque in N·m, joint speed
+        in rad/s (:meth:`as_dict` keeps SI with the unit in each key).
+        """
+        width = max(len(label) for label, *_ in _DISPLAY)
+        lines = []
+        for label, key, scale, unit in _DISPLAY:
+            value = getattr(self, key)
+            text = str(value) if key == "stop_reason" else format_sig(value * scale)
+            lines.append(f"{label:>{width}}: {text}{' ' + unit if unit else ''}")
+        return "\n".join(lines)
+
+
+#: How :meth:`Metrics.format` shows each metric: label, attribute, scale, unit.
+_DISPLAY: tuple[tuple[str, str, float, str], ...] = (
+    ("max rotation", "max_rotation_rad", 1e3, "mrad"),
+    ("max translation right", "max_translation_right_m", 1e3, "mm"),
+    ("max translation left", "max_translation_left_m", 1e3, "mm"),
+    ("max torque", "max_torque_Nm", 1.0, "N·m"),
+    ("max EE error", "max_ee_error_m", 1e3, "mm"),
+    ("max joint speed", "max_joint_speed_radps", 1.0, "rad/s"),
+    ("stop reason", "stop_reason", 1.0, ""),
+    ("simulated time", "sim_time_s", 1.0, "s"),
+    ("wall time", "wall_time_s", 1.0, "s"),
+)
+
+#: The reductions of :func:`metric_reductions`: name -> (label, attribute, scale, unit).
+REDUCTIONS: dict[str, tuple[str, str, float, str]] = {
+    "base_displacement": ("max base displacement", "max_translation_m", 1e3, "mm"),
+    "rotation": ("max rotation", "max_rotation_rad", 1e3, "mrad"),
+    "torque": ("max torque", "max_torque_Nm", 1.0, "N·m"),
+    "ee_error": ("max EE error", "max_ee_error_m", 1e3, "mm"),
+}
+
+
+def format_sig(x: float, digits: int = 3) -> str:
+    """``x`` to ``digits`` significant figures, without exponent between 1e-4 and 1e6.
+
+    ``0.0123456 -> "0.0123"``, ``15.0 -> "15.0"``, ``12345.0 -> "12300"``.
+    """
+    x = float(x)
+    if not math.isfinite(x):
+        return str(x)
+    if x == 0.0:
+        return "0"
+    exponent = math.floor(math.log10(abs(x)))
+    if exponent < -4 or exponent >= 6:
+        return f"{x:.{digits - 1}e}"
+    decimals = digits - 1 - exponent
+    if decimals <= 0:
+        return f"{round(x, decimals):.0f}"
+    return f"{x:.{decimals}f}"
+
+
+def metric_reductions(reference: Metrics, other: Metrics) -> dict[str, float]:
+    """Relative reductions ``(reference - other) / reference`` of :data:`REDUCTIONS`.
+
+    Fractions (0.56 = 56 %), as in :func:`pinuam.paper.mean_reductions`: maximum
+    horizontal base displacement ``max(right, left)``, rotation, torque and EE error;
+    ``nan`` where the reference is 0.
+    """
+    out: dict[str, float] = {}
+    for name, (_, attr, _, _) in REDUCTIONS.items():
+        a, b = float(getattr(reference, attr)), float(getattr(other, attr))
+        out[name] = (a - b) / a if a != 0.0 else float("nan")
+    return out
+
+
+def format_comparison(reference: tuple[str, Metrics], other: tuple[str, Metrics]) -> str:
+    """Two runs' metrics side by side in the paper's units, with the reductions of ``other``.
+
+    One row per metric (:meth:`Metrics.format`'s, plus the maximum horizontal base
+    displacement); the last column is :func:`metric_reductions` in percent.
+
+    Args:
+        reference: ``(name, metrics)`` of the reference run (e.g. the pseudoinverse).
+        other: ``(name, metrics)`` of the run compared with it (e.g. the null space).
+    """
+    (name_a, a), (name_b, b) = reference, other
+    reduction = metric_reductions(a, b)
+    by_attr = {attr: name for name, (_, attr, _, _) in REDUCTIONS.items()}
+    display = list(_DISPLAY)
+    display.insert(3, REDUCTIONS["base_displacement"])
+    rows = [("", name_a, name_b, "reduction")]
+    for label, key, scale, unit in display:
+        head = f"{label} [{unit}]" if unit else label
+        va, vb = getattr(a, key), getattr(b, key)
+        if key != "stop_reason":
+            va, vb = format_sig(va * scale), format_sig(vb * scale)
+        red = f"{format_sig(100 * reduction[by_attr[key]])} %" if key in by_attr else ""
+        rows.append((head, str(va), str(vb), red))
+    w = [max(len(r[c]) for r in rows) for c in range(4)]
+    return "\n".join(
+        f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:>{w[2]}}  {r[3]:>{w[3]}}".rstrip() for r in rows
+    )
 
 
 #: Metric keys printed by ``pinuam simulate --json`` (a public contract).
@@ -344,8 +476,8 @@ class Result:
         )
 
     def summary(self) -> str:
-        """The metrics, one per line."""
-        return "\n".join(f"{k:>26}: {v}" for k, v in self.metrics().as_dict().items())
+        """The metrics, one per line, in the paper's units (:meth:`Metrics.format`)."""
+        return self.metrics().format()
 
     # ------------------------------------------------------------------ persistence
     def arrays(self) -> dict[str, np.ndarray]:
@@ -374,13 +506,10 @@ class Result:
         """Write the ``.npz`` atomically (a temporary file renamed into place).
 
         Raises:
+            ParameterError: ``path`` does not end in ``.npz`` (it is never changed), or is empty.
             FileNotFoundError: the output folder does not exist.
         """
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = (
-                path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
-            )
+        path = check_output_path(path, "result file", (".npz",))
         meta = self.meta.to_dict()
         meta.update(stop_reason=str(self.stop_reason), wall_time_s=self.wall_time_s)
         meta["violations"] = [v.to_dict() for v in self.violations]

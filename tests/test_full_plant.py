@@ -88,6 +88,13 @@ def test_sensor_noise_reaches_the_controllers_not_the_physics(hextilt):
     np.testing.assert_array_equal(r.q, again.q)  # seeded: reset restarts the stream
     assert 1e-6 < np.max(np.abs(r.q - r.q[0])) < 0.2  # it reacts, and stays near hover
     assert r.stop_reason == "time_cap"
+    # the recorded EE is the true one (forward kinematics of the recorded state)
+    data = hextilt.model.createData()
+    for k in (0, len(r.t) // 2, len(r.t) - 1):
+        q = np.concatenate([r.W_p_B[k], r.W_quat_B[k], r.q[k]])
+        pin.framesForwardKinematics(hextilt.model, data, q)
+        np.testing.assert_allclose(data.oMf[hextilt.ee_frame_id].translation, r.W_p_EE[k],
+                                   atol=1e-12)  # fmt: skip
 
 
 def test_model_mismatch_changes_the_plant_not_the_controllers(hextilt):
@@ -166,9 +173,9 @@ def test_physics_converges_at_first_order_in_its_step(hextilt):
         r = pinuam.simulate(hextilt, traj, "pseudoinverse", plant=FullPlant(physics_dt=h))
         return np.concatenate([r.W_p_B[-1], r.q[-1]])
 
-    ref = final(2.5e-5)
-    e1, e2 = (np.linalg.norm(final(h) - ref) for h in (1e-3, 5e-4))
-    assert 1.5 < e1 / e2 < 2.6, (e1, e2)
+    ref = final(2.5e-5)  # benchmarks/real_plant.py: ratios 1.2, 1.5, 1.9, 2.0 from h = 2 ms
+    e1, e2 = (np.linalg.norm(final(h) - ref) for h in (5e-4, 2.5e-4))
+    assert 1.7 < e1 / e2 < 2.4, (e1, e2)
 
 
 @pytest.mark.parametrize(

@@ -43,9 +43,7 @@ def _load(name: str) -> pinuam.UAM:
     if name.startswith("planar-"):
         return pinuam.UAM.planar(int(name[-1]))
     if name == "iris+so101":
-        from pinuam.compose import compose
-
-        return compose("iris", "so101", ((0.0, 0.0, -0.1), (math.pi, 0.0, 0.0)))
+        return pinuam.UAM.compose("iris", "so101", ((0.0, 0.0, -0.1), (math.pi, 0.0, 0.0)))
     return pinuam.UAM.from_example_robot_data(name)
 
 

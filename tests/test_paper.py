@@ -117,3 +117,13 @@ def test_numbers_are_stable_against_the_golden_file(metrics):
                 assert ours[name] == pytest.approx(value, rel=1e-9, abs=1e-15), (key, name)
             else:
                 assert ours[name] == value, (key, name)
+
+
+def test_paper_cli_writes_its_figures(tmp_path, monkeypatch):
+    """``pinuam paper --figures DIR`` writes the figures (two cases keep it quick)."""
+    from pinuam.cli import main
+    from pinuam.commands import paper as paper_cmd
+
+    monkeypatch.setattr(paper_cmd, "CASES", paper_cmd.CASES[:2])
+    assert main(["paper", "--quiet", "--figures", str(tmp_path)]) == 0
+    assert list(tmp_path.glob("*.png")), "no figure written"

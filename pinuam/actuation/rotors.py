@@ -501,12 +501,9 @@ def _hextilt() -> RotorSet:
     thrust axis is the rotated :math:`e_z`, tilted 36.2 deg), ``spin_direction``,
     ``max_thrust`` 10.3437818 N (1100 rad/s), ``min_thrust`` 0.0854858 N (100 rad/s),
     ``cf`` 8.54858e-6 N/(rad/s)² and ``cm`` 1.3677728e-7, so
-    :math:`k_\tau = c_m / c_f` = 0.016 m. The file has no motor time constants: we use
-    those of its laboratory's sister platform, Borinot (``PepMS/hidro_robots``,
-    ``robots/common/xacro/multicopter.xacro``, the RotorS motor plugin's
-    ``timeConstantUp``/``Down`` = 0.005 s), not the RotorS defaults 1/80 s and 1/40 s:
-    with those, this 1.7 kg platform under the paper's IK (which ignores the arm's
-    reaction on the base) is unstable (``docs/real_plant.md``).
+    :math:`k_\tau = c_m / c_f` = 0.016 m. The file has no motor time constants: the
+    RotorS defaults 1/80 s and 1/40 s are used (``docs/real_plant.md`` shows the runs
+    from 5 ms, the value of the same laboratory's Borinot, to these).
     """
     cf, cm = 8.54858e-06, 1.3677728e-7
     data = (
@@ -534,8 +531,8 @@ def _hextilt() -> RotorSet:
                 cm / cf,
                 0.0854858,
                 10.3437818,
-                HIDRO_TAU,
-                HIDRO_TAU,
+                ROTORS_TAU_UP,
+                ROTORS_TAU_DOWN,
                 cf,
             )
         )

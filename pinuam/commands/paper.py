@@ -10,7 +10,7 @@ from ..enums import Eq17Variant, PlantKind
 from ..fileio import check_output_folder
 from ..paper import CASES, Case, format_plant_comparison, format_tables, report, run_cases
 from ..result import Result
-from .common import print_json, report_run
+from .common import add_progress_arguments, print_json, progress_bar, report_run
 
 __all__ = ["register", "run"]
 
@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
     p.add_argument("--figures", metavar="DIR", help="also write the paper's figures into DIR")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    add_progress_arguments(p)
     p.add_argument(
         "--plant",
         default="paper",
@@ -43,22 +43,19 @@ def run(args: argparse.Namespace) -> int:
     if args.figures:
         check_output_folder(args.figures, "--figures")  # before the 12 runs
     t0 = time.perf_counter()
+    n_sets = 2 if args.plant == PlantKind.FULL else 1
+    bar = progress_bar(args, n_sets * len(CASES), "paper", unit="run")
+    offset = 0
 
     def progress(i: int, n: int, case: Case, res: Result) -> None:
-        if args.quiet:
-            return
-        bar = "#" * i + "." * (n - i)
-        print(
-            f"\r[{bar}] {i:2d}/{n} {case.label():<40s} {res.wall_time_s:5.2f} s",
-            end="" if i < n else "\n",
-            file=sys.stderr,
-            flush=True,
-        )
+        bar(offset + i, note=f"{case.label()} {res.wall_time_s:.2f} s")
 
-    results = run_cases(CASES, progress=progress, eq17=args.eq17)
-    full = None
-    if args.plant == PlantKind.FULL:
-        full = run_cases(CASES, progress=progress, eq17=args.eq17, plant="full")
+    with bar:
+        results = run_cases(CASES, progress=progress, eq17=args.eq17)
+        full = None
+        if args.plant == PlantKind.FULL:
+            offset = len(CASES)
+            full = run_cases(CASES, progress=progress, eq17=args.eq17, plant="full")
     if args.json:
         out = report(results)
         if full is not None:
@@ -71,13 +68,12 @@ def run(args: argparse.Namespace) -> int:
             print(format_plant_comparison(results, full, markdown=args.markdown))
         n = len(results) + (len(full) if full else 0)
         print(f"\n{n} runs of 15 s simulated time in {time.perf_counter() - t0:.1f} s wall time.")
-    status = 0
-    for res in (*results.values(), *(full.values() if full else ())):
-        status = max(status, report_run(res))
-    return status
     if args.figures:
         from ..viz.plots import write_paper_figures
 
         paths = write_paper_figures(args.figures, results)
         print(f"wrote {len(paths)} figures to {args.figures}", file=sys.stderr)
-    return 0
+    status = 0
+    for res in (*results.values(), *(full.values() if full else ())):
+        status = max(status, report_run(res))
+    return status

@@ -134,6 +134,7 @@ class FullPlant(Plant):
         self.servo_gains = servo_gains or ServoGains.default()
         self.effort_limit, self.velocity_limit = effort_limit, velocity_limit
         self.wind, self.noise, self.mismatch = wind or Wind(), noise or SensorNoise(), mismatch
+        self.adds_noise = self.noise.active
 
     # ------------------------------------------------------------------ set-up
     def default_dt(self, uam: UAM) -> float | None:

@@ -68,7 +68,7 @@ class _Run:
 def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     """Steps 1..N of Section 3.2 from ``q`` at rest; returns the stop reason and the last row."""
     v = run.kin.v  # the true velocity, advanced in place by the plant
-    observe = None if type(run.plant).observe is Plant.observe else run.plant.observe
+    observe = run.plant.observe if run.plant.adds_noise else None
     update, plant_step = run.body.updater(), run.plant.stepper()
     kin, ctrl, uav, rec = run.kin, run.ctrl, run.uav, run.rec
     eq17, stops, dt, rows = run.eq17, run.stops, run.plan.dt, run.body.rows
@@ -199,7 +199,9 @@ def simulate(
     reason, last = _loop(run, q)
     wall = time.perf_counter() - wall0
     meta = _meta(uam, traj, ctrl, run.plant, opts, plan, q_arm0)
-    result = run.rec.result(last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant)
+    result = run.rec.result(
+        last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant, run.plant.adds_noise
+    )
     result.violations = check_run(result, uam, rotors=run.plant.rotor_model(uam))
     return result
 

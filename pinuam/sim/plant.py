@@ -96,6 +96,9 @@ class Plant(ABC):
         """The UAV controller this plant flies ``uam`` with; ``None``: the paper's PID."""
         return None
 
+    #: The plant adds sensor noise: the loop calls :meth:`observe` every step.
+    adds_noise: bool = False
+
     def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The state the controllers see (the true state by default, no sensor noise)."""
         return q, v

@@ -66,6 +66,7 @@ class Recorder:
         meta: RunMeta,
         wall_time_s: float,
         plant: Plant,
+        observed: bool = False,
     ) -> Result:
         """The :class:`Result` of rows ``0..last``, with the plant's extra arrays.
 
@@ -73,10 +74,15 @@ class Recorder:
         which the plant computed that row's base acceleration
         (:func:`~pinuam.dynamics.arm_wrench_series`): for the paper's plant the state
         ``k-1`` with the control wrench of step ``k`` (eq. 16), for others what
-        :meth:`Plant.wrench_state` reports.
+        :meth:`Plant.wrench_state` reports. ``observed``: the plant adds sensor noise, so
+        the EE and arm-CoG rows are re-evaluated at the true states.
         """
         t = plan.t
         extras = plant.records(last)
+        if observed:  # the loop's kinematic rows were the noisy ones: record the truth
+            for k in range(last):
+                f = body.frame(self.Q[k, 7:])
+                self.B_r_EE[k], self.B_p_G[k] = f.B_r_EE, f.B_p_G
         frame = body.frame(self.Q[last, 7:])  # kinematics of the last recorded state
         self.B_r_EE[last] = frame.B_r_EE
         self.B_p_G[last] = frame.B_p_G
