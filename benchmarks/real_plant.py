@@ -43,7 +43,10 @@ def row(r: pinuam.Result) -> dict:
 
 
 def md_rows(rows: list[tuple[str, dict]]) -> str:
-    head = "| run | stop | max translation [mm] | max rotation [mrad] | max EE error [mm] | limits crossed |"
+    head = (
+        "| run | stop | max translation [mm] | max rotation [mrad] | max EE error [mm] "
+        "| limits crossed |"
+    )
     out = [head, "|---|---|---|---|---|---|"]
     for label, d in rows:
         stop = (
@@ -138,7 +141,8 @@ def convergence_table() -> tuple[str, list]:
     ref = final(2.5e-5)
     rows, prev = [], None
     out = [
-        "| physics step h [ms] | error of the final state vs h = 0.025 ms | ratio to the next coarser |",
+        "| physics step h [ms] | error of the final state vs h = 0.025 ms "
+        "| ratio to the next coarser |",
         "|---|---|---|",
     ]
     for h in (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4):

@@ -2,12 +2,18 @@
 
 Each subcommand lives in ``pinuam/commands/<name>.py`` and exposes
 ``register(subparsers)``, which adds its parser and sets ``func``.
+
+``-v`` / ``-vv`` (before the subcommand) set the level of the ``pinuam`` logger
+to INFO / DEBUG (default WARNING); log records go to stderr as
+``pinuam: LEVEL: message`` lines, written through ``tqdm`` so that they don't
+break a progress bar.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import signal
 import sys
 import threading
@@ -17,10 +23,13 @@ from typing import Any, NoReturn
 from . import __version__
 from .errors import PinuamError
 
-__all__ = ["COMMANDS", "Terminated", "build_parser", "main"]
+__all__ = ["COMMANDS", "Terminated", "build_parser", "configure_logging", "main"]
 
 #: Subcommand modules, in help order.
-COMMANDS = ("info", "urdf", "simulate", "paper", "workspace", "sweep", "view", "plot")
+COMMANDS = (
+    "info", "urdf", "robots", "simulate", "run", "paper", "workspace", "sweep", "view", "plot",
+    "optimal",
+)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,6 +39,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Redundant aerial manipulators on Pinocchio: null-space CoG minimisation.",
     )
     parser.add_argument("--version", action="version", version=f"pinuam {__version__}")
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="report what happens on stderr: -v INFO, -vv DEBUG (default: warnings only)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
@@ -39,7 +55,43 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # command not built yet
             raise
         module.register(sub)
+    for command in sub.choices.values():  # -v after the subcommand too
+        command.add_argument(
+            "-v",
+            "--verbose",
+            action="count",
+            default=argparse.SUPPRESS,
+            help="report what happens on stderr: -v INFO, -vv DEBUG",
+        )
     return parser
+
+
+class _TqdmHandler(logging.Handler):
+    """A logging handler that writes through ``tqdm.write`` (keeps progress bars intact)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            from tqdm import tqdm
+
+            tqdm.write(self.format(record), file=sys.stderr)
+        except Exception:  # noqa: BLE001 - logging must never raise
+            self.handleError(record)
+
+
+def configure_logging(verbosity: int) -> logging.Handler:
+    """Send the ``pinuam`` logger to stderr at WARNING (0), INFO (1) or DEBUG (2+).
+
+    Returns:
+        The handler added (remove it with ``logging.getLogger("pinuam").removeHandler``).
+    """
+    level = logging.WARNING if verbosity <= 0 else logging.INFO if verbosity == 1 else logging.DEBUG
+    handler = _TqdmHandler()
+    handler.setFormatter(logging.Formatter("pinuam: %(levelname)s: %(message)s"))
+    logger = logging.getLogger("pinuam")
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    logger.propagate = False
+    return handler
 
 
 class Terminated(BaseException):
@@ -69,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    logger = logging.getLogger("pinuam")
+    saved = (logger.level, logger.propagate)
+    log_handler = configure_logging(getattr(args, "verbose", 0))
     previous: dict[signal.Signals, Any] = {}
     if threading.current_thread() is threading.main_thread():
         for s in (signal.SIGTERM, signal.SIGHUP):
@@ -78,6 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+        logger.removeHandler(log_handler)
+        logger.setLevel(saved[0])
+        logger.propagate = saved[1]
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -20,22 +20,26 @@ dictionaries and workers rebuild the model with :func:`cached_uam`, once per
 worker process and thread. Every executor runs the same function on the same
 payloads, so the results are bit-for-bit identical.
 
-:class:`ProgressBar` is the text progress bar the commands draw on stderr.
+:class:`ProgressBar` is the progress display every long command draws on stderr
+(a ``tqdm`` bar; silent when stderr is not a terminal unless forced). The
+executor chosen and its worker count are logged at INFO level on the
+``pinuam.executors`` logger (``pinuam -v``).
 """
 
 from __future__ import annotations
 
-import math
+import logging
 import multiprocessing
 import os
 import signal
 import sys
 import threading
-import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import TYPE_CHECKING, Any, TextIO
+
+from tqdm import tqdm
 
 from .enums import ExecutorKind, parse_enum
 from .errors import ParameterError, PinuamError
@@ -64,6 +68,7 @@ EXECUTORS: tuple[str, ...] = ExecutorKind.values()
 UAM_CACHE_SIZE = 8
 
 _local = threading.local()
+_log = logging.getLogger(__name__)
 
 
 # ---------------------------------------------------------------------- worker side
@@ -208,6 +213,8 @@ def run_tasks(
     """
     payloads = list(payloads)
     kind, n = choose_executor(executor, workers=workers, scheduler=scheduler, n_tasks=len(payloads))
+    where = f"the Dask cluster {scheduler}" if kind is ExecutorKind.DASK else f"{n} worker(s)"
+    _log.info("running %d task(s) on the %s executor, %s", len(payloads), kind.value, where)
     if kind is ExecutorKind.SERIAL:
         return _serial(fn, payloads)
     if kind is ExecutorKind.PROCESS:
@@ -289,54 +296,73 @@ def _dask(
 
 # ---------------------------------------------------------------------- progress
 class ProgressBar:
-    """A one-line text progress bar (for stderr): ``label [#####.....] 360/720 12 s``.
+    """The progress display of the long commands: a ``tqdm`` bar on stderr.
 
-    On a terminal it redraws in place; otherwise it prints a line every 10 %.
+    ``label [####......] 360/720 [00:12<00:12, 30.0 it/s]`` redrawn in place. It is
+    silent when ``stream`` is not a terminal (a log file, a pipe, CI) unless
+    ``enabled=True`` (``--progress``); ``enabled=False`` (``--quiet``) always silences it.
 
     Args:
         total: Number of tasks.
         label: Text before the bar.
         stream: Where to draw (default ``sys.stderr``).
-        width: Bar width in characters.
+        enabled: ``None``: only on a terminal; ``True``: always; ``False``: never.
+        unit: What a task is called (``"ray"``, ``"run"``).
     """
 
     def __init__(
-        self, total: int, label: str = "", stream: TextIO | None = None, width: int = 30
+        self,
+        total: int,
+        label: str = "",
+        stream: TextIO | None = None,
+        enabled: bool | None = None,
+        unit: str = "it",
     ) -> None:
-        self.total = max(0, int(total))
-        self.label = label
         self.stream = stream if stream is not None else sys.stderr
-        self.width = width
-        self.t0 = time.perf_counter()
+        if enabled is None:
+            enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.enabled = enabled
+        self.total = max(0, int(total))
         self.done = 0
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._last_decile = -1
+        self._bar: tqdm[Any] | None = None
+        if enabled:
+            self._bar = tqdm(
+                total=self.total,
+                desc=label or None,
+                file=self.stream,
+                unit=unit,
+                dynamic_ncols=True,
+                leave=True,
+                mininterval=0.1,
+            )
 
-    def __call__(self, done: int, total: int | None = None) -> None:
-        """Report ``done`` finished tasks (the signature of the ``progress`` callbacks)."""
+    def __call__(self, done: int, total: int | None = None, note: str | None = None) -> None:
+        """Report ``done`` finished tasks (the signature of the ``progress`` callbacks).
+
+        Args:
+            done: Tasks finished so far (resumed ones included).
+            total: A new total, if it changed.
+            note: Text shown after the bar (e.g. the task just finished).
+        """
         if total is not None:
-            self.total = total
+            self.total = max(0, int(total))
         self.done = done
-        frac = done / self.total if self.total else 1.0
-        if not self._tty:
-            decile = math.floor(frac * 10)
-            if decile == self._last_decile and done != self.total:
-                return
-            self._last_decile = decile
-        filled = int(round(frac * self.width))
-        bar = "#" * filled + "." * (self.width - filled)
-        elapsed = time.perf_counter() - self.t0
-        eta = elapsed / done * (self.total - done) if done else float("nan")
-        eta_text = f", eta {eta:.0f} s" if done and done < self.total else ""
-        line = f"{self.label} [{bar}] {done}/{self.total} {elapsed:.1f} s{eta_text}"
-        if self._tty:
-            self.stream.write("\r" + line + "\x1b[K")
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+        if self._bar is None:
+            return
+        if total is not None and self._bar.total != self.total:
+            self._bar.total = self.total
+        if note is not None:
+            self._bar.set_postfix_str(note, refresh=False)
+        self._bar.update(done - self._bar.n)
 
     def close(self) -> None:
-        """End the line drawn on a terminal."""
-        if self._tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        """Finish the bar (its last state stays on the terminal)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> ProgressBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

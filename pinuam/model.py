@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .capture import captured_stderr, first_message
 from .compose import Mount, compose_parts, mass_budget
 from .enums import StrEnum
 from .errors import ModelError, ParameterError
@@ -420,8 +421,16 @@ class UAM:
     @cached_property
     def visual_model(self) -> pin.GeometryModel:
         """Visual geometry (meshes resolved through :attr:`package_dirs`)."""
-        return pin.buildGeomFromUrdfString(
-            self.model, self.urdf_text, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+        with captured_stderr() as err:
+            try:
+                return pin.buildGeomFromUrdfString(
+                    self.model, self.urdf_text, pin.GeometryType.VISUAL,
+                    package_dirs=self.package_dirs,
+                )  # fmt: skip
+            except (RuntimeError, ValueError) as exc:
+                reason = _first_line(exc)
+        raise ModelError(
+            f"{self.name}: cannot load the visual geometry: {first_message(err.text) or reason}"
         )
 
     # ------------------------------------------------------------------ configurations
@@ -527,10 +536,21 @@ def _check_body_masses(model: pin.Model, name: str) -> None:
             raise ModelError(f"{name}: body of joint {model.names[i]!r} has mass {inertia.mass} kg")
 
 
+def _first_line(exc: BaseException) -> str:
+    """The first line of ``exc``'s message, or its type name."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def _build_model(urdf_text: str, label: str) -> pin.Model:
-    """Parse URDF text with a free-flyer root, turning parser errors into ModelError."""
-    try:
-        return pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
-    except (RuntimeError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelError(f"cannot load URDF {label}: {first}") from None
+    """Parse URDF text with a free-flyer root, turning parser errors into ModelError.
+
+    urdfdom writes its parser messages on fd 2; they are captured (nothing reaches
+    the terminal) and the first one is the reason given in the error.
+    """
+    with captured_stderr() as err:
+        try:
+            return pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+        except (RuntimeError, ValueError) as exc:
+            reason = _first_line(exc)
+    raise ModelError(f"cannot load URDF {label}: {first_message(err.text) or reason}")

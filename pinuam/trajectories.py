@@ -56,6 +56,10 @@ class Trajectory:
     #: Length in time [s]; ``math.inf`` for the open-ended workspace rays.
     duration: float = 0.0
 
+    def __str__(self) -> str:
+        """The display name (e.g. in ``pinuam simulate``'s headline)."""
+        return self.name
+
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Displacement and velocity at the times ``t`` (1-D array) → two (N, 3) arrays."""
         raise NotImplementedError

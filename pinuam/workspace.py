@@ -16,17 +16,30 @@ Rays are independent: :func:`scan` spreads them over local worker processes
 by default, or over a Dask cluster (see :mod:`pinuam.executors`); every
 executor gives identical results.
 
+With ``output=path``, :func:`scan` appends each finished ray to the CSV as it
+completes (one ``write`` and a ``flush`` per row), so an interrupted scan
+(Ctrl-C) loses no finished ray; every row carries the scan's ``scan_key`` (a
+digest of the model, the settings and the ray directions) and a second scan
+with the same settings skips the rays already in the file. A file written with
+other settings is refused unless ``restart=True``. When every ray is done the
+file is rewritten atomically in ray order: a resumed scan leaves the same file,
+and returns the same result, as an uninterrupted one.
+
 All positions are in the inertial frame W [m], times in [s].
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
+import logging
 import math
 import os
 import time
 from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,9 +48,15 @@ import numpy as np
 
 from .control.registry import USES_OBJECTIVE, canonical_controller
 from .enums import ExecutorKind
-from .errors import ControllerError, ParameterError, require_nonnegative, require_positive
+from .errors import (
+    ControllerError,
+    ParameterError,
+    PinuamError,
+    require_nonnegative,
+    require_positive,
+)
 from .executors import cached_uam, choose_executor, run_tasks
-from .fileio import output_mode, write_text_atomic  # noqa: F401 (re-exported)
+from .fileio import check_output_path, output_mode, write_text_atomic  # noqa: F401
 from .model import UAM, ModelSpec
 from .params import PAPER_K0
 from .result import STOP_REASONS, Result
@@ -59,8 +78,12 @@ __all__ = [
     "compare",
     "polygon_area",
     "ray_angles",
+    "read_scan_csv",
     "scan",
+    "scan_key",
 ]
+
+_log = logging.getLogger(__name__)
 
 #: Section 5 thresholds: joint speed [rad/s], UAV horizontal translation [m], EE error [m].
 SECTION5_JOINT_SPEED = 2.0
@@ -97,6 +120,7 @@ CSV_COLUMNS = (
     "uav_translation_m",
     "max_joint_speed_radps",
     "max_ee_error_m",
+    "scan_key",
 )
 
 
@@ -177,8 +201,12 @@ class RayResult:
         """The stop reason, with every ``"error: ..."`` folded into ``"error"``."""
         return "error" if self.stop_reason.startswith("error") else self.stop_reason
 
-    def csv_row(self) -> dict[str, Any]:
-        """The ray as one row of :data:`CSV_COLUMNS` (floats as ``repr``, exact round trip)."""
+    def csv_row(self, key: str = "") -> dict[str, Any]:
+        """The ray as one row of :data:`CSV_COLUMNS` (floats as ``repr``, exact round trip).
+
+        Args:
+            key: The :func:`scan_key` of the scan the ray belongs to.
+        """
         return {
             "index": self.index,
             "angle_rad": repr(self.angle_rad),
@@ -195,7 +223,36 @@ class RayResult:
             "uav_translation_m": repr(self.uav_translation_m),
             "max_joint_speed_radps": repr(self.max_joint_speed_radps),
             "max_ee_error_m": repr(self.max_ee_error_m),
+            "scan_key": key,
         }
+
+    @classmethod
+    def from_csv_row(cls, row: dict[str, str]) -> RayResult:
+        """Read :meth:`csv_row` back (exactly).
+
+        Raises:
+            ValueError, KeyError: a missing column or an unparsable number.
+        """
+
+        def xyz(prefix: str, suffix: str = "") -> tuple[float, float, float]:
+            return (
+                float(row[f"{prefix}x{suffix}"]),
+                float(row[f"{prefix}y{suffix}"]),
+                float(row[f"{prefix}z{suffix}"]),
+            )
+
+        return cls(
+            index=int(row["index"]),
+            angle_rad=float(row["angle_rad"]),
+            direction=xyz("dir_"),
+            stop_point=xyz("stop_", "_m"),
+            stop_reason=row["stop_reason"],
+            stop_time_s=float(row["stop_time_s"]),
+            distance_m=float(row["distance_m"]),
+            uav_translation_m=float(row["uav_translation_m"]),
+            max_joint_speed_radps=float(row["max_joint_speed_radps"]),
+            max_ee_error_m=float(row["max_ee_error_m"]),
+        )
 
 
 @dataclass
@@ -212,6 +269,8 @@ class WorkspaceScan:
         executor: ``"serial"``, ``"process"`` or ``"dask"``.
         workers: Worker processes used (1 for serial; requested count for Dask).
         spec: The model's :class:`~pinuam.model.ModelSpec` (to redraw it).
+        scan_key: The :func:`scan_key` of the model, settings and directions.
+        resumed: Rays read back from the output file instead of simulated.
     """
 
     robot: str
@@ -223,6 +282,8 @@ class WorkspaceScan:
     executor: str = "serial"
     workers: int = 1
     spec: ModelSpec | None = field(default=None, repr=False, compare=False)
+    scan_key: str = field(default="", repr=False)
+    resumed: int = field(default=0, compare=False)
 
     # ------------------------------------------------------------------ arrays
     @property
@@ -315,6 +376,7 @@ class WorkspaceScan:
             "wall_time_s": self.wall_time_s,
             "executor": self.executor,
             "workers": self.workers,
+            "resumed": self.resumed,
             "ee_start_m": list(self.W_p_EE0),
             "mean_distance_m": float(d.mean()) if d.size else float("nan"),
             "min_distance_m": float(d.min()) if d.size else float("nan"),
@@ -333,12 +395,77 @@ class WorkspaceScan:
         Raises:
             FileNotFoundError: the output folder does not exist.
         """
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
-        w.writeheader()
-        for r in self.rays:
-            w.writerow(r.csv_row())
-        return write_text_atomic(path, buf.getvalue())
+        text = _csv_header() + "".join(_csv_line(r, self.scan_key) for r in self.rays)
+        return write_text_atomic(path, text)
+
+
+def _csv_header() -> str:
+    """The header line of the workspace CSV."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(CSV_COLUMNS)
+    return buf.getvalue()
+
+
+def _csv_line(ray: RayResult, key: str) -> str:
+    """One CSV line of ``ray``, with its newline."""
+    buf = io.StringIO()
+    csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n").writerow(ray.csv_row(key))
+    return buf.getvalue()
+
+
+def scan_key(
+    spec: ModelSpec | None,
+    settings: ScanSettings,
+    ee_start: Sequence[float],
+    angles: Sequence[float],
+) -> str:
+    """A digest of everything that defines a scan's rays: model, settings, start, directions."""
+    data = {
+        "model": spec.key() if spec is not None else None,
+        "settings": {k: repr(v) for k, v in asdict(settings).items()},
+        "ee_start": [repr(float(x)) for x in ee_start],
+        "angles": [repr(float(a)) for a in angles],
+    }
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def read_scan_csv(
+    path: str | os.PathLike[str], *, repair: bool = False
+) -> list[tuple[str, RayResult]]:
+    """The rows of a workspace CSV as ``(scan_key, RayResult)`` pairs, in file order.
+
+    A last line without its newline (an interrupted write) is dropped; with
+    ``repair`` it is also cut from the file, so that appending can go on.
+
+    Raises:
+        FileNotFoundError: no such file.
+        PinuamError: not a workspace CSV of this version, or a bad row.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"workspace file not found: {path}")
+    data = path.read_bytes()
+    complete = data[: data.rfind(b"\n") + 1]
+    if repair and len(complete) != len(data):
+        with open(path, "r+b") as f:
+            f.truncate(len(complete))
+    lines = complete.decode("utf-8").splitlines()
+    if not lines:
+        return []
+    header = next(csv.reader([lines[0]]))
+    if tuple(header) != CSV_COLUMNS:
+        raise PinuamError(
+            f"{path} is not a pinuam workspace file of this version (columns "
+            f"{', '.join(header[:3])}, ...); write to another file or restart the scan"
+        )
+    out: list[tuple[str, RayResult]] = []
+    for n, row in enumerate(csv.DictReader(lines), start=2):
+        try:
+            out.append((row["scan_key"], RayResult.from_csv_row(row)))
+        except (ValueError, KeyError, TypeError) as exc:
+            raise PinuamError(f"{path}, line {n}: bad workspace row ({exc})") from None
+    return out
 
 
 def polygon_area(points: np.ndarray) -> float:
@@ -436,6 +563,8 @@ def scan(
     workers: int | None = None,
     scheduler: Any = None,
     progress: Callable[[int, int], None] | None = None,
+    output: str | os.PathLike[str] | None = None,
+    restart: bool = False,
 ) -> WorkspaceScan:
     """Scan the workspace with straight EE rays (Section 5).
 
@@ -465,16 +594,20 @@ def scan(
             is given), ``"serial"``, ``"process"`` or ``"dask"``.
         workers: Local worker processes (default: all cores; 1 runs in-process).
         scheduler: Dask scheduler address ``tcp://HOST:PORT`` or a ``distributed.Client``.
-        progress: Called as ``progress(done, total)`` after every finished ray.
+        progress: ``progress(done, total)`` after every ray (``done`` counts resumed ones).
+        output: A ``.csv`` that gets each ray as it finishes; a rerun resumes from it.
+        restart: Discard an existing ``output`` instead of resuming it.
 
     Returns:
         The :class:`WorkspaceScan`, rays in the order of ``angles``.
 
     Raises:
-        ParameterError: bad ``rays``, angles, thresholds, ``t_cap``, ``ta``, speed.
+        ParameterError: bad ``rays``, angles, thresholds, ``t_cap``, ``ta``, speed; no .csv.
         ControllerError: unknown controller, or one that needs a redundant arm.
-        PinuamError: Dask missing or the scheduler unreachable.
+        FileNotFoundError: the folder of ``output`` does not exist.
+        PinuamError: Dask missing or unreachable; ``output`` of other settings or no scan.
     """
+    out_path = None if output is None else check_output_path(output, "output", (".csv",))
     angle_list = _scan_angles(rays, angles)
     controller = _scan_controller(controller)
     k0 = require_nonnegative("k0", k0)
@@ -487,7 +620,40 @@ def scan(
     settings, ee_start = _probe_settings(
         uam, ray0, controller, dt=dt, k0=k0, t_cap=t_cap, stop=stop, q0=q0, eq17=eq17
     )
-    return _run_scan(uam, settings, ee_start, angle_list, kind, n, scheduler, progress)
+    where = (kind, n, scheduler)
+    return _run_scan(uam, settings, ee_start, angle_list, where, progress, out_path, restart)
+
+
+def _run_scan(
+    uam: UAM,
+    settings: ScanSettings,
+    ee_start: tuple[float, float, float],
+    angle_list: list[float],
+    where: tuple[ExecutorKind, int, Any],
+    progress: Callable[[int, int], None] | None,
+    out_path: Path | None,
+    restart: bool,
+) -> WorkspaceScan:
+    """Resume from ``out_path``, run the missing rays and collect the :class:`WorkspaceScan`."""
+    spec = uam.spec()
+    key = scan_key(spec, settings, ee_start, angle_list)
+    done = _resume(out_path, key, len(angle_list), restart)
+    ray_results, wall = _run_rays(
+        uam, settings, ee_start, angle_list, where, done, progress, out_path, key
+    )
+    return WorkspaceScan(
+        robot=uam.name,
+        n_dof=uam.n_dof,
+        settings=settings,
+        W_p_EE0=ee_start,
+        rays=ray_results,
+        wall_time_s=wall,
+        executor=where[0],
+        workers=where[1],
+        spec=spec,
+        scan_key=key,
+        resumed=len(done),
+    )
 
 
 def _scan_angles(rays: int, angles: Sequence[float] | None) -> list[float]:
@@ -578,41 +744,76 @@ def _probe_settings(
     return settings, (x, y, z)
 
 
-def _run_scan(
+def _resume(path: Path | None, key: str, n_rays: int, restart: bool) -> dict[int, RayResult]:
+    """The rays of ``path`` already done for the scan ``key``; starts the file when needed.
+
+    Raises:
+        PinuamError: ``path`` holds rows of another scan (and not ``restart``), or is
+            not a workspace file.
+    """
+    if path is None:
+        return {}
+    done: dict[int, RayResult] = {}
+    if path.exists() and path.stat().st_size > 0 and not restart:
+        for row_key, ray in read_scan_csv(path, repair=True):
+            if row_key != key:
+                raise PinuamError(
+                    f"{path} holds a scan with other settings (model, controller, thresholds, "
+                    "ray speed or directions); restart it (--restart, restart=True) or write "
+                    "to another file"
+                )
+            if 0 <= ray.index < n_rays:
+                done.setdefault(ray.index, ray)
+        _log.info("%s: %d of %d rays already done, resuming", path, len(done), n_rays)
+    else:
+        write_text_atomic(path, _csv_header())
+    return done
+
+
+def _run_rays(
     uam: UAM,
     settings: ScanSettings,
     ee_start: tuple[float, float, float],
     angle_list: list[float],
-    kind: ExecutorKind,
-    n: int,
-    scheduler: Any,
+    where: tuple[ExecutorKind, int, Any],
+    done: dict[int, RayResult],
     progress: Callable[[int, int], None] | None,
-) -> WorkspaceScan:
-    """Run one ray per angle on the executor ``kind`` and collect the :class:`WorkspaceScan`."""
-    spec = uam.spec()
-    base = {"spec": spec, "settings": asdict(settings), "ee_start": ee_start}
-    payloads = [dict(base, index=i, angle=a) for i, a in enumerate(angle_list)]
+    path: Path | None,
+    key: str,
+) -> tuple[tuple[RayResult, ...], float]:
+    """Run the rays not in ``done`` on ``where = (executor, workers, scheduler)``.
 
-    results: list[RayResult | None] = [None] * len(payloads)
+    Each finished ray is appended to ``path`` (flushed) before ``progress`` hears of it;
+    when all are done, ``path`` is rewritten in ray order.
+
+    Returns:
+        Every ray in order, and the wall time of this call [s].
+    """
+    kind, n, scheduler = where
+    base = {"spec": uam.spec(), "settings": asdict(settings), "ee_start": ee_start}
+    payloads = [dict(base, index=i, angle=a) for i, a in enumerate(angle_list) if i not in done]
+    results: dict[int, RayResult] = dict(done)
+    total = len(angle_list)
     t0 = time.perf_counter()
-    done = 0
-    for i, row in run_tasks(_ray_task, payloads, executor=kind, workers=n, scheduler=scheduler):
-        results[i] = RayResult(**row)
-        done += 1
-        if progress is not None:
-            progress(done, len(payloads))
-    wall = time.perf_counter() - t0
-    return WorkspaceScan(
-        robot=uam.name,
-        n_dof=uam.n_dof,
-        settings=settings,
-        W_p_EE0=ee_start,
-        rays=tuple(r for r in results if r is not None),
-        wall_time_s=wall,
-        executor=kind,
-        workers=n,
-        spec=spec,
-    )
+    if progress is not None and done:
+        progress(len(results), total)
+    sink = open(path, "a", newline="", encoding="utf-8") if path is not None else nullcontext()
+    with sink as f:
+        if payloads:
+            for _, row in run_tasks(
+                _ray_task, payloads, executor=kind, workers=n, scheduler=scheduler
+            ):
+                ray = RayResult(**row)
+                results[ray.index] = ray
+                if f is not None:
+                    f.write(_csv_line(ray, key))
+                    f.flush()
+                if progress is not None:
+                    progress(len(results), total)
+    rays = tuple(results[i] for i in range(total))
+    if path is not None:
+        write_text_atomic(path, _csv_header() + "".join(_csv_line(r, key) for r in rays))
+    return rays, time.perf_counter() - t0
 
 
 def compare(a: WorkspaceScan, b: WorkspaceScan) -> dict[str, Any]:

@@ -11,10 +11,10 @@ import pytest
 
 import pinuam
 from pinuam.compose import ARMS, BASES, box_base_urdf, compose_urdf, mass_budget
-
-compose = pinuam.UAM.compose
 from pinuam.errors import ModelError, ParameterError
 from pinuam.robots import robots_dir
+
+compose = pinuam.UAM.compose
 
 #: 0.1 m below the base, the arm's z axis pointing down
 DOWN = ((0.0, 0.0, -0.1), (math.pi, 0.0, 0.0))

@@ -122,13 +122,11 @@ def test_default_path_does_not_import_dask():
 
 def test_progress_bar_without_a_terminal():
     buf = io.StringIO()
-    bar = executors.ProgressBar(20, "rays", stream=buf, width=10)
+    bar = executors.ProgressBar(20, "rays", stream=buf)
     for i in range(1, 21):
         bar(i, 20)
     bar.close()
-    lines = buf.getvalue().splitlines()
-    assert 2 <= len(lines) <= 11  # one line per decile, not one per task
-    assert lines[-1].startswith("rays [##########] 20/20")
+    assert buf.getvalue() == ""  # silent unless forced (tests/test_progress.py)
 
 
 # ---------------------------------------------------------------------- Dask

@@ -197,11 +197,11 @@ def test_cli_sweep(tmp_path, capsys):
         str(out),
         "--json",
     ]
-    assert main(args) == 0
+    assert main([*args, "--progress"]) == 0  # stderr is not a terminal: a bar when asked
     cap = capsys.readouterr()
     d = json.loads(cap.out)
     assert d["runs"] == 2 and d["computed"] == 2 and d["stop_counts"] == {"time_cap": 2}
-    assert "sweep [" in cap.err
+    assert "sweep: 100%" in cap.err and "2/2" in cap.err
     assert main(args) == 0
     assert json.loads(capsys.readouterr().out)["resumed"] == 2
     assert len(read_sweep(out)) == 2

@@ -213,6 +213,7 @@ def test_cli_workspace_json_csv_plot(tmp_path, capsys):
             str(out),
             "--plot",
             str(png),
+            "--progress",  # stderr is not a terminal here: a bar only when asked
         ]
     )
     assert code == 0
@@ -222,7 +223,7 @@ def test_cli_workspace_json_csv_plot(tmp_path, capsys):
     assert set(REQUIRED_REASONS) <= set(d["stop_counts"])
     assert d["stop_counts"]["time_cap"] == 6  # 1.5 s is too short to reach any limit
     assert d["area_m2"] > 0 and d["wall_time_s"] > 0
-    assert "workspace planar-3dof [" in captured.err  # the progress bar
+    assert "workspace planar-3dof: 100%" in captured.err  # the progress bar
     assert len(list(csv.DictReader(out.open()))) == 6
     assert png.stat().st_size > 10_000
 

@@ -17,10 +17,12 @@ __all__ = [
     "plant_from_args",
     "report_run",
     "add_executor_arguments",
+    "add_progress_arguments",
     "add_robot_arguments",
     "json_safe",
     "parse_list",
     "print_json",
+    "progress_bar",
     "uam_from_args",
 ]
 
@@ -45,8 +47,43 @@ def add_robot_arguments(p: argparse.ArgumentParser, default_dof: int = 4) -> Non
     g.add_argument("--ee", help="end-effector frame of --urdf / --robot")
 
 
+def add_progress_arguments(p: argparse.ArgumentParser) -> None:
+    """``--quiet`` (no progress display) and ``--progress`` (one even when stderr is no terminal).
+
+    Both set ``args.progress`` (``False`` / ``True``; default ``None``: a bar only on a
+    terminal). ``--no-progress`` stays as a hidden, deprecated alias of ``--quiet``.
+    """
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--quiet",
+        "-q",
+        dest="progress",
+        action="store_const",
+        const=False,
+        default=None,
+        help="no progress display (default: a progress bar when stderr is a terminal)",
+    )
+    g.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_const",
+        const=True,
+        help="draw the progress bar even when stderr is not a terminal",
+    )
+    p.add_argument(
+        "--no-progress", dest="progress", action="store_const", const=False, help=argparse.SUPPRESS
+    )
+
+
+def progress_bar(args: argparse.Namespace, total: int, label: str, unit: str = "it") -> Any:
+    """The :class:`~pinuam.executors.ProgressBar` of :func:`add_progress_arguments`' flags."""
+    from ..executors import ProgressBar
+
+    return ProgressBar(total, label, enabled=getattr(args, "progress", None), unit=unit)
+
+
 def add_executor_arguments(p: argparse.ArgumentParser) -> None:
-    """``--workers N``, ``--scheduler tcp://HOST:PORT`` and ``--no-progress`` (many runs)."""
+    """``--workers N``, ``--scheduler tcp://HOST:PORT`` and the progress flags (many runs)."""
     p.add_argument(
         "--workers",
         type=int,
@@ -59,7 +96,7 @@ def add_executor_arguments(p: argparse.ArgumentParser) -> None:
         metavar="tcp://HOST:PORT",
         help="run on an existing Dask distributed cluster (pip install 'pinuam[dask]')",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_progress_arguments(p)
 
 
 def uam_from_args(args: argparse.Namespace) -> UAM:
@@ -206,7 +243,6 @@ def report_run(result: Any, trajectory: Any = None, stream: TextIO | None = None
             print(line if line.startswith("warning") else f"warning: {line}", file=out)
     for line in summary_lines(result.violations):
         print(line, file=out)
-    if str(result.stop_reason) == "diverged":
-        print(f"error: the run diverged at t = {result.t[-1]:.3f} s", file=out)
+    if str(result.stop_reason) == "diverged":  # its violation line says when
         return 3
     return 0

@@ -3,19 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import io
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from ..control.base import IKController
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, make_objective
 from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
 from ..enums import Eq17Variant, GradientMode
-from ..errors import ParameterError
+from ..errors import ParameterError, TrajectoryError
 from ..fileio import check_output_path
 from ..model import UAM
+from ..result import Result, format_comparison, metric_reductions
 from ..sim import simulate
 from ..sim.setup import build_controller
-from ..trajectories import TRAJECTORIES
+from ..trajectories import PAPER_TA, TRAJECTORIES, Trajectory, Waypoints
 from .common import (
     add_plant_arguments,
     add_robot_arguments,
@@ -26,9 +31,12 @@ from .common import (
     uam_from_args,
 )
 
-__all__ = ["parse_task_axes", "register", "run"]
+__all__ = ["parse_task_axes", "parse_waypoints", "register", "run", "trajectory_from_args"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
+#: ``--controller both``: these two runs, the second compared with the first.
+BOTH = "both"
+_PAIR = ("pseudoinverse", "nullspace")
 
 
 def parse_task_axes(text: str) -> tuple[int, ...]:
@@ -57,12 +65,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("simulate", help="simulate one trajectory")
     add_robot_arguments(p)
     _add_run_arguments(p)
+    _add_waypoint_arguments(p)
     _add_task_arguments(p)
     _add_limit_arguments(p)
     add_plant_arguments(p)
     p.add_argument("--t-max", type=float, default=None, help="simulated-time cap [s]")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
-    p.add_argument("--output", "-o", help="write the run to this .npz file")
+    p.add_argument("--output", "-o", metavar="FILE.npz", help="write the run to this .npz file")
     p.set_defaults(func=run)
 
 
@@ -76,7 +85,10 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--controller",
         default="nullspace",
-        help=f"{' | '.join(CONTROLLERS)} (default nullspace)",
+        help=f"{' | '.join(CONTROLLERS)} | {BOTH} (default nullspace); {BOTH}: pseudoinverse "
+        "and nullspace side by side with the nullspace's reductions (--k0, --objective and "
+        "--gradient apply to the nullspace run; --output NAME.npz writes "
+        "NAME.pseudoinverse.npz and NAME.nullspace.npz)",
     )
     p.add_argument(
         "--dt",
@@ -108,6 +120,92 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
         choices=Eq17Variant.values(),
         help="eq. 17 variant (reproduction study; default the paper's)",
     )
+
+
+class _DefaultTrajectory(str):
+    """The default of ``--trajectory``, told apart from the same name given explicitly."""
+
+    __slots__ = ()
+
+
+_DEFAULT_TRAJECTORY = _DefaultTrajectory("horizontal-line")
+
+
+def _add_waypoint_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``your own path`` group: ``--waypoints``, ``--durations``, ``--ta``."""
+    g = p.add_argument_group("your own path (instead of --trajectory)")
+    g.add_argument(
+        "--waypoints",
+        default=None,
+        metavar="X,Z;X,Z;...",
+        help="straight stages through these EE displacements from the start [m], x,z or "
+        "x,y,z per point, e.g. '0.05,0;0.05,0.05;0,0' (not with --trajectory)",
+    )
+    g.add_argument(
+        "--durations",
+        default=None,
+        metavar="T,T,...",
+        help="duration of each stage [s], one per waypoint, e.g. 3,3,4 (with --waypoints)",
+    )
+    g.add_argument(
+        "--ta",
+        type=float,
+        default=None,
+        help=f"acceleration time of every stage [s] (default {PAPER_TA}; with --waypoints)",
+    )
+    p.set_defaults(trajectory=_DEFAULT_TRAJECTORY)
+
+
+def parse_waypoints(text: str) -> list[list[float]]:
+    """``"0.05,0;0.05,0.05;0,0"`` → ``[[0.05, 0.0], [0.05, 0.05], [0.0, 0.0]]`` [m].
+
+    Raises:
+        TrajectoryError: a bad number, or points of different sizes or not 2 or 3.
+    """
+    try:
+        points = [parse_list(item, float, "waypoint coordinate")
+                  for item in str(text).split(";") if item.strip()]  # fmt: skip
+    except ValueError as exc:
+        raise TrajectoryError(f"--waypoints: {exc}") from None
+    sizes = {len(pt) for pt in points}
+    if not points or len(sizes) != 1 or sizes.pop() not in (2, 3):
+        raise TrajectoryError(
+            "--waypoints must be points of 2 (x,z) or 3 (x,y,z) numbers separated by ';', "
+            f"got {text!r}"
+        )
+    return points
+
+
+def trajectory_from_args(args: argparse.Namespace) -> str | Trajectory:
+    """The trajectory of ``--trajectory`` or of ``--waypoints``/``--durations``/``--ta``.
+
+    Raises:
+        ParameterError: ``--waypoints`` beside ``--trajectory``, ``--durations`` or
+            ``--ta`` without ``--waypoints``, or ``--waypoints`` without ``--durations``.
+        TrajectoryError: bad waypoints or durations.
+    """
+    if isinstance(args.trajectory, Trajectory):
+        return args.trajectory
+    explicit = args.trajectory is not _DEFAULT_TRAJECTORY
+    if getattr(args, "waypoints", None) is None:
+        extra = (("--durations", args.durations), ("--ta", args.ta))
+        given = [flag for flag, v in extra if v is not None]
+        if given:
+            verb = "go" if len(given) > 1 else "goes"
+            raise ParameterError(f"{', '.join(given)} {verb} with --waypoints")
+        return str(args.trajectory)
+    if explicit:
+        raise ParameterError("give --trajectory or --waypoints, not both")
+    if args.durations is None:
+        raise ParameterError("--waypoints needs --durations (one per stage) [s]")
+    try:
+        durations = parse_list(args.durations, float, "stage duration")
+    except ValueError as exc:
+        raise TrajectoryError(f"--durations: {exc}") from None
+    points = np.array(parse_waypoints(args.waypoints))
+    if args.ta is None:
+        return Waypoints(points, durations=durations)
+    return Waypoints(points, durations=durations, ta=args.ta)
 
 
 def _add_task_arguments(p: argparse.ArgumentParser) -> None:
@@ -189,32 +287,70 @@ def _controller(args: argparse.Namespace, uam: UAM, planar: bool) -> IKControlle
 
 def run(args: argparse.Namespace) -> int:
     """Run one simulation from the parsed arguments; 0, or 3 when the run diverged."""
-    if args.output:
-        check_output_path(args.output, "--output")
+    args.trajectory = trajectory_from_args(args)
+    if args.output is not None:
+        check_output_path(args.output, "--output", (".npz",))
     uam = uam_from_args(args)
     planar = uam.is_planar if args.planar is None else args.planar
     task_axes = parse_task_axes(args.task_axes) if args.task_axes is not None else None
-    ctrl = _controller(args, uam, planar)
+    both = str(args.controller).strip().lower() == BOTH
+    names = _PAIR if both else (args.controller,)
+    ctrls = {n: _controller(_args_for(args, n, both), uam, planar) for n in names}
     plant = plant_from_args(args)
     q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
-    result = simulate(
-        uam,
-        args.trajectory,
-        ctrl,
-        plant=plant,
-        dt=args.dt,
-        q0=q0,
-        eq17=args.eq17,
-        t_max=args.t_max,
-        planar=planar,
-        task_axes=task_axes,
+    results: dict[str, Result] = {}
+    for name, ctrl in ctrls.items():
+        results[name] = simulate(
+            uam,
+            args.trajectory,
+            ctrl,
+            plant=plant,
+            dt=args.dt,
+            q0=q0,
+            eq17=args.eq17,
+            t_max=args.t_max,
+            planar=planar,
+            task_axes=task_axes,
+        )
+    return _report(args, uam, results, both)
+
+
+def _args_for(args: argparse.Namespace, name: str, both: bool) -> argparse.Namespace:
+    """The arguments of one run of ``--controller both`` (null-space options: nullspace only)."""
+    if not both:
+        return args
+    if name in USES_OBJECTIVE:
+        return argparse.Namespace(**{**vars(args), "controller": name})
+    return argparse.Namespace(
+        **{**vars(args), "controller": name, "k0": None, "objective": None, "gradient": None}
     )
-    if args.output:
-        path = result.save(args.output)
-        print(f"wrote {path}", file=sys.stderr)
+
+
+def _report(args: argparse.Namespace, uam: UAM, results: dict[str, Result], both: bool) -> int:
+    """Write, print and warn about the runs; the exit status (3 when one diverged)."""
+    if args.output is not None:
+        for name, result in results.items():
+            out = Path(args.output).with_suffix(f".{name}.npz") if both else args.output
+            print(f"wrote {result.save(out)}", file=sys.stderr)
+    first = next(iter(results.values()))
+    if not both:
+        if args.json:
+            print_json(first.metrics().as_dict())
+        else:
+            print(f"{uam.name} · {args.trajectory} · {first.meta.controller} · {first.meta.plant}")
+            print(first.summary())
+        return report_run(first, args.trajectory)
+    (na, a), (nb, b) = ((n, r.metrics()) for n, r in results.items())
     if args.json:
-        print_json(result.metrics().as_dict())
+        reduction = metric_reductions(a, b)
+        print_json({na: a.as_dict(), nb: b.as_dict(), "reduction": reduction})
     else:
-        print(f"{uam.name} · {args.trajectory} · {result.meta.controller} · {result.meta.plant}")
-        print(result.summary())
-    return report_run(result, args.trajectory)
+        print(f"{uam.name} · {args.trajectory} · {na} vs {nb} · {first.meta.plant}")
+        print(format_comparison((na, a), (nb, b)))
+    status = 0
+    for i, (name, result) in enumerate(results.items()):
+        buf = io.StringIO()
+        status = max(status, report_run(result, args.trajectory if i == 0 else None, buf))
+        for line in buf.getvalue().splitlines():
+            print(line if i == 0 and "trajectory" in line else f"{name}: {line}", file=sys.stderr)
+    return status

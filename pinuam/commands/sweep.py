@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 
 from ..control.registry import CONTROLLERS
-from ..executors import ProgressBar
+from ..fileio import check_output_path
 from ..sweep import grid_from_strings, run_sweep
-from .common import add_executor_arguments, print_json
+from .common import add_executor_arguments, print_json, progress_bar
 
 __all__ = ["register", "run"]
 
@@ -51,6 +51,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep from the parsed arguments and print its summary; 0 on success."""
+    check_output_path(args.output, "--output", (".csv",))
     grid = grid_from_strings(
         k0=args.k0,
         dof=args.dof,
@@ -60,8 +61,7 @@ def run(args: argparse.Namespace) -> int:
         link_mass=args.link_mass,
         link_length=args.link_length,
     )
-    bar = None if args.no_progress else ProgressBar(len(grid), "sweep")
-    try:
+    with progress_bar(args, len(grid), "sweep", unit="run") as bar:
         report = run_sweep(
             grid,
             args.output,
@@ -71,9 +71,6 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             progress=bar,
         )
-    finally:
-        if bar is not None:
-            bar.close()
     if args.json:
         print_json(report.to_dict())
         return 0

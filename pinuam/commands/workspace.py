@@ -8,8 +8,7 @@ import sys
 
 from ..control.registry import CONTROLLERS
 from ..enums import Eq17Variant
-from ..executors import ProgressBar
-from ..fileio import check_output_path
+from ..fileio import FIGURE_SUFFIXES, check_output_path
 from ..workspace import (
     DEFAULT_T_CAP,
     PAPER_RAYS,
@@ -18,7 +17,13 @@ from ..workspace import (
     SECTION5_UAV_TRANSLATION,
     scan,
 )
-from .common import add_executor_arguments, add_robot_arguments, print_json, uam_from_args
+from .common import (
+    add_executor_arguments,
+    add_robot_arguments,
+    print_json,
+    progress_bar,
+    uam_from_args,
+)
 
 __all__ = ["register", "run"]
 
@@ -103,22 +108,40 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="eq. 17 variant (reproduction study; default the paper's)",
     )
     add_executor_arguments(p)
+    _add_output_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _add_output_arguments(p: argparse.ArgumentParser) -> None:
+    """``--plot``, ``--output`` (resumable CSV), ``--restart``, ``--json``, ``--rays-json``."""
     p.add_argument("--plot", metavar="FILE", help="write the Figure 19-like plot (PNG/SVG/PDF)")
-    p.add_argument("--output", "-o", metavar="FILE", help="write one CSV row per ray")
+    p.add_argument(
+        "--output",
+        "-o",
+        metavar="FILE.csv",
+        help="append one CSV row per ray as it finishes; rerunning the same command resumes "
+        "from this file",
+    )
+    p.add_argument(
+        "--restart",
+        action="store_true",
+        help="discard an existing --output file (one with other settings is refused otherwise)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument(
         "--rays-json", action="store_true", help="with --json, include every ray's result"
     )
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the workspace scan from the parsed arguments and print its summary; 0 on success."""
-    for path, what in ((args.output, "--output"), (args.plot, "--plot")):
-        if path:
-            check_output_path(path, what)  # before a long scan, not after it
+    # before a long scan, not after it
+    if args.output is not None:
+        check_output_path(args.output, "--output", (".csv",))
+    if args.plot is not None:
+        check_output_path(args.plot, "--plot", FIGURE_SUFFIXES)
     uam = uam_from_args(args)
-    bar = None if args.no_progress else ProgressBar(args.rays, f"workspace {uam.name}")
+    bar = progress_bar(args, args.rays, f"workspace {uam.name}", unit="ray")
     try:
         result = scan(
             uam,
@@ -137,13 +160,22 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             progress=bar,
+            output=args.output,
+            restart=args.restart,
         )
+    except KeyboardInterrupt:
+        bar.close()
+        if args.output is not None:
+            print(
+                f"pinuam workspace: the finished rays are in {args.output}; run the same "
+                "command again to resume",
+                file=sys.stderr,
+            )
+        raise
     finally:
-        if bar is not None:
-            bar.close()
-    if args.output:
-        path = result.write_csv(args.output)
-        print(f"wrote {path}", file=sys.stderr)
+        bar.close()
+    if args.output is not None:
+        print(f"wrote {args.output} ({result.resumed} rays resumed)", file=sys.stderr)
     if args.plot:
         from ..viz.workspace_plot import plot_workspace
 

@@ -1,0 +1,46 @@
+"""``pinuam robots``: every robot that loads, with its numbers."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from pinuam.cli import main
+from pinuam.compose import ARMS, BASES
+from pinuam.robots import ROBOTS
+
+
+def test_robots_json_lists_everything(capsys):
+    t0 = time.perf_counter()
+    assert main(["robots", "--json"]) == 0
+    assert time.perf_counter() - t0 < 5.0
+    doc = json.loads(capsys.readouterr().out)
+    names = {r["name"] for r in doc["robots"]}
+    assert set(ROBOTS) <= names
+    assert {"planar-3dof", "planar-4dof"} <= names
+    assert {f"{b}+so101" for b in BASES} <= names
+    assert set(doc["bases"]) == set(BASES) and set(doc["arms"]) == set(ARMS)
+    row = next(r for r in doc["robots"] if r["name"] == "planar-4dof")
+    assert row["dof"] == 4
+    assert row["m_total_kg"] == pytest.approx(4.2 + 4 * 0.625)
+    assert row["m_base_kg"] + row["m_arm_kg"] == pytest.approx(row["m_total_kg"], abs=1e-3)
+
+
+def test_robots_text(capsys):
+    assert main(["robots"]) == 0
+    out = capsys.readouterr().out
+    assert "hextilt_flying_arm_5" in out and "iris+so101" in out
+    assert "planar-<n>dof (any n >= 2)" in out
+    assert "bases:" in out and "arms:" in out
+
+
+def test_listed_names_load_in_an_experiment(capsys):
+    from pinuam.experiment import parse_experiment
+
+    main(["robots", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    for row in doc["robots"][:8]:
+        uam = parse_experiment({"robot": row["name"]}).robot.build()
+        assert uam.n_dof == row["dof"]
