@@ -34,6 +34,7 @@ from pinuam.posture import paper_posture
 
 #: Targets of issue 6 (on a 2-core machine).
 TARGETS = {
+    "rtf_full_plant_4dof_nullspace_circle": 50.0,
     "rtf_4dof_nullspace_circle": 100.0,
     "step_over_floor": 6.0,
     "workspace_3_and_4dof_s": 60.0,
@@ -223,6 +224,13 @@ def main(argv=None) -> int:
         f"{ratio:.1f}x the floor"
     )
 
+    full = time_case(models[4], "circle", "nullspace", runs, plant="full")
+    print(
+        f"4-DOF null-space circle, full plant (1 kHz physics, 500 Hz control): "
+        f"{full['wall_s'] * 1e3:.1f} ms -> {full['rtf']:.0f}x real time, "
+        f"{full['us_per_step']:.1f} us per control step"
+    )
+
     steps = dof = None
     if not args.quick:
         dof = scaling_dof(max(2, runs // 2))
@@ -261,6 +269,9 @@ def main(argv=None) -> int:
         "step_over_floor": ratio,
         "step_over_floor_target": TARGETS["step_over_floor"],
         "step_over_floor_met": ratio <= TARGETS["step_over_floor"],
+        "rtf_full_plant": full["rtf"],
+        "rtf_full_plant_target": TARGETS["rtf_full_plant_4dof_nullspace_circle"],
+        "rtf_full_plant_met": full["rtf"] >= TARGETS["rtf_full_plant_4dof_nullspace_circle"],
     }
     if steps:
         verdict["linear_in_steps_r2"] = steps["r2"]
@@ -277,6 +288,7 @@ def main(argv=None) -> int:
         out = {
             "env": env,
             "cases": cases,
+            "full_plant_4dof_nullspace_circle": full,
             "floor_us": floors,
             "scaling_dof": dof,
             "scaling_steps": steps,
