@@ -107,3 +107,22 @@ def test_live_server_serves_a_pose_to_a_browser_and_goes_away(uam4, tmp_path, em
 def test_screenshot_rejects_a_missing_page(tmp_path):
     with pytest.raises(FileNotFoundError, match="HTML file not found"):
         mv.screenshot(tmp_path / "nope.html", tmp_path / "x.png")
+
+
+def test_cli_view_png_renders_the_strobe(tmp_path, monkeypatch):
+    from pinuam.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    png = tmp_path / "strobe.png"
+    assert main(["view", "--dof", "3", "--t-max", "3", "--strobe", "4", "--png", str(png)]) == 0
+    assert not list(tmp_path.glob("*.html"))  # --png alone writes no page
+    img = Image.open(png)
+    w, h = img.size
+    assert h == 700 and 700 < w < 1800  # the drawing's own aspect: two panels
+    # ghosts on both halves, the solid robots' blue links, and no control panel
+    a = _pixels(png)
+    R, G, B = a[..., 0], a[..., 1], a[..., 2]
+    mask = (R - B > 60) & (G > 0.35 * R) & (G < R - 20)
+    assert mask[:, : w // 2].sum() > 1000 and mask[:, w // 2 :].sum() > 1000
+    assert robot_blue_pixels(png) > 500
+    assert (a[:25, -200:].sum(axis=2) < 60).mean() < 0.05  # no black "Open Controls" bar

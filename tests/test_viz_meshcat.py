@@ -132,7 +132,9 @@ def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4)
     scene = obj_cmd["object"]
     runs = children(scene["object"])
     assert [r["name"] for r in runs] == ["pseudoinverse", "nullspace"]
-    n_parts = len(uam4.visual_model.geometryObjects)
+    # the UAV is drawn as one thin bar (planar UAM): the arm's parts and the bar
+    arm_parts = [g for g in uam4.visual_model.geometryObjects if g.parentJoint != 1]
+    n_parts = len(arm_parts) + 1
     materials = {m["uuid"]: m for m in scene["materials"]}
     for run in runs:
         names = [c["name"] for c in children(run)]
@@ -142,23 +144,42 @@ def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4)
         assert sum(n.startswith("markers") for n in names) == 6
         final = next(c for c in children(run) if c["name"] == "final")
         assert len(children(final)) == n_parts == len(children(ghosts[0]))
-        # ghosts are translucent in the ghost colour; the final pose is the model's colours
+        assert any(c["name"] == "uav_bar_0" for c in children(final))
+        # ghosts are translucent in the ghost colour, fading in (the last at the ghost
+        # opacity); the final pose is the model's colours
+        opacities = []
         for g in ghosts:
+            ops = {materials[p["material"]]["opacity"] for p in children(g)}
+            assert len(ops) == 1
+            opacities.append(ops.pop())
             for part in children(g):
                 m = materials[part["material"]]
-                assert m["transparent"] and m["opacity"] == pytest.approx(mv.GHOST_RGBA[3])
-                assert m["color"] == rgb_int(mv.GHOST_RGBA)
+                assert m["transparent"] and m["color"] == rgb_int(mv.GHOST_RGBA)
+        assert np.all(np.diff(opacities) > 0)
+        assert opacities[-1] == pytest.approx(mv.GHOST_RGBA[3])
+        assert opacities[0] == pytest.approx(mv.GHOST_RGBA[3] / 3)
         assert any(materials[p["material"]]["opacity"] == 1.0 for p in children(final))
     # geometry is shared by all ghosts: one entry per visual part, 4 marker sizes, 2 lines
-    # and a label plane per run
-    assert len(scene["geometries"]) <= n_parts + 4 + 2 * 2 + 2
+    # and 2 label planes (2 lines of text) per run
+    assert len(scene["geometries"]) <= n_parts + 4 + 2 * 2 + 2 * 2
+    texts = [t["text"] for t in scene["textures"]]
+    assert texts == ["minimum joint velocities", "(eq. 9)", "gradient projection", "(eq. 10-15)"]
     # side by side along x, centred for the camera
-    assert layout.offsets[0][0] == 0.0 and layout.offsets[1][0] > 1.0
+    assert layout.offsets[0][0] == 0.0 and layout.offsets[1][0] > 0.4  # UAV bars 0.36 m
     assert np.allclose(layout.offsets[:, 1:], 0.0)
     root = cmds["/meshcat/pinuam"][0]
     assert root["type"] == "set_transform"
-    cam = cmds["/Cameras/default/rotated/<object>"][0]
-    assert cam["property"] == "position" and cam["value"][2] > 0.5
+    # an orthographic camera on -y (rotated frame: +z), looking at the xz plane
+    [cam] = cmds["/Cameras/default/rotated"]
+    assert cam["object"]["object"]["type"] == "OrthographicCamera"
+    pos = cmds["/Cameras/default/rotated/<object>"][0]
+    assert pos["property"] == "position" and pos["value"][2] > 0.5
+    assert abs(pos["value"][0]) < 1e-6 and abs(pos["value"][1]) < 1e-6
+    # the panels fit the camera, and the grid is off
+    o = cam["object"]["object"]
+    assert o["top"] - o["bottom"] >= layout.size[1] and o["right"] - o["left"] >= layout.size[0]
+    grid = [c for c in cmds["/Grid"] if c.get("property") == "visible"]
+    assert grid and grid[-1]["value"] is False
 
 
 def test_ghost_markers_sit_on_the_simulated_joints(uam4):
@@ -204,7 +225,15 @@ def test_mesh_robot_ghosts_use_our_material_and_embed_each_mesh_once():
     meshes = [
         g for g in scene["geometries"] if g["type"] == "BufferGeometry" and "index" in g["data"]
     ]
-    assert len(meshes) == len(uam.visual_model.geometryObjects)
+    # every mesh but the airframe's (drawn as a thin cross: the arm is the subject)
+    arm = [g for g in uam.visual_model.geometryObjects if g.parentJoint != 1]
+    assert len(meshes) == len(arm)
+    full = mv.offline_visualizer()
+    mv.draw_strobe(full, r, uam, StrobeStyle(n_ghosts=3, uav="full"))
+    scene_full = scene_commands(full)["/meshcat/pinuam/strobe"][0]["object"]
+    n_full = sum(g["type"] == "BufferGeometry" and "index" in g["data"]
+                 for g in scene_full["geometries"])  # fmt: skip
+    assert n_full == len(uam.visual_model.geometryObjects)
     materials = {m["uuid"]: m for m in scene["materials"]}
     run = children(scene["object"])[0]
     ghost = next(c for c in children(run) if c["name"].startswith("ghost"))
@@ -351,3 +380,41 @@ def test_cli_open_stops_the_server_on_ctrl_c_and_sigterm(sig, tmp_path):
             proc.wait()
     assert proc.returncode == 0, err
     assert not _alive(_server_pid(err))
+
+
+# ---------------------------------------------------------------------------- views, thrust
+def test_full_plant_runs_get_thrust_arrows_proportional_to_the_thrust(uam3):
+    r = pinuam.simulate(uam3, "horizontal-line", "nullspace", plant="full", t_max=1.0)
+    vis = mv.offline_visualizer()
+    mv.draw_strobe(vis, r, uam3, StrobeStyle(n_ghosts=2), Layout(camera=False))
+    scene = scene_commands(vis)["/meshcat/pinuam/strobe"][0]["object"]
+    groups = [c for c in children(children(scene["object"])[0]) if c["name"].startswith("thrust")]
+    assert len(groups) == 3  # 2 ghosts and the final pose
+    shafts = [c for c in children(groups[-1]) if not c["name"].endswith("head")]
+    assert len(shafts) == r.extras["rotor_thrust"].shape[1]
+    # the shaft's y column (its length, three.js cylinders are along y) grows with thrust
+    lengths = [np.linalg.norm(np.array(s["matrix"][4:7])) for s in shafts]
+    f = r.extras["rotor_thrust"][-1]
+    assert np.argmax(lengths) == np.argmax(f) and min(lengths) > 0
+    # the paper plant has no rotor thrusts: no arrows
+    plain = mv.offline_visualizer()
+    mv.draw_strobe(plain, pinuam.simulate(uam3, "horizontal-line", "nullspace", t_max=0.5), uam3)
+    assert "thrust" not in str(scene_commands(plain)["/meshcat/pinuam/strobe"][0])
+
+
+def test_3d_robots_get_an_oblique_camera_that_frames_the_arm():
+    uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    q0 = np.array([0.0, 0.6, -0.9, 0.5, 0.0])
+    r = synthetic_result(uam, q0, q0 + 0.3)
+    vis = mv.offline_visualizer()
+    layout = mv.draw_strobe(vis, r, uam)
+    assert layout.view == mv.OBLIQUE
+    cmds = scene_commands(vis)
+    pos = cmds["/Cameras/default/rotated/<object>"][0]["value"]
+    assert pos[0] > 0 and pos[1] > 0 and pos[2] > 0  # front right (+x, -y in W), above
+    o = cmds["/Cameras/default/rotated"][0]["object"]["object"]
+    assert o["type"] == "OrthographicCamera"
+    # the drawing (arm, the UAV as a small cross, labels) is under 1 m across
+    assert o["top"] - o["bottom"] < 1.0 and layout.size[0] < 1.0
+    with pytest.raises(ParameterError, match="uav must be one of"):
+        StrobeStyle(uav="discs")

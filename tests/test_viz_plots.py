@@ -156,7 +156,7 @@ def test_cli_view_writes_a_page_from_a_saved_run(tmp_path, line_runs, capsys):
         (["view", "--result", "missing.npz", "--html", "x.html"], "result file not found"),
         (["view", "--controller", "lqr", "--html", "x.html"], "unknown controller 'lqr'"),
         (["view", "--strobe", "-2", "--html", "x.html"], "--strobe must be >= 0"),
-        (["view", "--html", "no/such/dir/x.html"], "output folder does not exist"),
+        (["view", "--html", "no/such/dir/x.html"], "--html folder does not exist"),
         (["plot", "--result", "missing.npz"], "result file not found"),
         (["plot", "--dpi", "0"], "--dpi must be positive"),
     ],

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..errors import ParameterError
+from ..fileio import FIGURE_SUFFIXES, check_output_path
 from .view import add_run_arguments, runs_from_args
 
 KINDS = ("timeseries", "strobe")
@@ -26,9 +27,9 @@ def register(sub) -> None:
     p.add_argument(
         "--per-stage",
         type=int,
-        default=5,
+        default=4,
         metavar="N",
-        help="strobe: poses drawn per trajectory stage (default 5)",
+        help="strobe: poses drawn per trajectory stage (default 4)",
     )
     p.add_argument(
         "--out",
@@ -47,10 +48,13 @@ def run(args) -> int:
 
     if args.dpi <= 0:
         raise ParameterError(f"--dpi must be positive, got {args.dpi}")
+    if args.out is not None:
+        check_output_path(args.out, "--out", FIGURE_SUFFIXES)
     uam, runs = runs_from_args(args)
     first = next(iter(runs.values()))
     out = args.out or f"{args.kind}_{run_trajectory(first, 'run')}_{run_robot(first, 'uam')}.png"
-    title = f"{run_robot(first)} · {run_trajectory(first)}"
+    # names every run's robot and trajectory (once when they all share them)
+    title, _ = plots.run_captions(list(runs.items()))
     if args.kind == "strobe":
         fig = plots.plot_strobe(runs, uam, per_stage=args.per_stage, title=title)
     else:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..control.registry import USES_OBJECTIVE
 from ..errors import ControllerError, ParameterError
+from ..fileio import check_output_path
 from ..result import Result
 from ..sim import simulate
 from ..trajectories import TRAJECTORIES
@@ -95,7 +96,8 @@ def register(sub) -> None:
         "view",
         help="meshcat stroboscopic view / animation (static HTML or a live server)",
         description="Stroboscopic view (default) or animation of runs in meshcat. --html writes "
-        "a self-contained page that works offline; --open serves it on loopback until Ctrl+C.",
+        "a self-contained page that works offline; --png renders it with headless Chromium; "
+        "--open serves it on loopback until Ctrl+C.",
     )
     add_run_arguments(p)
     p.add_argument(
@@ -110,6 +112,17 @@ def register(sub) -> None:
     )
     p.add_argument("--fps", type=float, default=30.0, help="animation key frames per second")
     p.add_argument("--html", metavar="FILE", help="write a self-contained HTML page")
+    p.add_argument(
+        "--png",
+        metavar="FILE",
+        help="render the view to a PNG with headless Chromium (needs chromium on PATH)",
+    )
+    p.add_argument(
+        "--view",
+        default="auto",
+        choices=("auto", "side", "oblique"),
+        help="camera: side view (planar runs), oblique (3D robots); default auto",
+    )
     p.add_argument(
         "--open",
         action="store_true",
@@ -142,22 +155,30 @@ def run(args) -> int:
         raise ParameterError(f"--strobe must be >= 0, got {args.strobe}")
     if args.timeout is not None and not args.timeout > 0:
         raise ParameterError(f"--timeout must be positive, got {args.timeout}")
-    if args.html:
-        folder = Path(args.html).parent
-        if str(folder) and not folder.is_dir():
-            raise FileNotFoundError(f"output folder does not exist: {folder}")
+    if args.html is not None:
+        check_output_path(args.html, "--html", (".html", ".htm"))
+    if args.png is not None:
+        check_output_path(args.png, "--png", (".png",))
+        if mv.find_chromium() is None:
+            raise FileNotFoundError(
+                "--png needs chromium on PATH (Debian: apt-get install chromium)"
+            )
     uam, runs = runs_from_args(args)
 
-    def draw(vis) -> None:
+    def draw(vis, aspect: float | None = 4.0 / 3.0):
+        layout = mv.Layout(view=args.view, aspect=aspect)
         if args.animate:
             style = mv.AnimationStyle(fps=args.fps, n_ghosts=args.strobe or 0)
-            mv.draw_animation(vis, runs, uam, style)
-        else:
-            n_ghosts = 8 if args.strobe is None else args.strobe
-            mv.draw_strobe(vis, runs, uam, mv.StrobeStyle(n_ghosts=n_ghosts))
+            return mv.draw_animation(vis, runs, uam, style, layout)
+        n_ghosts = 8 if args.strobe is None else args.strobe
+        return mv.draw_strobe(vis, runs, uam, mv.StrobeStyle(n_ghosts=n_ghosts), layout)
 
+    if args.png:
+        vis = mv.offline_visualizer()
+        png = mv.write_png(vis, draw(vis, aspect=None), args.png)
+        print(f"wrote {png} ({png.stat().st_size / 1e3:.0f} kB)", file=sys.stderr)
     html_path = args.html
-    if not html_path and not args.open:
+    if not html_path and not args.open and not args.png:
         first = next(iter(runs.values()))
         kind = "animation" if args.animate else "strobe"
         html_path = f"{kind}_{run_trajectory(first, 'run')}_{run_robot(first, 'uam')}.html"

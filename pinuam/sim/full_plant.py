@@ -141,8 +141,13 @@ class FullPlant(Plant):
         """The control step [s] (500 Hz by default)."""
         return self.control_dt
 
-    def uav_controller(self, uam: UAM, q: np.ndarray, *, planar: bool) -> UAVController | None:
-        """The geometric SE(3) controller for a 3D robot; ``None`` (the paper's PID) if planar."""
+    def uav_controller(
+        self, uam: UAM, q: np.ndarray, *, planar: bool, trim: bool = True
+    ) -> UAVController | None:
+        """The geometric SE(3) controller for a 3D robot; ``None`` (the paper's PID) if planar.
+
+        ``trim``: hold the initial gravity moment (the start's trimmed hover).
+        """
         if uam.is_planar:
             return None
         data = uam.model.createData()
@@ -151,8 +156,9 @@ class FullPlant(Plant):
         R = pin.XYZQUATToSE3(q[:7]).rotation
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
         return GeometricController(
-            uam.m_total, uam.gravity, H_b[3:, 3:], q[:3], yaw, B_tau_trim=g_b[3:]
-        )
+            uam.m_total, uam.gravity, H_b[3:, 3:], q[:3], yaw,
+            B_tau_trim=g_b[3:] if trim else np.zeros(3),
+        )  # fmt: skip
 
     def reset(self, uam: UAM, q0: np.ndarray, dt: float, n_steps: int) -> None:
         """Bind the model, check the rotors and rates, allocate the rows, hover at rest.

@@ -191,19 +191,17 @@ def simulate(
     check_redundancy(uam, ctrl, plan.task_axes)
     q_arm0 = initial_posture(uam, q0, plan.planar, plan.task_axes)
     q = uam.configuration(q_arm0)
-    if uav is None and gains is None:
-        uav = the_plant.uav_controller(uam, q, planar=plan.planar)
-    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav)
+    own = the_plant.uav_controller(uam, q, planar=plan.planar, trim=opts.trim is not False)
+    own = own if gains is None else None
+    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav, own=own)
     run = _assemble(uam, traj, plan, opts, ctrl, hover, the_plant, q)
     wall0 = time.perf_counter()
     reason, last = _loop(run, q)
     wall = time.perf_counter() - wall0
     meta = _meta(uam, traj, ctrl, run.plant, opts, plan, q_arm0)
-    result = run.rec.result(
-        last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant, run.plant.adds_noise
-    )
-    result.violations = check_run(result, uam, rotors=run.plant.rotor_model(uam))
-    return result
+    res = run.rec.result(last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant)
+    res.violations = check_run(res, uam, rotors=run.plant.rotor_model(uam))
+    return res
 
 
 def _assemble(

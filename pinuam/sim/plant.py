@@ -92,7 +92,9 @@ class Plant(ABC):
         """The control step this plant runs at by default [s]; ``None``: the robot's."""
         return None
 
-    def uav_controller(self, uam: UAM, q: np.ndarray, *, planar: bool) -> UAVController | None:
+    def uav_controller(
+        self, uam: UAM, q: np.ndarray, *, planar: bool, trim: bool = True
+    ) -> UAVController | None:
         """The UAV controller this plant flies ``uam`` with; ``None``: the paper's PID."""
         return None
 

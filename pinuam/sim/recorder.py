@@ -66,7 +66,6 @@ class Recorder:
         meta: RunMeta,
         wall_time_s: float,
         plant: Plant,
-        observed: bool = False,
     ) -> Result:
         """The :class:`Result` of rows ``0..last``, with the plant's extra arrays.
 
@@ -74,12 +73,12 @@ class Recorder:
         which the plant computed that row's base acceleration
         (:func:`~pinuam.dynamics.arm_wrench_series`): for the paper's plant the state
         ``k-1`` with the control wrench of step ``k`` (eq. 16), for others what
-        :meth:`Plant.wrench_state` reports. ``observed``: the plant adds sensor noise, so
-        the EE and arm-CoG rows are re-evaluated at the true states.
+        :meth:`Plant.wrench_state` reports. A plant that adds sensor noise gets its EE
+        and arm-CoG rows re-evaluated at the true states.
         """
         t = plan.t
         extras = plant.records(last)
-        if observed:  # the loop's kinematic rows were the noisy ones: record the truth
+        if plant.adds_noise:  # the loop's kinematic rows were the noisy ones: the truth
             for k in range(last):
                 f = body.frame(self.Q[k, 7:])
                 self.B_r_EE[k], self.B_p_G[k] = f.B_r_EE, f.B_p_G

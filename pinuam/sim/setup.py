@@ -195,6 +195,7 @@ def build_uav(
     trim: bool | None,
     gains: HoverGains | None,
     uav: UAVController | None,
+    own: UAVController | None = None,
 ) -> UAVController:
     """The hover PID of the run (eq. 4-5), trimmed for the initial posture.
 
@@ -204,8 +205,11 @@ def build_uav(
     keeps its roll and yaw loops (planar = task and objective only).
 
     Raises:
-        ControllerError: ``uav`` is not a HoverController, or ``gains``/``trim`` are
+        ControllerError: ``uav`` is not a UAVController, or ``gains``/``trim`` are
             given beside it (a ready-made controller is used as given).
+
+    ``own`` is the plant's controller (the SE(3) controller of the full plant for a 3D
+    robot), used when neither ``uav`` nor ``gains`` (the PID's) is given.
     """
     if uav is not None:
         if not isinstance(uav, UAVController):
@@ -217,6 +221,8 @@ def build_uav(
                 "on the instance"
             )
         return uav
+    if own is not None:
+        return own
     g_b0 = pin.computeGeneralizedGravity(uam.model, uam.model.createData(), q)[:6]
     tau_trim = g_b0[3:6] if (trim is None or trim) else np.zeros(3)
     planar_uav = planar and uam.is_planar

@@ -28,31 +28,29 @@ from ._common import arm_points, configuration
 from .figures import draw_uam_xz, finish, new_figure, save_figure
 from .figures import to_png as to_png  # re-exported
 from .runs import Results, run_labels, run_stages, run_uams
-from .style import CONTROLLERS, EE_COLOR, controller_color, controller_label
+from .style import CONTROLLERS, EE_COLOR, EE_DESIRED_COLOR
 from .style import LINK_COG_COLOR as LINK_COG_COLOR  # re-exported: the paper palette
 from .style import LINK_COLOR as LINK_COLOR
 from .style import UAV_COG_COLOR as UAV_COG_COLOR
 from .style import UAV_COLOR as UAV_COLOR
+from .timeseries_plot import SHARE_Y_RATIO, panel_title, plot_timeseries, run_captions, share_y
 
 __all__ = [
     "PAPER_DOFS",
     "PAPER_TRAJECTORIES",
+    "SHARE_Y_RATIO",
     "figure_numbers",
     "plot_strobe",
     "plot_timeseries",
     "plot_trajectory",
+    "run_captions",
+    "share_y",
     "write_paper_figures",
 ]
 
 #: The paper's trajectories and arms, in figure order (Figures 7-18).
 PAPER_TRAJECTORIES = ("horizontal-line", "tilted-line", "circle")
 PAPER_DOFS = (3, 4)
-
-
-def _title(ax, label: str, extra: str | None = None, fontsize: float = 9) -> None:
-    """Title a panel with the run's display name, in its controller's colour."""
-    text = controller_label(label) if extra is None else f"{controller_label(label)}\n{extra}"
-    ax.set_title(text, fontsize=fontsize, color=controller_color(label))
 
 
 # ============================================================================ strobe (Fig. 7)
@@ -84,19 +82,15 @@ def _strobe_panel(ax, r: Result, u: UAM, bounds, row: int, rows, legend: bool) -
     t = np.asarray(r.t)
     sel = (t >= a - 1e-9) & (t <= b + 1e-9)
     des = r.W_p_EE_des
-    ax.plot(
-        des[sel, 0],
-        des[sel, 2],
-        "-",
-        color=EE_COLOR,
-        lw=0.8,
-        alpha=0.8,
-        zorder=1,
-        label="desired EE path" if row == 0 else None,
-    )
-    ax.plot(des[:, 0], des[:, 2], ":", color=EE_COLOR, lw=0.5, alpha=0.4, zorder=0.5)
+    # the whole desired path dashed, the stage's part of it under it as a light red band
+    band = {"color": EE_COLOR, "lw": 3.0, "alpha": 0.25, "solid_capstyle": "round"}
+    stage_label = "desired EE path, this stage" if legend else None
+    ax.plot(des[sel, 0], des[sel, 2], "-", zorder=1, label=stage_label, **band)
+    dashed = {"ls": (0, (4, 2)), "color": EE_DESIRED_COLOR, "lw": 0.9, "alpha": 0.85}
+    ax.plot(des[:, 0], des[:, 2], zorder=20, label="desired EE path" if legend else None, **dashed)
     for i, k in enumerate(rows):
-        alpha = 0.3 + 0.7 * (i + 1) / len(rows)
+        # earlier poses light, the last of the stage solid
+        alpha = 0.12 + 0.88 * ((i + 1) / len(rows)) ** 2
         draw_uam_xz(
             ax,
             u,
@@ -127,7 +121,7 @@ def _strobe_axes(runs, uams, stages, panels, xlim, zlim) -> Any:
             a, b = bounds[row]
             stage = f"stage {row + 1}: {a:.2f}-{b:.2f} s"
             if row == 0:
-                _title(ax, label, stage)
+                panel_title(ax, label, stage)
             else:
                 ax.set_title(stage, fontsize=9)
             if row == n_rows - 1 or row == len(bounds) - 1:
@@ -153,7 +147,7 @@ def plot_strobe(
     results: Results,
     uam: UAM | None = None,
     *,
-    per_stage: int = 5,
+    per_stage: int = 4,
     path: str | os.PathLike | None = None,
     dpi: int = 150,
     title: str | None = None,
@@ -161,8 +155,9 @@ def plot_strobe(
     """2D stroboscopic figure: one row per trajectory stage, one column per run.
 
     Each panel draws the arm at ``per_stage`` evenly spaced instants of the stage (its
-    start to its end, later poses more opaque), the desired EE path (thin red line) and
-    the EE positions at those instants (red markers). All panels share axis limits and an
+    start to its end; earlier poses light, the last solid), the whole desired EE path
+    (dashed black line) over the stage's part of it (light red band) and the EE positions
+    at those instants (red markers). All panels share axis limits and an
     equal aspect, so the controllers compare at a glance.
 
     Args:
@@ -195,66 +190,6 @@ def plot_strobe(
     }
     xlim, zlim = _strobe_limits(runs, uams, panels)
     fig = _strobe_axes(runs, uams, stages, panels, xlim, zlim)
-    return finish(fig, title, path, dpi)
-
-
-# ============================================================================ time series (Fig. 8)
-def plot_timeseries(
-    results: Results,
-    *,
-    path: str | os.PathLike | None = None,
-    dpi: int = 150,
-    title: str | None = None,
-) -> Any:
-    """Time plots: joint angles, UAV x, z, phi, arm torque on the UAV, EE error.
-
-    One column per run (e.g. minimum joint velocities left, gradient projection right),
-    the y axes shared along each row so the runs compare directly. The UAV translations
-    are displacements from the start; the torque is the arm's torque on the UAV about body
-    y at the UAV CoG (:attr:`Result.torque <pinuam.result.Result.torque>`).
-
-    Args:
-        results: A result, a list or a dict ``label -> Result``.
-        path: Save the figure there when given.
-        dpi: Resolution of the saved file.
-        title: Figure title.
-
-    Returns:
-        The matplotlib ``Figure``.
-    """
-    runs = run_labels(results)
-    rows = (
-        ("joint angles q [rad]", lambda r: (r.q, [f"q{i + 1}" for i in range(r.q.shape[1])])),
-        ("UAV x − x₀ [m]", lambda r: (r.W_p_B[:, :1] - r.W_p_B[0, 0], None)),
-        ("UAV z − z₀ [mm]", lambda r: (1e3 * (r.W_p_B[:, 2:3] - r.W_p_B[0, 2]), None)),
-        ("UAV φ [mrad]", lambda r: (1e3 * r.phi[:, None], None)),
-        ("arm torque on UAV [N·m]", lambda r: (r.torque[:, None], None)),
-        ("EE error [mm]", lambda r: (1e3 * r.ee_error[:, None], None)),
-    )
-    fig = new_figure(5.2 * len(runs), 1.9 * len(rows) + 0.8)
-    axes = fig.subplots(len(rows), len(runs), squeeze=False, sharex="col", sharey="row")
-    for col, (label, r) in enumerate(runs):
-        for row, (ylabel, get) in enumerate(rows):
-            ax = axes[row, col]
-            y, names = get(r)
-            for i in range(y.shape[1]):
-                ax.plot(r.t, y[:, i], lw=1.1, label=None if names is None else names[i])
-            ax.grid(True, lw=0.4, alpha=0.5)
-            if col == 0:
-                ax.set_ylabel(ylabel, fontsize=9)
-            if names is not None and col == len(runs) - 1:
-                ax.legend(fontsize=7, loc="best", ncol=2)
-        _title(axes[0, col], label, fontsize=10)
-        axes[-1, col].set_xlabel("t [s]")
-        stop = r.stop_reason
-        if stop != "completed":
-            axes[0, col].annotate(
-                f"stopped: {stop}",
-                (0.01, 0.02),
-                xycoords="axes fraction",
-                fontsize=7,
-                color="crimson",
-            )
     return finish(fig, title, path, dpi)
 
 

@@ -22,9 +22,11 @@ from .style import CONTROLLERS
 
 __all__ = [
     "controller_choice",
+    "run_caption",
     "run_controller",
     "run_labels",
     "run_robot",
+    "run_rotors",
     "run_stages",
     "run_trajectory",
     "run_trajectory_spec",
@@ -63,6 +65,32 @@ def run_trajectory(result: Result, default: str = "") -> str:
 def run_robot(result: Result, default: str = "") -> str:
     """Name of the run's robot, e.g. ``"planar-4dof"`` (``default`` if unknown)."""
     return _text(_meta(result, "robot"), default)
+
+
+def run_rotors(result: Result) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Position and thrust axis in B of each rotor of a full-plant run, with its thrusts.
+
+    Returns:
+        ``[(position_B (3,), axis_B (3,)), ...]`` in the column order of
+        ``result.extras["rotor_thrust"]``; ``[]`` when the run recorded no rotor thrusts
+        (the paper's plant) or no rotor geometry.
+    """
+    thrust = result.extras.get("rotor_thrust") if result.extras else None
+    spec = _meta(result, "plant_spec") or {}
+    rotors = (spec.get("rotors") or {}).get("rotors") or []
+    if thrust is None or np.ndim(thrust) != 2 or np.shape(thrust)[1] != len(rotors):
+        return []
+    out = []
+    for rotor in rotors:
+        axis = np.asarray(rotor["axis_B"], float)
+        out.append((np.asarray(rotor["position_B"], float), axis / np.linalg.norm(axis)))
+    return out
+
+
+def run_caption(result: Result) -> str:
+    """``"<robot> · <trajectory>"`` of a run (the parts it records)."""
+    parts = [run_robot(result), run_trajectory(result)]
+    return " · ".join(p for p in parts if p)
 
 
 def run_trajectory_spec(result: Result) -> dict:

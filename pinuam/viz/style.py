@@ -29,6 +29,7 @@ __all__ = [
     "OTHER_CONTROLLER_COLOR",
     "REASON_COLOURS",
     "REASON_LABELS",
+    "THRUST_COLOR",
     "UAV_COG_COLOR",
     "UAV_COLOR",
     "MarkerStyle",
@@ -68,6 +69,8 @@ EE_PATH_COLOR = EE_COLOR
 EE_DESIRED_COLOR = "#0d0d0d"
 #: Ghosts of the 3D stroboscopic view: a translucent orange (RGBA in [0, 1]).
 GHOST_RGBA = (1.0, 0.45, 0.0, 0.3)
+#: Rotor thrust arrows of full-plant runs (3D views).
+THRUST_COLOR = "#7b3294"
 #: Light background of the meshcat pages (top and bottom of meshcat's gradient).
 BACKGROUND_TOP = "#ffffff"
 BACKGROUND_BOTTOM = "#d1d9e6"

@@ -67,7 +67,7 @@ def draw_workspace(
         scan: The scan.
         uam: Its UAM (default: rebuilt from ``scan.spec``).
         polygon: Also shade the reachable region (stop points by ray angle).
-        title: Panel title (default: DOF, controller, rays, area).
+        title: Panel title (default: robot name, controller, rays, area).
         legend: Draw a legend (below the axes) with the count of each stop reason.
 
     Returns:
@@ -104,7 +104,7 @@ def draw_workspace(
     ax.set_title(
         title
         if title is not None
-        else f"{scan.n_dof} DOF · {scan.settings.controller} · {len(scan.rays)} rays · "
+        else f"{uam.name} · {scan.settings.controller} · {len(scan.rays)} rays · "
         f"area {scan.area_m2 * 1e4:.0f} cm²",
         fontsize=10,
     )

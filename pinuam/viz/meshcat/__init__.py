@@ -1,9 +1,11 @@
 """Meshcat views of simulation results: stroboscopic scenes, animations, static HTML.
 
-Like the paper's Figures 7/9/11/13/15/17, a *stroboscopic* scene shows the whole UAM as
-translucent ghosts at ``n`` evenly spaced instants and solid at the final instant, with the
-paper's markers, the actual EE path and the desired path; several runs (e.g. both IK
-controllers) are laid side by side along +x and the camera looks at the xz plane.
+Like the paper's Figures 7/9/11/13/15/17, a *stroboscopic* scene shows the UAM as ghosts
+fading in at ``n`` evenly spaced instants and solid at the final instant, with the paper's
+markers, the actual EE path and the desired path (and the rotor thrusts of full-plant runs);
+each run (e.g. each IK controller) is a panel of its own, side by side, under the paper's
+controller name. An orthographic camera looks at planar runs from the side and at 3D robots
+from the front right; the UAV is a thin bar so that the arm is the subject.
 
 The modules, by concern:
 
@@ -15,7 +17,11 @@ The modules, by concern:
   no server; ``static_html()`` gives a self-contained page that works with no network;
 * :mod:`~pinuam.viz.meshcat.live` — :class:`LiveViewer` starts meshcat's server on loopback
   and terminates it on :meth:`LiveViewer.close` (meshcat 0.3.2's ``close()`` is broken);
-* :mod:`~pinuam.viz.meshcat.scene` — the shared three.js object tree, run layout, camera;
+* :mod:`~pinuam.viz.meshcat.scene` — the shared three.js object tree;
+* :mod:`~pinuam.viz.meshcat.layout` — one panel per run, side by side (:class:`Layout`);
+* :mod:`~pinuam.viz.meshcat.camera` — the orthographic camera (:class:`View`);
+* :mod:`~pinuam.viz.meshcat.thrust` — rotor thrust arrows;
+* :mod:`~pinuam.viz.meshcat.png` — :func:`write_png`, the scene through headless Chromium;
 * :mod:`~pinuam.viz.meshcat.geometry` — the UAM's visual geometry as three.js JSON.
 
 Colours come from :mod:`pinuam.viz.style`; a run's robot and labels from
@@ -28,6 +34,7 @@ from __future__ import annotations
 from ..browser import find_chromium, screenshot
 from ..style import GHOST_RGBA
 from .animation import AnimationStyle, animation_html, draw_animation
+from .camera import OBLIQUE, SIDE, View, frame_camera
 from .draw import (
     StrobeStyle,
     draw_pose,
@@ -35,19 +42,24 @@ from .draw import (
     strobe_html,
 )
 from .geometry import robot_parts
+from .layout import Layout, SceneLayout
 from .live import LiveViewer
 from .offline import OfflineWindow, html_page, iframe_html, offline_visualizer, write_html
-from .scene import ROOT, Layout, SceneLayout, frame_camera
+from .png import png_size, write_png
+from .scene import ROOT
 
 __all__ = [
     "GHOST_RGBA",
+    "OBLIQUE",
     "ROOT",
+    "SIDE",
     "AnimationStyle",
     "Layout",
     "LiveViewer",
     "OfflineWindow",
     "SceneLayout",
     "StrobeStyle",
+    "View",
     "animation_html",
     "draw_animation",
     "draw_pose",
@@ -57,8 +69,10 @@ __all__ = [
     "html_page",
     "iframe_html",
     "offline_visualizer",
+    "png_size",
     "robot_parts",
     "screenshot",
     "strobe_html",
     "write_html",
+    "write_png",
 ]

@@ -19,22 +19,13 @@ from ...model import UAM
 from .._common import configuration, ghost_indices
 from ..runs import Results
 from ..style import GHOST_RGBA
-from .draw import check_ghosts, check_rgba, draw_run_static, make_runs
-from .geometry import robot_parts
+from .camera import choose_view, frame_camera
+from .draw import StrobeStyle, check_ghosts, check_rgba, draw_run_static, make_runs, set_parts
+from .geometry import Part
+from .layout import Layout, SceneLayout, layout_runs, scene_floor
 from .markers import add_marker, marker_radii
 from .offline import offline_visualizer
-from .scene import (
-    ROOT,
-    Layout,
-    Run,
-    SceneLayout,
-    SceneObject,
-    frame_camera,
-    joint_placements,
-    layout_runs,
-    scene_floor,
-    translation,
-)
+from .scene import ROOT, Run, SceneObject, joint_placements, translation
 
 __all__ = [
     "AnimationStyle",
@@ -130,27 +121,32 @@ def draw_animation(
         run.rows = [int(i) for i in ghost_indices(r, style.n_ghosts)]
         sample = [*rows[:: max(1, len(rows) // 60)], len(r.t) - 1]
         run.q = [configuration(r, int(k)) for k in sorted(set(sample) | set(run.rows))]
-    placed = layout_runs(runs, layout)
+        set_parts(run, "bar")
+    view = choose_view([run.uam.is_planar for run in runs], layout.view)
+    placed = layout_runs(runs, layout, view)
     static = SceneObject("paths")
+    ghosts = StrobeStyle(len(run.rows), style.ghost_rgba, False, style.markers, thrust=False)
     for run in runs:
         assert run.result is not None
         run.q = [configuration(run.result, k) for k in run.rows]
-        draw_run_static(static, run, style.ghost_rgba, False, style.markers, layout.labels)
+        draw_run_static(static, run, ghosts, layout.labels, view)
     vis[ROOT]["static"].set_object(static)
     anim = mca.Animation(default_framerate=fps)
     for run in runs:
         _animate_run(vis, anim, run, frames[run.label], fps, style.markers)
     vis.set_animation(anim, play=style.play, repetitions=int(style.repetitions))
     if layout.camera:
-        frame_camera(vis, placed, floor=scene_floor(runs))
+        frame_camera(vis, placed, scene_floor(runs), aspect=layout.aspect)
     return placed
 
 
-def _body_object(uam: UAM, joint: int, radii: dict | None, name: str) -> SceneObject | None:
+def _body_object(
+    uam: UAM, parts: list[Part], joint: int, radii: dict | None, name: str
+) -> SceneObject | None:
     """The parts (and markers) rigidly attached to ``joint``, in the joint frame."""
     obj = SceneObject(name)
     n = 0
-    for k, part in enumerate(robot_parts(uam)):
+    for k, part in enumerate(parts):
         if part.joint != joint:
             continue
         gid = obj.geometry(f"{k}", part.geometry)
@@ -209,7 +205,7 @@ def _animate_run(
     data = uam.model.createData()
     placements = [joint_placements(uam, configuration(r, int(k)), data) for k in rows]
     for j in range(uam.model.njoints):
-        obj = _body_object(uam, j, radii, uam.model.names[j])
+        obj = _body_object(uam, run.drawn_parts(), j, radii, uam.model.names[j])
         if obj is None:
             continue
         body = node[uam.model.names[j]]

@@ -4,11 +4,13 @@ Like the paper's Figures 7/9/11/13/15/17, a *stroboscopic* scene shows the whole
 as translucent ghosts at ``n`` evenly spaced instants and solid at the final instant,
 with the UAV CoG, the joints, the link CoGs and the EE positions marked (the paper
 palette of :mod:`pinuam.viz.style`), the actual EE path (red line) and the desired path
-(dashed black line). Several runs (e.g. both IK controllers) are laid side by side along
-+x, labelled, and the camera looks at the xz plane (along +y).
+(dashed black line). Each run (e.g. each IK controller) is one panel, a sub-tree of the
+scene with its own offset, side by side under the paper's controller names; an
+orthographic camera looks at planar runs from the side (the xz plane) and at 3D robots
+from the front right. The UAV is drawn as a thin bar so that the arm is the subject.
 
 What to draw is a :class:`StrobeStyle`, where to put it a
-:class:`~pinuam.viz.meshcat.scene.Layout`; animations are
+:class:`~pinuam.viz.meshcat.layout.Layout`; animations are
 :mod:`pinuam.viz.meshcat.animation`'s.
 """
 
@@ -24,23 +26,31 @@ from ...errors import ParameterError
 from ...model import UAM
 from .._common import configuration, ghost_indices
 from ..runs import Results, run_labels, run_uams
-from ..style import EE_DESIRED_COLOR, EE_PATH_COLOR, GHOST_RGBA
-from .geometry import line_geometry
-from .markers import add_markers, marker_radii
-from .offline import offline_visualizer
-from .scene import (
-    ROOT,
+from ..style import (
+    EE_DESIRED_COLOR,
+    EE_PATH_COLOR,
+    GHOST_RGBA,
+    UAV_COLOR,
+    controller_label,
+    rgb,
+)
+from .camera import View, camera_rotation, choose_view, frame_camera
+from .geometry import line_geometry, robot_parts, uav_bar_parts
+from .layout import (
     Layout,
-    Run,
     SceneLayout,
-    SceneObject,
-    add_robot,
-    frame_camera,
+    label_lines,
+    label_plane_size,
     layout_runs,
     scene_floor,
 )
+from .markers import GHOST_MARKER_SCALE, add_markers, arm_reach, marker_radii
+from .offline import offline_visualizer
+from .scene import ROOT, Run, SceneObject, add_robot
+from .thrust import add_thrust_arrows
 
 __all__ = [
+    "UAV_MODES",
     "StrobeStyle",
     "check_ghosts",
     "check_rgba",
@@ -48,6 +58,7 @@ __all__ = [
     "draw_run_static",
     "draw_strobe",
     "make_runs",
+    "set_parts",
     "strobe_html",
 ]
 
@@ -75,18 +86,26 @@ def check_ghosts(n: int) -> int:
     return int(n)
 
 
+UAV_MODES = ("bar", "full", "none")
+
+
 @dataclass(frozen=True)
 class StrobeStyle:
     """What a stroboscopic view draws of each run.
 
     Attributes:
         n_ghosts: Translucent ghosts of the whole UAM per run (>= 0).
-        ghost_rgba: Ghost colour and opacity, RGBA in [0, 1].
+        ghost_rgba: Ghost colour and opacity (of the last ghost when ``fade``), RGBA in [0, 1].
         final: Draw the solid final pose.
-        markers: Draw the paper's markers at every drawn instant.
+        markers: Draw the paper's markers at every drawn instant (smaller on the ghosts).
+        fade: Ghosts fade in time: opacity rising linearly from a third of
+            ``ghost_rgba``'s to all of it.
+        uav: ``"bar"`` (a thin bar, or a cross for 3D robots: the arm is the subject),
+            ``"full"`` (the model's airframe and rotor discs) or ``"none"``.
+        thrust: Draw the rotor thrusts as arrows when the run recorded them (full plant).
 
     Raises:
-        ParameterError: bad ``ghost_rgba``.
+        ParameterError: bad ``ghost_rgba`` or ``uav``.
         ValueError: negative ``n_ghosts``.
     """
 
@@ -94,11 +113,21 @@ class StrobeStyle:
     ghost_rgba: tuple[float, float, float, float] = GHOST_RGBA
     final: bool = True
     markers: bool = True
+    fade: bool = True
+    uav: str = "bar"
+    thrust: bool = True
 
     def __post_init__(self) -> None:
         """Check and normalise the fields."""
         object.__setattr__(self, "n_ghosts", check_ghosts(self.n_ghosts))
         object.__setattr__(self, "ghost_rgba", check_rgba(self.ghost_rgba))
+        if self.uav not in UAV_MODES:
+            raise ParameterError(f"uav must be one of {', '.join(UAV_MODES)}, got {self.uav!r}")
+
+    def ghost_opacity(self, i: int, n: int) -> float:
+        """Opacity of ghost ``i`` of ``n`` (0 = earliest)."""
+        a = self.ghost_rgba[3]
+        return a if not self.fade or n <= 1 else a * (1 + 2 * i / (n - 1)) / 3
 
 
 def make_runs(results: Results, uam: UAM | None) -> list[Run]:
@@ -106,8 +135,19 @@ def make_runs(results: Results, uam: UAM | None) -> list[Run]:
     labelled = run_labels(results)
     uams = run_uams(labelled, uam)
     return [
-        Run(label.replace("/", "-"), u, r) for (label, r), u in zip(labelled, uams, strict=True)
+        Run(label.replace("/", "-"), u, r, label_text=controller_label(label))
+        for (label, r), u in zip(labelled, uams, strict=True)
     ]
+
+
+def set_parts(run: Run, uav: str) -> None:
+    """Choose the run's drawn parts: the UAV as a bar, in full, or left out."""
+    if uav == "full":
+        return
+    arm = [p for p in robot_parts(run.uam) if p.joint != UAM.BASE_JOINT_ID]
+    q0 = run.q[0] if run.q else run.uam.configuration(np.zeros(run.uam.n_dof))
+    bar = uav_bar_parts(run.uam, tuple(rgb(UAV_COLOR)) + (1.0,), arm_reach(run.uam, q0))
+    run.parts = arm + (bar if uav == "bar" else [])
 
 
 # ============================================================================ strobe
@@ -120,11 +160,14 @@ def draw_strobe(
 ) -> SceneLayout:
     """Draw a stroboscopic view of one or more results into a meshcat visualizer.
 
-    Each run shows ``style.n_ghosts`` translucent ghosts of the whole UAM at the evenly
-    spaced instants of :func:`~pinuam.viz._common.ghost_indices`, the solid UAM at the final
-    instant, markers at every drawn instant (UAV CoG large green, joints black, link CoGs
-    green, EE red), the actual EE path (red line) and the desired path (black line).
-    Runs are placed side by side along +x (in the order given) and labelled.
+    Each run is one panel: ``style.n_ghosts`` translucent ghosts of the UAM at the evenly
+    spaced instants of :func:`~pinuam.viz._common.ghost_indices` (fading in: later ghosts
+    more opaque), the solid UAM at the final instant, markers at every drawn instant (UAV
+    CoG large green, joints black, link CoGs green, EE red; smaller on the ghosts), the
+    actual EE path (red line), the desired path (dashed black line) and, for full-plant
+    runs, the rotor thrusts as arrows. Panels sit side by side (in the order given) under
+    the paper's controller names; the camera is orthographic, from the side for planar
+    runs and oblique for 3D robots (:class:`Layout`).
 
     Args:
         vis: A meshcat visualizer (:func:`offline_visualizer` or :attr:`LiveViewer.vis`).
@@ -133,8 +176,7 @@ def draw_strobe(
         uam: The UAM of the results; default rebuilt from each result
             (:func:`~pinuam.viz.runs.run_uam`).
         style: What to draw; default :class:`StrobeStyle()`.
-        layout: Where to put the runs and whether to frame the camera; default
-            :class:`Layout()`.
+        layout: Where to put the runs and how to frame them; default :class:`Layout()`.
 
     Returns:
         Where the runs were placed.
@@ -153,46 +195,58 @@ def draw_strobe(
             idx.append(len(r.t) - 1)
         run.rows = idx
         run.q = [configuration(r, k) for k in idx] or [configuration(r, len(r.t) - 1)]
-    placed = layout_runs(runs, layout)
+        set_parts(run, style.uav)
+    view = choose_view([run.uam.is_planar for run in runs], layout.view)
+    placed = layout_runs(runs, layout, view)
     obj = SceneObject("strobe")
     for run in runs:
-        draw_run_static(obj, run, style.ghost_rgba, style.final, style.markers, layout.labels)
+        draw_run_static(obj, run, style, layout.labels, view)
     vis[ROOT]["strobe"].set_object(obj)
     if layout.camera:
-        frame_camera(vis, placed, floor=scene_floor(runs))
+        frame_camera(vis, placed, scene_floor(runs), aspect=layout.aspect)
     return placed
 
 
 def draw_run_static(
-    obj: SceneObject,
-    run: Run,
-    ghost_rgba: Sequence[float],
-    final: bool,
-    markers: bool,
-    labels: bool,
+    obj: SceneObject, run: Run, style: StrobeStyle, labels: bool, view: View
 ) -> None:
-    """A run's ghosts (and final pose), their markers, the EE paths and its label."""
+    """A run's ghosts (and final pose), their markers and thrusts, the EE paths, its label."""
     group = obj.group(run.label)
     obj.root["children"].append(group)
     data = run.uam.model.createData()
     r = run.result
     assert r is not None
     radii = marker_radii(run.uam, configuration(r, 0))
+    reach = arm_reach(run.uam, configuration(r, 0))
     n = len(run.rows)
+    n_ghosts = n - 1 if style.final else n
     for i, (k, q) in enumerate(zip(run.rows, run.q, strict=True)):
-        is_final = final and i == n - 1
+        is_final = style.final and i == n - 1
+        opacity = 1.0 if is_final else style.ghost_opacity(i, n_ghosts)
         name = "final" if is_final else f"ghost t={r.t[k]:.2f}s"
-        add_robot(obj, group, run, q, name, None if is_final else ghost_rgba, data)
-        if markers:
-            add_markers(obj, group, run, q, radii, f"markers t={r.t[k]:.2f}s")
-    _draw_paths(obj, group, run)
+        rgba = None if is_final else (*style.ghost_rgba[:3], opacity)
+        add_robot(obj, group, run, q, name, rgba, data)
+        if style.markers:
+            scale = 1.0 if is_final else GHOST_MARKER_SCALE
+            m_opacity = 1.0 if is_final else min(1.0, 0.35 + 1.5 * opacity)
+            markers = f"markers t={r.t[k]:.2f}s"
+            add_markers(obj, group, run, q, radii, markers, opacity=m_opacity, scale=scale)
+        if style.thrust:
+            add_thrust_arrows(obj, group, run, k, reach, 1.0 if is_final else min(1.0, 2 * opacity))
+    _draw_paths(obj, group, run, reach)
     if labels:
-        size = run.label_size
-        x = (run.lo[0] + run.hi[0]) / 2 + run.offset[0]
-        obj.text(group, run.label, np.array([x, 0.0, run.hi[2] + 0.12 * size]), size)
+        _draw_label(obj, group, run, view)
 
 
-def _draw_paths(obj: SceneObject, group: dict, run: Run) -> None:
+def _draw_label(obj: SceneObject, group: dict, run: Run, view: View) -> None:
+    """The run's label above it, facing the camera, one plane per line."""
+    h = run.label_size
+    for j, line in enumerate(label_lines(run.label_text or run.label)):
+        size = min(label_plane_size(line, h), run.label_width)
+        obj.text(group, line, run.label_pos - 1.6 * j * h * view.up, size, camera_rotation(view))
+
+
+def _draw_paths(obj: SceneObject, group: dict, run: Run, reach: float) -> None:
     """The actual EE path solid red, the desired path dashed black over it: both visible."""
     r = run.result
     assert r is not None
@@ -206,7 +260,7 @@ def _draw_paths(obj: SceneObject, group: dict, run: Run) -> None:
         mid = obj.material(color, 1.0, kind=kind, overlay=True)
         if dashed:
             key = obj.material_key(color, 1.0, kind, True)
-            obj.materials[key].update(dashSize=0.006, gapSize=0.004)
+            obj.materials[key].update(dashSize=0.025 * reach, gapSize=0.015 * reach)
         order = 12 if dashed else 11
         obj.mesh(group, name, gid, mid, np.eye(4), kind="Line", render_order=order)
 
@@ -248,14 +302,15 @@ def draw_pose(
         )
     color = None if rgba is None else check_rgba(rgba)
     run = Run(name, uam, None, q=[qv])
-    placed = layout_runs([run], Layout(gap=0.0, labels=False))
+    view = choose_view([uam.is_planar])
+    placed = layout_runs([run], Layout(gap=0.0, labels=False), view)
     obj = SceneObject(name)
     add_robot(obj, obj.root, run, qv, name, color, uam.model.createData())
     if markers:
         add_markers(obj, obj.root, run, qv, marker_radii(uam, qv), "markers")
     vis[ROOT][name].set_object(obj)
     if camera:
-        frame_camera(vis, placed, floor=scene_floor([run]))
+        frame_camera(vis, placed, scene_floor([run]))
     return placed
 
 

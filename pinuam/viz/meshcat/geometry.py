@@ -29,6 +29,7 @@ __all__ = [
     "pack_array",
     "robot_parts",
     "rot_x",
+    "uav_bar_parts",
 ]
 
 #: Polylines are thinned to at most this many points.
@@ -218,6 +219,40 @@ def robot_parts(uam: UAM) -> list[Part]:
     with contextlib.suppress(TypeError):
         _PARTS_CACHE[uam] = parts
     return parts
+
+
+def _box(size: np.ndarray) -> dict:
+    return {"type": "BoxGeometry", "width": size[0], "height": size[1], "depth": size[2]}
+
+
+def uav_bar_parts(uam: UAM, rgba: tuple, reach: float) -> list[Part]:
+    """The UAV drawn small: a thin bar along body x (a cross with body y for 3D robots).
+
+    The bar is as wide as the base body's box (planar UAMs: the airframe without its rotor
+    discs) or, for meshed robots, the base meshes' span capped at 0.9 arm reach, so the
+    arm stays the subject of the picture. It is ``4 %`` of the reach thick.
+
+    Args:
+        uam: The UAM.
+        rgba: Its colour.
+        reach: Length of the arm (joint 1 to the EE) [m].
+    """
+    base = [p for p in robot_parts(uam) if p.joint == UAM.BASE_JOINT_ID]
+    boxes = [p for p in base if p.geometry.get("type") == "BoxGeometry"]
+    if boxes:
+        span = float(boxes[0].geometry["width"])
+    elif base:
+        span = min(2.0 * max(np.linalg.norm(p.center[:2]) + p.radius for p in base), 0.9 * reach)
+    else:
+        return []
+    t = max(0.04 * reach, 0.004)
+    sizes = [np.array([span, t, t])]
+    if not uam.is_planar:
+        sizes.append(np.array([t, span, t]))
+    return [
+        Part(f"uav_bar_{i}", UAM.BASE_JOINT_ID, np.eye(4), _box(s), rgba, np.zeros(3), span / 2)
+        for i, s in enumerate(sizes)
+    ]
 
 
 def line_geometry(points: np.ndarray) -> dict:

@@ -19,6 +19,7 @@ import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 
 __all__ = [
+    "HIDE_CONTROLS",
     "OfflineWindow",
     "html_page",
     "iframe_html",
@@ -94,6 +95,24 @@ class OfflineWindow:
         """Nothing to release."""
 
 
+#: meshcat widens an orthographic camera to the window by moving its right edge only;
+#: this keeps the picture centred (the drawing fits any window wider than framed for).
+_CENTRE_ORTHOGRAPHIC = """(function () {
+  var resize = viewer.set_3d_pane_size.bind(viewer);
+  viewer.set_3d_pane_size = function (w, h) {
+    resize(w, h);
+    var c = viewer.camera;
+    if (c && c.type == "OrthographicCamera") {
+      var half = (c.right - c.left) / 2;
+      c.left = -half; c.right = half; c.updateProjectionMatrix(); viewer.set_dirty();
+    }
+  };
+})();
+"""
+#: CSS hiding meshcat's control panel (screenshots).
+HIDE_CONTROLS = "<style>.dg {display: none !important;}</style>"
+
+
 def html_page(command_blobs: Sequence[bytes]) -> str:
     """A self-contained meshcat page that replays msgpack-encoded meshcat commands.
 
@@ -119,6 +138,7 @@ def html_page(command_blobs: Sequence[bytes]) -> str:
         + js
         + "\n</script>\n<script>\n"
         'var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
+        + _CENTRE_ORTHOGRAPHIC
         + commands
         + "\n</script>\n<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh;"
         ' overflow: hidden;}</style>\n<script id="embedded-json"></script>\n</body>\n</html>\n'
