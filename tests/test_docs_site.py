@@ -58,6 +58,7 @@ def test_tutorial_runs(capsys):
 
 
 def test_rst_docstrings_extension():
+    pytest.importorskip("griffe")  # the docs extra (CI installs it after the tests)
     sys.path.insert(0, str(DOCS / "_ext"))
     try:
         from rst_docstrings import rst_to_markdown
