@@ -590,8 +590,7 @@ class OutputChoice:
         dir: Output folder (created), relative to the current directory.
         npz: One ``.npz`` per run (:meth:`pinuam.result.Result.save`).
         json: ``<name>.json``: the experiment and every run's metrics and violations.
-        plot: ``<name>_timeseries.png`` and ``<name>_strobe.png`` (paper-style figures;
-            no strobe with sensor noise, whose runs record the observed EE).
+        plot: ``<name>_timeseries.png`` and ``<name>_strobe.png`` (paper-style figures).
         strobe_html: ``<name>_strobe.html``: the meshcat strobe, offline.
     """
 
@@ -765,8 +764,8 @@ def _check_full_plant(exp: Experiment, uam: UAM) -> None:
             '[plant] rotors = {layout = "quad_x", arm_length = ..., thrust_max = ...}'
         )
     rotors.check_hover(uam.m_total, uam.gravity)
-    h = exp.plant.physics_dt or 1e-3
-    dt = exp.options.dt or 2e-3
+    dt = exp.options.dt or FullPlant(control_dt=None).default_dt(uam) or 2e-3
+    h = exp.plant.physics_dt or min(1e-3, dt)  # FullPlant.reset's rule
     n = round(dt / h)
     if n < 1 or abs(n * h - dt) > 1e-9 * dt:
         raise ParameterError(f"options.dt = {dt} s must be a whole multiple of physics_dt = {h} s")
@@ -910,7 +909,6 @@ def _write_plots(run: ExperimentRun, out: Path) -> list[Path]:
     title = f"{prep.uam.name} · {prep.trajectory.name} · {e.plant.kind}"
     paths = [out / f"{e.name}_timeseries.png"]
     plots.plot_timeseries(run.results, path=paths[0], title=title)
-    if e.plant.noise is None:  # with sensor noise the recorded EE is the observed one
-        paths.append(out / f"{e.name}_strobe.png")
-        plots.plot_strobe(run.results, prep.uam, path=paths[1], title=title)
+    paths.append(out / f"{e.name}_strobe.png")
+    plots.plot_strobe(run.results, prep.uam, path=paths[1], title=title)
     return paths

@@ -465,9 +465,11 @@ def check_run(
         out.extend(_range_violations(kind, t_ok, np.asarray(x, dtype=float)[ok], lo, hi))
 
     check(ViolationKind.JOINT_POSITION, result.q, limits.q_lower, limits.q_upper)
-    check(ViolationKind.JOINT_SPEED, result.qd, -limits.qd_max, limits.qd_max)
+    qd = result.extras.get("joint_rate_cmd", result.qd)  # a clipped command is a crossing
+    check(ViolationKind.JOINT_SPEED, np.asarray(qd, dtype=float), -limits.qd_max, limits.qd_max)
     if np.any(np.isfinite(limits.tau_max)):
-        tau = result.extras.get("joint_torque")
+        # servos saturate their torque: their unsaturated command tells the crossing
+        tau = result.extras.get("joint_torque_cmd", result.extras.get("joint_torque"))
         tau = joint_torques(uam, result) if tau is None else np.asarray(tau, dtype=float)
         check(ViolationKind.JOINT_TORQUE, tau, -limits.tau_max, limits.tau_max)
     T = _rotor_thrusts(result, limits, rotors)

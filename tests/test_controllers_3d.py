@@ -10,6 +10,7 @@ import pytest
 from pinuam import UAM, ParameterError, simulate
 from pinuam.cli import main
 from pinuam.commands.simulate import parse_task_axes
+from pinuam.errors import ControllerError
 from pinuam.trajectories import Waypoints, horizontal_line
 
 METRICS = (
@@ -60,9 +61,9 @@ def test_out_of_plane_waypoints_on_a_planar_arm_are_not_tracked(uam4):
     r = simulate(uam4, pts, "pseudoinverse", planar=False, task_axes=(0, 2))
     err_y = np.abs(r.W_p_EE[:, 1] - r.W_p_EE_des[:, 1]).max()
     assert err_y == pytest.approx(0.02, abs=1e-4)
-    # asking for y: the y row of its Jacobian is zero, J J^T is singular at once
-    r = simulate(uam4, pts, "pseudoinverse", planar=False, task_axes=(0, 1, 2), t_max=0.1)
-    assert r.stop_reason == "singular" and r.n_steps == 0
+    # asking for y: the y row of its Jacobian is zero: refused before the run
+    with pytest.raises(ControllerError, match=r"cannot move its EE along all of xyz.*rank 2 < 3"):
+        simulate(uam4, pts, "pseudoinverse", planar=False, task_axes=(0, 1, 2), t_max=0.1)
 
 
 @pytest.mark.parametrize(

@@ -248,3 +248,46 @@ def test_the_full_plant_from_the_cli(tmp_path):
     assert "rotor_thrust" in Result.load(out).extras
     p = _cli("simulate", "--dof", "4", "--wind", "gusty")
     assert p.returncode == 2 and "only apply to --plant full" in p.stderr
+
+
+def test_saturated_servos_are_reported():
+    """A torque or rate command beyond the servos' limits is a crossing, though clipped."""
+    uam = pinuam.UAM.planar(4)
+    weak = pinuam.simulate(uam, "circle", "nullspace", plant=FullPlant(effort_limit=0.02),
+                           t_max=2.0)  # fmt: skip
+    assert np.all(np.abs(weak.extras["joint_torque"]) <= 0.02 + 1e-12)
+    assert ViolationKind.JOINT_TORQUE in {v.kind for v in weak.violations}
+    slow = pinuam.simulate(uam, "circle", "nullspace", plant=FullPlant(velocity_limit=0.05),
+                           t_max=2.0)  # fmt: skip
+    assert ViolationKind.JOINT_SPEED in {v.kind for v in slow.violations}
+
+
+def test_the_full_plant_keeps_a_robots_shorter_step(hextilt):
+    r = pinuam.simulate(hextilt, STILL, "pseudoinverse", plant="full", t_max=0.01)
+    assert r.meta.dt == pytest.approx(5e-4)  # the hextilt's own step, not 2 ms
+    assert r.meta.plant_spec["physics_dt_s"] == pytest.approx(5e-4)
+    planar = pinuam.simulate(pinuam.UAM.planar(4), STILL, "pseudoinverse", plant="full",
+                             t_max=0.01)  # fmt: skip
+    assert planar.meta.dt == pytest.approx(2e-3)
+    assert planar.meta.plant_spec["physics_dt_s"] == pytest.approx(1e-3)
+
+
+def test_every_arm_wrench_row_is_consistent(hextilt_circle):
+    """B_w_arm[k]: the state and applied wrench with which B_a_B[k] was computed."""
+    from pinuam import dynamics
+
+    r = hextilt_circle
+    A = RotorSet.from_dict(r.meta.plant_spec["rotors"]).allocation_matrix()
+    Q = np.column_stack([r.W_p_B, r.W_quat_B, r.q])
+    V = np.column_stack([r.B_nu_B, r.qd])
+    for k in (1, 2, len(r.t) // 2):
+        w = A @ r.extras["rotor_thrust"][k - 1] + r.extras["B_f_ext"][k - 1]
+        expected = dynamics.arm_wrench_on_base(hextilt_circle_uam(), Q[k - 1], V[k - 1],
+                                               r.B_a_B[k], w)  # fmt: skip
+        np.testing.assert_allclose(r.B_w_arm[k], expected, rtol=1e-10, atol=1e-12)
+    # row 0: the hover at rest, with the hover thrusts (motors settled)
+    assert np.max(np.abs(r.B_a_B[0])) < 1e-9
+
+
+def hextilt_circle_uam():
+    return pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")

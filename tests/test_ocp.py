@@ -120,3 +120,15 @@ def test_cli_optimal_whole_body_json(capsys):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["problem"] == "whole-body" and d["iterations"] <= 5
+
+
+def test_solver_settings_are_validated_before_any_work():
+    from pinuam.errors import ParameterError
+    from pinuam.ocp.redundancy import SolverSettings
+    from pinuam.ocp.whole_body import WholeBodySettings
+
+    for cls in (SolverSettings, WholeBodySettings):
+        with pytest.raises(ParameterError, match="knot_dt must be positive"):
+            cls(knot_dt=0.0)
+        with pytest.raises(ParameterError, match="max_iter must be a whole number"):
+            cls(max_iter=0)

@@ -127,9 +127,21 @@ def test_divergence_stops_with_a_reason_and_keeps_the_data(uam4):
 
 
 def test_singularity_stops_with_a_reason(uam3):
-    # the stretched arm hanging straight down: the z row of J is zero, J J^T singular
-    r = pinuam.simulate(uam3, "horizontal-line", "pseudoinverse", q0=[0.0, 0.0, 0.0])
-    assert r.stop_reason == "singular" and len(r.t) == len(r.qd) == 1
+    # the stretched arm hanging straight down: the z row of J is zero: refused up front
+    with pytest.raises(ControllerError, match="task Jacobian rank 1 < 2"):
+        pinuam.simulate(uam3, "horizontal-line", "pseudoinverse", q0=[0.0, 0.0, 0.0])
+    # a controller meeting a singularity during the run stops with "singular"
+    from pinuam.control import Pseudoinverse
+    from pinuam.errors import SingularTask
+
+    class Stretching(Pseudoinverse):
+        def joint_velocity(self, kin, B_v_task):
+            if kin.k > 3:
+                raise SingularTask("stretched")
+            return super().joint_velocity(kin, B_v_task)
+
+    r = pinuam.simulate(uam3, "horizontal-line", Stretching())
+    assert r.stop_reason == "singular" and len(r.t) == len(r.qd) == 4
     # straight down past the reach: the joint-speed threshold stops it first
     far = Waypoints(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.5]]), (6.0,), ta=0.5)
     r2 = pinuam.simulate(uam3, far, "pseudoinverse", stop=StopCriteria(max_joint_speed=2.0))

@@ -289,3 +289,29 @@ def test_stop_criteria_record_round_trip():
         "max_ee_error": 0.005,
         "max_tilt": 1.0,
     }
+
+
+def test_a_time_cap_is_never_overshot(uam3):
+    r = pinuam.simulate(uam3, "circle", "pseudoinverse", t_max=0.007)
+    assert r.t[-1] == pytest.approx(0.006) and r.stop_reason == "time_cap"
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["plot", "--k0", "5", "--out", "{tmp}/p.png"], "--k0 do not apply with --result"),
+        (["view", "--dt", "5", "--html", "{tmp}/v.html"], "--dt do not apply with --result"),
+        (["simulate", "--seed", "7"], "--seed seeds --wind gusts and --noise"),
+        (["simulate", "--task-axes", "y"], "cannot move its EE along all of y"),
+    ],
+)
+def test_cli_refuses_flags_that_would_be_ignored(tmp_path, capsys, uam3, argv, match):
+    from pinuam.cli import main
+
+    saved = pinuam.simulate(uam3, STILL, "pseudoinverse").save(tmp_path / "r.npz")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    if argv[0] in ("plot", "view"):
+        argv += ["--result", str(saved)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1

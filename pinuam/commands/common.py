@@ -193,7 +193,7 @@ def add_plant_arguments(p: argparse.ArgumentParser) -> None:
         metavar="mass=F,inertia=F,cog=F",
         help="plant bodies differ from the controllers' model by these factors",
     )
-    g.add_argument("--seed", type=int, default=0, help="seed of wind gusts and noise")  # fmt: skip
+    g.add_argument("--seed", type=int, default=None, help="seed of the wind gusts and noise")
 
 
 def plant_from_args(args: argparse.Namespace) -> Any:
@@ -210,6 +210,8 @@ def plant_from_args(args: argparse.Namespace) -> Any:
     extra = {"--physics-dt": args.physics_dt, "--wind": args.wind, "--noise": args.noise,
              "--mismatch": args.mismatch}  # fmt: skip
     given = [k for k, v in extra.items() if v is not None]
+    if args.seed is not None and args.wind is None and args.noise is None:
+        raise ParameterError("--seed seeds --wind gusts and --noise: give one of them")
     if kind is PlantKind.PAPER:
         if given:
             raise ParameterError(f"{', '.join(given)} only apply to --plant full")
@@ -218,9 +220,9 @@ def plant_from_args(args: argparse.Namespace) -> Any:
     if args.physics_dt is not None:
         kw["physics_dt"] = args.physics_dt
     if args.wind is not None:
-        kw["wind"] = Wind.preset(args.wind, args.seed)
+        kw["wind"] = Wind.preset(args.wind, args.seed or 0)
     if args.noise is not None:
-        kw["noise"] = SensorNoise.preset(args.noise, args.seed)
+        kw["noise"] = SensorNoise.preset(args.noise, args.seed or 0)
     if args.mismatch is not None:
         kw["mismatch"] = ModelMismatch.parse(args.mismatch)
     return FullPlant(**kw)

@@ -21,7 +21,7 @@ def add_run_arguments(p) -> None:
     add_robot_arguments(p)
     p.add_argument(
         "--trajectory",
-        default="horizontal-line",
+        default=None,
         help=f"one of {', '.join(TRAJECTORIES)} (default horizontal-line)",
     )
     p.add_argument(
@@ -63,6 +63,11 @@ def runs_from_args(args):
     wanted = controller_choice(args.controller)
     explicit_robot = bool(getattr(args, "robot", None) or getattr(args, "urdf", None))
     if args.result:
+        sim = {"--trajectory": args.trajectory, "--dt": args.dt, "--k0": args.k0,
+               "--t-max": args.t_max, "--dof": args.dof}  # fmt: skip
+        given = [k for k, v in sim.items() if v is not None]
+        if given:
+            raise ParameterError(f"{', '.join(given)} do not apply with --result (a saved run)")
         runs = {}
         for f in args.result:
             r = Result.load(f)
@@ -79,7 +84,7 @@ def runs_from_args(args):
     runs = {
         c: simulate(
             uam,
-            args.trajectory,
+            args.trajectory or "horizontal-line",
             c,
             dt=args.dt,
             t_max=args.t_max,

@@ -25,6 +25,7 @@ the null space), so the result is an ordinary :class:`~pinuam.result.Result`.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -95,6 +96,13 @@ class SolverSettings:
     threshold: float = 1e-7
     fd_eps: float = 1e-7
     gain: float = 5.0
+
+    def __post_init__(self) -> None:
+        """Validate: a positive knot step and at least one iteration."""
+        if not (math.isfinite(self.knot_dt) and self.knot_dt > 0):
+            raise ParameterError(f"knot_dt must be positive [s], got {self.knot_dt}")
+        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
+            raise ParameterError(f"max_iter must be a whole number >= 1, got {self.max_iter}")
 
 
 @dataclass

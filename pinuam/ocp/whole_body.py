@@ -124,6 +124,13 @@ class WholeBodySettings:
     threshold: float = 1e-6
     warm: str = "hover"
 
+    def __post_init__(self) -> None:
+        """Validate: a positive knot step and at least one iteration."""
+        if not (math.isfinite(self.knot_dt) and self.knot_dt > 0):
+            raise ParameterError(f"knot_dt must be positive [s], got {self.knot_dt}")
+        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
+            raise ParameterError(f"max_iter must be a whole number >= 1, got {self.max_iter}")
+
 
 @dataclass
 class WholeBodyRun:

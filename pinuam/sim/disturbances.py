@@ -131,6 +131,10 @@ class WindProcess:
         self.gust = np.zeros(3)
         self.active = bool(np.any(self.mean) or wind.gust_std > 0)
 
+    def current(self) -> np.ndarray:
+        """The force of the current step, in W (3) [N] (no new gust drawn)."""
+        return self.mean + self.gust
+
     def step(self) -> np.ndarray:
         """The force of the next step, in W (3) [N]."""
         if self.kick:

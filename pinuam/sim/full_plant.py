@@ -50,8 +50,10 @@ from ..control.se3 import GeometricController
 from ..control.uav import UAVController
 from ..enums import PlantKind, StopReason
 from ..errors import ParameterError, StopSimulation, require_positive
+from ..violations import LimitSet
 from .disturbances import ModelMismatch, SensorNoise, Wind, WindProcess, perturbed_model
 from .plant import Plant
+from .setup import default_dt
 
 if TYPE_CHECKING:
     from ..model import UAM
@@ -81,6 +83,8 @@ class _Rows:
     rotor_thrust_cmd: np.ndarray
     rotor_thrust_setpoint: np.ndarray
     joint_torque: np.ndarray
+    joint_torque_cmd: np.ndarray
+    joint_rate_cmd: np.ndarray
     B_f_ext: np.ndarray
     a: np.ndarray
     quat: np.ndarray
@@ -93,9 +97,11 @@ class FullPlant(Plant):
 
     Args:
         rotors: The rotor set; default :func:`default_rotors` of the model.
-        physics_dt: Physics step ``h`` [s] (1 kHz by default); the control step must be a
-            whole multiple of it.
-        control_dt: The control step the loop uses by default [s] (500 Hz).
+        physics_dt: Physics step ``h`` [s]; default 1 ms (1 kHz), or the control step when
+            that is shorter. The control step must be a whole multiple of it.
+        control_dt: The control step the loop uses by default [s]: default 2 ms (500 Hz),
+            or the robot's own step where it needs a shorter one (the hextilt's 0.5 ms,
+            :func:`pinuam.sim.default_dt`).
         servo_gains: Joint servo gains; default :meth:`ServoGains.default`.
         effort_limit: Joint torque limits [N·m]; default the URDF's.
         velocity_limit: Joint speed limits [rad/s]; default the URDF's.
@@ -110,8 +116,8 @@ class FullPlant(Plant):
         self,
         rotors: RotorSet | None = None,
         *,
-        physics_dt: float = 1e-3,
-        control_dt: float = 2e-3,
+        physics_dt: float | None = None,
+        control_dt: float | None = None,
         servo_gains: ServoGains | None = None,
         effort_limit: np.ndarray | float | None = None,
         velocity_limit: np.ndarray | float | None = None,
@@ -129,8 +135,12 @@ class FullPlant(Plant):
             if value is not None and not isinstance(value, cls):
                 raise ParameterError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
         self.rotors = rotors
-        self.physics_dt = require_positive("physics_dt", physics_dt, "s")
-        self.control_dt = require_positive("control_dt", control_dt, "s")
+        self.physics_dt = (
+            None if physics_dt is None else require_positive("physics_dt", physics_dt, "s")
+        )
+        self.control_dt = (
+            None if control_dt is None else require_positive("control_dt", control_dt, "s")
+        )
         self.servo_gains = servo_gains or ServoGains.default()
         self.effort_limit, self.velocity_limit = effort_limit, velocity_limit
         self.wind, self.noise, self.mismatch = wind or Wind(), noise or SensorNoise(), mismatch
@@ -138,8 +148,10 @@ class FullPlant(Plant):
 
     # ------------------------------------------------------------------ set-up
     def default_dt(self, uam: UAM) -> float | None:
-        """The control step [s] (500 Hz by default)."""
-        return self.control_dt
+        """The control step [s]: ``control_dt``, else 2 ms or the robot's shorter step."""
+        if self.control_dt is not None:
+            return self.control_dt
+        return min(2e-3, default_dt(uam))
 
     def uav_controller(
         self, uam: UAM, q: np.ndarray, *, planar: bool, trim: bool = True
@@ -167,11 +179,11 @@ class FullPlant(Plant):
             ParameterError: a rotor set that cannot make the hover thrust, or a control
                 step that is not a whole multiple of the physics step.
         """
-        n_sub = int(round(dt / self.physics_dt))
-        if n_sub < 1 or abs(n_sub * self.physics_dt - dt) > 1e-9 * dt:
+        h = self.physics_dt if self.physics_dt is not None else min(1e-3, dt)
+        n_sub = int(round(dt / h))
+        if n_sub < 1 or abs(n_sub * h - dt) > 1e-9 * dt:
             raise ParameterError(
-                f"the control step dt = {dt} s must be a whole multiple of physics_dt = "
-                f"{self.physics_dt} s"
+                f"the control step dt = {dt} s must be a whole multiple of physics_dt = {h} s"
             )
         self.uam, self.dt, self.n_sub, self.h = uam, float(dt), n_sub, float(dt) / n_sub
         rotor_set = self.rotors or default_rotors(uam)
@@ -194,7 +206,7 @@ class FullPlant(Plant):
         self.rng = np.random.default_rng(self.noise.seed)
         r, n, nv = len(self.rotor_set), uam.n_dof, uam.model.nv
         N = n_steps + 1
-        self.rows = _Rows(*(np.zeros((N, c)) for c in (r, r, r, n, 6, nv, 4, 6, 6)))
+        self.rows = _Rows(*(np.zeros((N, c)) for c in (r, r, r, n, n, n, 6, nv, 4, 6, 6)))
         # the unsaturated demand of the allocation (its weighted pseudoinverse), and what
         # the step needs to skip the bounded solve and the motor model's exponentials
         self._demand = np.linalg.pinv(self.alloc.W @ self.A) @ self.alloc.W
@@ -218,7 +230,9 @@ class FullPlant(Plant):
         self._hold = (B_f_ctrl.copy(), self.thrust.copy(), np.zeros(self.uam.n_dof))
         self._q_end, self._v_end = q, v
         zero = np.zeros(self.uam.n_dof)
-        return self._physics(q, v, self.q_ref, zero, zero)[:6]
+        a0 = self._physics(q, v, self.q_ref, zero, zero, advance_wind=False)
+        self._hover = (q[3:7].copy(), v[:6].copy(), self._B_f_applied.copy())  # B_a_B row 0
+        return a0[:6]
 
     def step(
         self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
@@ -230,6 +244,7 @@ class FullPlant(Plant):
         """
         if not np.isfinite(B_f_ctrl).all():
             raise StopSimulation(f"step {k}: non-finite control wrench", StopReason.DIVERGED)
+        self._qd_raw = qd_cmd  # the IK's command, before the speed limits
         if np.abs(qd_cmd).max() > self._v_min:  # clip to the joint speed limits
             qd_cmd = self.servos.clip_rate(qd_cmd).qd
         qdd_ref = (qd_cmd - self.qd_cmd_prev) / self.dt
@@ -261,9 +276,13 @@ class FullPlant(Plant):
 
     def _physics(
         self, q: np.ndarray, v: np.ndarray, q_ref: np.ndarray, qd_ref: np.ndarray,
-        qdd_ref: np.ndarray,
+        qdd_ref: np.ndarray, advance_wind: bool = True,
     ) -> np.ndarray:  # fmt: skip
-        """Servo torques, rotor and external wrench, ABA: the acceleration at ``(q, v)``."""
+        """Servo torques, rotor and external wrench, ABA: the acceleration at ``(q, v)``.
+
+        ``advance_wind=False`` evaluates with the current gust without drawing the next one
+        (the rest state of row 0 and the last row, which no physics step follows).
+        """
         # the servos' base wrench: the rotor thrust the motor model predicts from the
         # commands (equal to the actual thrust here; the wind is unknown to them)
         F_rotor = self.A @ self.thrust
@@ -272,13 +291,15 @@ class FullPlant(Plant):
         )
         if self.wind_proc.active:
             R = pin.XYZQUATToSE3(q[:7]).rotation
-            B_f = R.T @ self.wind_proc.step()  # wind at the UAV CoG
+            W_f = self.wind_proc.step() if advance_wind else self.wind_proc.current()
+            B_f = R.T @ W_f  # wind at the UAV CoG
             self._B_f_ext = np.concatenate([B_f, np.cross(self.uam.B_p_CoGbase, B_f)])
             self._B_f_applied = F_rotor + self._B_f_ext
         else:
             self._B_f_applied = F_rotor
         self.fext[1] = pin.Force(self._B_f_applied)
         self._tau_full[6:] = self._tau = servo.tau
+        self._tau_cmd = servo.tau_unsaturated
         return np.array(pin.aba(self.model, self.data, q, v, self._tau_full, self.fext))
 
     def _record_row(
@@ -291,6 +312,8 @@ class FullPlant(Plant):
         rows.rotor_thrust_setpoint[k] = setpoint
         rows.rotor_thrust[k] = self.thrust
         rows.joint_torque[k] = self._tau
+        rows.joint_torque_cmd[k] = self._tau_cmd
+        rows.joint_rate_cmd[k] = self._qd_raw
         rows.B_f_ext[k] = self._B_f_ext
         rows.a[k] = a
         rows.quat[k] = q[3:7]
@@ -306,7 +329,7 @@ class FullPlant(Plant):
         )
         q, v = self._q_end, self._v_end
         self._servo_model = self.servos.floating_base_model(q, v)
-        a = self._physics(q, v, self.q_ref, qd_cmd, np.zeros(self.uam.n_dof))
+        a = self._physics(q, v, self.q_ref, qd_cmd, np.zeros(self.uam.n_dof), advance_wind=False)
         self._record_row(last, q, v, a, self._demand @ B_f_ctrl, setpoint)
 
     # ------------------------------------------------------------------ observation, records
@@ -343,9 +366,22 @@ class FullPlant(Plant):
             "rotor_thrust_cmd": rows.rotor_thrust_cmd[sl].copy(),
             "rotor_thrust_setpoint": rows.rotor_thrust_setpoint[sl].copy(),
             "joint_torque": rows.joint_torque[sl].copy(),
+            "joint_torque_cmd": rows.joint_torque_cmd[sl].copy(),
+            "joint_rate_cmd": rows.joint_rate_cmd[sl].copy(),
             "B_f_ext": rows.B_f_ext[sl].copy(),
             "a": rows.a[sl].copy(),
         }
+
+    def limit_set(self, uam: UAM) -> LimitSet:
+        """The limits this plant's runs are checked against: its servos' and its rotors'."""
+        rs = self.rotor_model(uam)
+        servos = getattr(self, "servos", None) or JointServos(
+            uam, self.servo_gains, self.effort_limit, self.velocity_limit
+        )
+        return LimitSet(
+            uam.q_lower, uam.q_upper, servos.velocity_limit, servos.effort_limit,
+            None if rs is None else rs.thrust_min, None if rs is None else rs.thrust_max,
+        )  # fmt: skip
 
     def rotor_model(self, uam: UAM) -> RotorSet | None:
         """The rotors of this plant (checked for saturation)."""
@@ -361,7 +397,9 @@ class FullPlant(Plant):
 
         r = self.rows
         prev = np.r_[0, np.arange(last)]  # row k -> row k-1
-        return WrenchState(quat_to_matrix(r.quat[prev]), r.nu[prev], r.B_f_applied[prev])
+        quat, nu, B_f = r.quat[prev], r.nu[prev], r.B_f_applied[prev]
+        quat[0], nu[0], B_f[0] = self._hover  # row 0: the hover at rest of B_a_B[0]
+        return WrenchState(quat_to_matrix(quat), nu, B_f)
 
     def describe(self) -> dict[str, Any]:
         """What another engine needs to re-simulate the run (with the model's URDF)."""

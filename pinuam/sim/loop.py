@@ -43,7 +43,15 @@ from .options import SimOptions, StopCriteria
 from .plant import Plant
 from .plants import make_plant
 from .recorder import Recorder
-from .setup import RunPlan, build_controller, build_uav, check_redundancy, initial_posture, plan_run
+from .setup import (
+    RunPlan,
+    build_controller,
+    build_uav,
+    check_redundancy,
+    check_task_rank,
+    initial_posture,
+    plan_run,
+)
 from .step import Eq17Fn, StopChecks, make_eq17
 
 __all__ = ["simulate"]
@@ -190,6 +198,7 @@ def simulate(
     )
     check_redundancy(uam, ctrl, plan.task_axes)
     q_arm0 = initial_posture(uam, q0, plan.planar, plan.task_axes)
+    check_task_rank(uam, q_arm0, plan.task_axes)
     q = uam.configuration(q_arm0)
     own = the_plant.uav_controller(uam, q, planar=plan.planar, trim=opts.trim is not False)
     own = own if gains is None else None
@@ -200,7 +209,7 @@ def simulate(
     wall = time.perf_counter() - wall0
     meta = _meta(uam, traj, ctrl, run.plant, opts, plan, q_arm0)
     res = run.rec.result(last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant)
-    res.violations = check_run(res, uam, rotors=run.plant.rotor_model(uam))
+    res.violations = check_run(res, uam, run.plant.limit_set(uam), run.plant.rotor_model(uam))
     return res
 
 

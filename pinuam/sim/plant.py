@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from ..actuation.rotors import RotorSet
     from ..control.uav import UAVController
     from ..model import UAM
+    from ..violations import LimitSet
 
 __all__ = ["PaperPlant", "Plant", "StepFn"]
 
@@ -116,6 +117,12 @@ class Plant(ABC):
     def describe(self) -> dict[str, Any]:
         """A JSON-ready description recorded with the run."""
         return {"plant": str(self.kind)}
+
+    def limit_set(self, uam: UAM) -> LimitSet:
+        """The limits a run is checked against: the URDF's and :meth:`rotor_model`'s."""
+        from ..violations import LimitSet
+
+        return LimitSet.from_uam(uam, self.rotor_model(uam))
 
     def rotor_model(self, uam: UAM) -> RotorSet | None:
         """The rotors against whose limits a run is checked: the robot's known layout.

@@ -22,6 +22,7 @@ from ..control.registry import USES_OBJECTIVE, canonical_controller, make_contro
 from ..control.uav import HoverController, UAVController
 from ..enums import GradientMode, StopReason, parse_enum
 from ..errors import ControllerError, ParameterError
+from ..kinematics import BodyKinematics
 from ..model import UAM
 from ..params import PAPER_DT, PAPER_K0, HoverGains
 from ..posture import balanced_posture, default_task_axes, paper_posture
@@ -34,6 +35,7 @@ __all__ = [
     "build_controller",
     "build_uav",
     "check_redundancy",
+    "check_task_rank",
     "default_dt",
     "initial_posture",
     "plan_run",
@@ -87,7 +89,8 @@ def plan_run(
     T = traj.duration if options.t_max is None else min(traj.duration, options.t_max)
     if not math.isfinite(T):
         raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
-    n_steps = int(round(T / dt))
+    # whole steps within T (never past a time cap; 1e-9: T a multiple of dt up to round-off)
+    n_steps = int(math.floor(T / dt + 1e-9))
     if n_steps < 1:
         raise ParameterError(f"dt = {dt} s is longer than the {T} s to simulate")
     planar = uam.is_planar if options.planar is None else options.planar
@@ -167,6 +170,22 @@ def check_redundancy(uam: UAM, ctrl: IKController, task_axes: tuple[int, ...]) -
         )
     if uam.n_dof < m:
         raise ControllerError(f"{uam.name}: {uam.n_dof} joints cannot track a {m}-D position task")
+
+
+def check_task_rank(uam: UAM, q_arm: np.ndarray, task_axes: tuple[int, ...]) -> None:
+    """Raise :class:`ControllerError` when the arm cannot move its EE along the task axes.
+
+    The task Jacobian at the start must have full row rank: a planar arm has no EE
+    motion along y, so ``task_axes=(1,)`` would stop as ``"singular"`` at once.
+    """
+    J = BodyKinematics(uam).frame(q_arm).B_J_full[:3, 6:][list(task_axes)]
+    rank = int(np.linalg.matrix_rank(J, tol=1e-9 * max(1.0, float(np.abs(J).max()))))
+    if rank < len(task_axes):
+        axes = "".join("xyz"[a] for a in task_axes)
+        raise ControllerError(
+            f"{uam.name}: the arm cannot move its EE along all of {axes} at the start (task "
+            f"Jacobian rank {rank} < {len(task_axes)}); choose other task_axes"
+        )
 
 
 def initial_posture(
