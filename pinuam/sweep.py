@@ -44,7 +44,8 @@ from .fileio import write_text_atomic
 from .model import UAM, ModelSpec
 from .params import PAPER_DT, PAPER_K0, PaperParams
 from .result import METRIC_KEYS
-from .sim import simulate
+from .sim import SimOptions, simulate
+from .sim.setup import build_controller, check_redundancy, plan_run
 from .trajectories import get_trajectory
 
 __all__ = [
@@ -398,11 +399,12 @@ def run_sweep(
     for p in points:  # the time cap is part of a run's identity (resume must not mix caps)
         p["t_max_s"] = t_max
     specs = _grid_specs(grid)
+    _validate_points(points, specs)
 
     existing: list[dict[str, Any]] = []
     if path.exists() and not restart:
         existing = read_sweep(path, repair=True)
-    done_keys = {row_key(r) for r in existing}
+    done_keys = {row_key(r) for r in existing if not _is_error(r)}  # errors are retried
     todo = [p for p in points if row_key(p) not in done_keys]
     resumed = len(points) - len(todo)
     kind, n = choose_executor(executor, workers=workers, scheduler=scheduler, n_tasks=len(todo))
@@ -427,6 +429,33 @@ def run_sweep(
         executor=kind,
         workers=n,
     )
+
+
+def _is_error(row: dict[str, Any]) -> bool:
+    """The row records a run that failed with an exception (retried on resume)."""
+    return str(row.get("stop_reason", "")).startswith("error:")
+
+
+def _validate_points(points: list[dict[str, Any]], specs: dict[Any, ModelSpec]) -> None:
+    """Every point's options against its model, before any run (cheap: no simulation).
+
+    Raises:
+        ParameterError: a time step longer than the run, or an open-ended trajectory.
+        ControllerError: a controller the arm cannot serve (not redundant).
+    """
+    models = {key: spec.build() for key, spec in specs.items()}
+    seen: set[tuple[Any, ...]] = set()
+    for p in points:
+        key = (p["dof"], p["link_mass_kg"], p["link_length_m"], p["controller"],
+               p["trajectory"], p["dt_s"], p["t_max_s"])  # fmt: skip
+        if key in seen:
+            continue
+        seen.add(key)
+        uam = models[key[:3]]
+        opts = SimOptions(dt=p["dt_s"], t_max=p["t_max_s"])
+        plan = plan_run(uam, get_trajectory(p["trajectory"]), opts)
+        ctrl = build_controller(uam, p["controller"], planar=plan.planar)
+        check_redundancy(uam, ctrl, plan.task_axes)
 
 
 def _check_output(output: str | os.PathLike[str]) -> Path:
@@ -485,8 +514,9 @@ def _rewrite_in_order(path: Path, points: list[dict[str, Any]]) -> list[dict[str
     """
     rows = read_sweep(path)
     by_key: dict[tuple[Any, ...], dict[str, Any]] = {}
-    for r in rows:
-        by_key.setdefault(row_key(r), r)
+    for r in rows:  # a retried point: its later row replaces an earlier error row
+        if row_key(r) not in by_key or _is_error(by_key[row_key(r)]):
+            by_key[row_key(r)] = r
     point_keys = [row_key(p) for p in points]
     ordered = [by_key[k] for k in point_keys]
     wanted = set(point_keys)

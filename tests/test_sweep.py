@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from pinuam import sweep
 from pinuam.cli import main
 from pinuam.errors import ControllerError, ParameterError, PinuamError, TrajectoryError
 from pinuam.params import PaperParams
@@ -106,19 +107,30 @@ def test_sweep_rows_hold_parameters_and_every_metric(tmp_path):
     assert strip_wall([rows[0]])[0] | {"k0": 0} == strip_wall([rows[4]])[0] | {"k0": 0}
 
 
-def test_failing_runs_are_rows_not_a_lost_sweep(tmp_path):
-    grid = SweepGrid(k0=(2000.0, 1e6), dof=(2, 3), controller=("nullspace",))
+def test_bad_points_are_refused_before_any_run_and_diverged_runs_are_rows(tmp_path):
+    from pinuam.errors import ControllerError
+
+    # a 2-DOF arm is not redundant for the null-space controller: refused up front
+    bad = SweepGrid(k0=(2000.0,), dof=(2, 3), controller=("nullspace",))
+    with pytest.raises(ControllerError, match="planar-2dof: the nullspace controller needs"):
+        run_sweep(bad, tmp_path / "bad.csv", t_max=0.5, workers=1)
+    assert not (tmp_path / "bad.csv").exists()
+    grid = SweepGrid(k0=(2000.0, 1e6), dof=(3,), controller=("nullspace",))
     rep = run_sweep(grid, tmp_path / "f.csv", t_max=0.5, workers=1)
-    by = {(r["k0"], r["dof"]): r for r in rep.rows}
-    assert len(by) == 4
-    # a 2-DOF arm is not redundant for the null-space controller: an error row
-    assert by[(2000.0, 2)]["stop_reason"].startswith("error: ControllerError: ")
-    assert by[(2000.0, 2)]["max_ee_error_m"] is None
+    by = {r["k0"]: r for r in rep.rows}
     # k0 = 1e6 makes the loop blow up: a regular row with its stop reason
-    assert by[(1e6, 3)]["stop_reason"] == "diverged"
-    assert by[(1e6, 3)]["sim_time_s"] < 0.5
-    assert by[(2000.0, 3)]["stop_reason"] == "time_cap"
-    assert rep.stop_counts()["error"] == 2
+    assert by[1e6]["stop_reason"] == "diverged" and by[1e6]["sim_time_s"] < 0.5
+    assert by[2000.0]["stop_reason"] == "time_cap"
+
+
+def test_error_rows_are_retried_on_resume(tmp_path):
+    path = tmp_path / "e.csv"
+    grid = SweepGrid(k0=(2000.0,), dof=(3,), controller=("nullspace",))
+    first = run_sweep(grid, path, t_max=0.2, workers=1)
+    row = dict(first.rows[0], stop_reason="error: RuntimeError: a transient failure")
+    path.write_text(path.read_text().splitlines()[0] + "\n" + sweep._format_row(row))
+    again = run_sweep(grid, path, t_max=0.2, workers=1)
+    assert again.computed == 1 and again.rows[0]["stop_reason"] == "time_cap"
 
 
 class Interrupt(Exception):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ..control.registry import CONTROLLERS
 from ..fileio import check_output_path
@@ -71,12 +72,20 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             progress=bar,
         )
+    counts = report.stop_counts()
     if args.json:
         print_json(report.to_dict())
-        return 0
-    counts = ", ".join(f"{k} {v}" for k, v in report.stop_counts().items())
-    print(
-        f"wrote {report.path}: {len(report.rows)} runs ({report.computed} computed, "
-        f"{report.resumed} resumed) in {report.wall_time_s:.1f} s; {counts}"
-    )
+    else:
+        text = ", ".join(f"{k} {v}" for k, v in counts.items())
+        print(
+            f"wrote {report.path}: {len(report.rows)} runs ({report.computed} computed, "
+            f"{report.resumed} resumed) in {report.wall_time_s:.1f} s; {text}"
+        )
+    failed = sum(v for k, v in counts.items() if k.startswith("error"))
+    if failed:
+        print(f"warning: {failed} runs failed (error rows; a second run retries them)",
+              file=sys.stderr)  # fmt: skip
+    if counts.get("diverged"):
+        print(f"warning: {counts['diverged']} runs diverged", file=sys.stderr)
+        return 3
     return 0
