@@ -135,7 +135,8 @@ def convergence_table() -> tuple[str, list]:
     traj = Waypoints([[0.0, 0.0, 0.0], [0.03, 0.0, 0.02]], durations=(1.5,), ta=0.5)
 
     def final(h: float) -> np.ndarray:
-        r = pinuam.simulate(uam, traj, "pseudoinverse", plant=FullPlant(physics_dt=h))
+        plant = FullPlant(physics_dt=h, control_dt=2e-3)  # the physics step under 500 Hz
+        r = pinuam.simulate(uam, traj, "pseudoinverse", plant=plant)
         return np.concatenate([r.W_p_B[-1], r.q[-1]])
 
     ref = final(2.5e-5)
