@@ -29,11 +29,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..control.uav import HoverController
-from ..errors import ModelError
+from ..errors import ModelError, ParameterError
 from ..kinematics import BodyKinematics
 from ..model import UAM
 
-__all__ = ["PlanarPaperStep", "planar_state", "state_from_result"]
+__all__ = ["check_solver_settings", "PlanarPaperStep", "planar_state", "state_from_result"]
 
 
 def planar_state(
@@ -181,3 +181,15 @@ class PlanarPaperStep:
         D[0, 3:] = c * J[0] + s * J[2]
         D[1, 3:] = -s * J[0] + c * J[2]
         return p, D
+
+
+def check_solver_settings(knot_dt: float, max_iter: int) -> None:
+    """A positive, finite knot step [s] and at least one solver iteration.
+
+    Raises:
+        ParameterError: either is out of range.
+    """
+    if not (math.isfinite(knot_dt) and knot_dt > 0):
+        raise ParameterError(f"knot_dt must be positive [s], got {knot_dt}")
+    if int(max_iter) != max_iter or max_iter < 1:
+        raise ParameterError(f"max_iter must be a whole number >= 1, got {max_iter}")

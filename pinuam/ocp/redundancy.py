@@ -25,7 +25,6 @@ the null space), so the result is an ordinary :class:`~pinuam.result.Result`.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -40,7 +39,7 @@ from ..result import Result
 from ..sim import simulate
 from ..sim.setup import build_uav
 from ..trajectories import Trajectory, get_trajectory
-from .planar import PlanarPaperStep, state_from_result
+from .planar import PlanarPaperStep, check_solver_settings, state_from_result
 from .tracking import PlanTracking
 
 __all__ = [
@@ -99,10 +98,7 @@ class SolverSettings:
 
     def __post_init__(self) -> None:
         """Validate: a positive knot step and at least one iteration."""
-        if not (math.isfinite(self.knot_dt) and self.knot_dt > 0):
-            raise ParameterError(f"knot_dt must be positive [s], got {self.knot_dt}")
-        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
-            raise ParameterError(f"max_iter must be a whole number >= 1, got {self.max_iter}")
+        check_solver_settings(self.knot_dt, self.max_iter)
 
 
 @dataclass

@@ -69,7 +69,7 @@ from ..sim import simulate
 from ..sim.setup import build_uav, initial_posture
 from ..trajectories import Trajectory, get_trajectory
 from ..violations import check_run
-from .planar import PlanarPaperStep, planar_state, state_from_result
+from .planar import PlanarPaperStep, check_solver_settings, planar_state, state_from_result
 
 __all__ = [
     "WholeBodyRun",
@@ -126,10 +126,7 @@ class WholeBodySettings:
 
     def __post_init__(self) -> None:
         """Validate: a positive knot step and at least one iteration."""
-        if not (math.isfinite(self.knot_dt) and self.knot_dt > 0):
-            raise ParameterError(f"knot_dt must be positive [s], got {self.knot_dt}")
-        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
-            raise ParameterError(f"max_iter must be a whole number >= 1, got {self.max_iter}")
+        check_solver_settings(self.knot_dt, self.max_iter)
 
 
 @dataclass
