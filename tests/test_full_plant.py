@@ -291,3 +291,14 @@ def test_every_arm_wrench_row_is_consistent(hextilt_circle):
 
 def hextilt_circle_uam():
     return pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+
+
+def test_a_seeded_gust_history_does_not_depend_on_the_physics_step():
+    from pinuam.sim.disturbances import WindProcess
+
+    wind = Wind((0.5, 0.0, 0.0), gust_std=0.4, gust_tau=0.3, seed=5)
+    coarse, fine = WindProcess(wind, 2e-3), WindProcess(wind, 5e-4)
+    a = np.array([coarse.step() for _ in range(500)])  # 1 s
+    b = np.array([fine.step() for _ in range(2000)])[::4]
+    np.testing.assert_array_equal(a, b)
+    assert np.std(a[:, 0]) > 0.05  # there are gusts

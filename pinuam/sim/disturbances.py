@@ -5,11 +5,12 @@ r"""Disturbances and uncertainty of the full plant, all seeded and reproducible.
   coloured-noise model with a correlation time, used here instead of the Dryden spectra
   (MIL-F-8785C), whose first-order form it matches for the longitudinal component:
 
-  .. math:: g_{k+1} = g_k\,e^{-h/\tau_g} + \sigma_g \sqrt{1 - e^{-2h/\tau_g}}\;n_k,
+  .. math:: g_{k+1} = g_k\,e^{-\Delta/\tau_g} + \sigma_g \sqrt{1 - e^{-2\Delta/\tau_g}}\;n_k,
             \qquad n_k \sim \mathcal N(0, I)
 
-  (stationary standard deviation ``sigma_g``, correlation time ``tau_g``). The force
-  acts at the UAV CoG, in W.
+  (stationary standard deviation ``sigma_g``, correlation time ``tau_g``) on a fixed
+  grid ``Delta`` = :data:`GUST_GRID`, held in between, so that a seed gives the same gust
+  history for any physics step. The force acts at the UAV CoG, in W.
 * :class:`SensorNoise`: white Gaussian noise on the state the controllers see (the IK,
   the UAV controller), never on the state the physics integrates.
 * :class:`ModelMismatch`: the plant's bodies differ from the model the controllers use:
@@ -28,6 +29,7 @@ import pinocchio as pin
 from ..errors import ParameterError
 
 __all__ = [
+    "GUST_GRID",
     "NOISE_PRESETS",
     "WIND_PRESETS",
     "ModelMismatch",
@@ -36,6 +38,10 @@ __all__ = [
     "WindProcess",
     "perturbed_model",
 ]
+
+#: Time step of the gust process [s]: gusts are held over it (10 ms, well below any gust
+#: correlation time of interest), so their history does not depend on the physics step.
+GUST_GRID = 0.01
 
 #: Named winds: mean force along +x_W [N], gust standard deviation [N], correlation [s].
 WIND_PRESETS: dict[str, tuple[float, float, float]] = {
@@ -120,15 +126,20 @@ class Wind:
 
 
 class WindProcess:
-    """The wind force of one run, advanced step by step (seeded)."""
+    """The wind force of one run, advanced step by step (seeded).
+
+    The gusts are drawn on a fixed time grid (:data:`GUST_GRID`, held in between), not per
+    physics step: a seed gives the same gust history whatever the physics step is.
+    """
 
     def __init__(self, wind: Wind, h: float) -> None:
         """Start the process at its mean (no gust yet) for steps of ``h`` [s]."""
         self.mean = np.array(wind.W_f_mean)
         self.rng = np.random.default_rng(wind.seed)
-        self.decay = math.exp(-h / wind.gust_tau)
+        self.decay = math.exp(-GUST_GRID / wind.gust_tau)
         self.kick = wind.gust_std * math.sqrt(1.0 - self.decay**2)
         self.gust = np.zeros(3)
+        self.h, self.t, self.t_next = float(h), 0.0, 0.0
         self.active = bool(np.any(self.mean) or wind.gust_std > 0)
 
     def current(self) -> np.ndarray:
@@ -136,9 +147,12 @@ class WindProcess:
         return self.mean + self.gust
 
     def step(self) -> np.ndarray:
-        """The force of the next step, in W (3) [N]."""
+        """The force over the next step of ``h``, in W (3) [N]."""
         if self.kick:
-            self.gust = self.gust * self.decay + self.kick * self.rng.standard_normal(3)
+            while self.t >= self.t_next - 1e-12:  # the grid points this step reaches
+                self.gust = self.gust * self.decay + self.kick * self.rng.standard_normal(3)
+                self.t_next += GUST_GRID
+        self.t += self.h
         return self.mean + self.gust
 
 
