@@ -23,6 +23,7 @@ from pathlib import Path
 from .errors import ParameterError
 
 __all__ = [
+    "read_complete_lines",
     "FIGURE_SUFFIXES",
     "atomic_output",
     "check_output_folder",
@@ -149,3 +150,28 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
     with atomic_output(path) as tmp, open(tmp, "w", newline="") as f:
         f.write(text)
     return Path(path)
+
+
+def read_complete_lines(path: str | os.PathLike[str], what: str, repair: bool = False) -> list[str]:
+    """The complete lines of an append-only file (a resumable CSV), in order.
+
+    A last line without its newline (an interrupted write) is dropped; with ``repair`` it
+    is also cut from the file, so that appending can go on.
+
+    Args:
+        path: The file.
+        what: Its kind, for the error (``"sweep"``, ``"workspace"``).
+        repair: Truncate the file after its last complete line.
+
+    Raises:
+        FileNotFoundError: no such file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} file not found: {path}")
+    data = path.read_bytes()
+    complete = data[: data.rfind(b"\n") + 1]  # up to the last newline
+    if repair and len(complete) != len(data):
+        with open(path, "r+b") as f:
+            f.truncate(len(complete))
+    return complete.decode("utf-8").splitlines()

@@ -40,7 +40,7 @@ from .control.registry import USES_OBJECTIVE, canonical_controller
 from .enums import ExecutorKind
 from .errors import ParameterError, PinuamError, require_nonnegative, require_positive
 from .executors import cached_uam, choose_executor, run_tasks
-from .fileio import write_text_atomic
+from .fileio import read_complete_lines, write_text_atomic
 from .model import UAM, ModelSpec
 from .params import PAPER_DT, PAPER_K0, PaperParams
 from .result import METRIC_KEYS
@@ -289,14 +289,7 @@ def read_sweep(path: str | os.PathLike[str], *, repair: bool = False) -> list[di
         PinuamError: the file is not a pinuam sweep CSV (other columns, a bad row).
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"sweep file not found: {path}")
-    data = path.read_bytes()
-    complete = data[: data.rfind(b"\n") + 1]  # up to the last newline
-    if repair and len(complete) != len(data):
-        with open(path, "r+b") as f:
-            f.truncate(len(complete))
-    lines = complete.decode("utf-8").splitlines()
+    lines = read_complete_lines(path, "sweep", repair)
     if not lines:
         return []
     header = next(csv.reader([lines[0]]))

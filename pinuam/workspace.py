@@ -56,7 +56,12 @@ from .errors import (
     require_positive,
 )
 from .executors import cached_uam, choose_executor, run_tasks
-from .fileio import check_output_path, output_mode, write_text_atomic  # noqa: F401
+from .fileio import (  # noqa: F401 (output_mode, write_text_atomic re-exported)
+    check_output_path,
+    output_mode,
+    read_complete_lines,
+    write_text_atomic,
+)
 from .model import UAM, ModelSpec
 from .params import PAPER_K0
 from .result import STOP_REASONS, Result
@@ -443,14 +448,7 @@ def read_scan_csv(
         PinuamError: not a workspace CSV of this version, or a bad row.
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"workspace file not found: {path}")
-    data = path.read_bytes()
-    complete = data[: data.rfind(b"\n") + 1]
-    if repair and len(complete) != len(data):
-        with open(path, "r+b") as f:
-            f.truncate(len(complete))
-    lines = complete.decode("utf-8").splitlines()
+    lines = read_complete_lines(path, "workspace", repair)
     if not lines:
         return []
     header = next(csv.reader([lines[0]]))
