@@ -57,13 +57,11 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--dof must be at least 3 (a redundant planar arm), got {args.dof}")
     if args.problem == "whole-body":
         return _whole_body(args)
-    kw = {}
-    if args.max_iter is not None:
-        kw["max_iter"] = args.max_iter
-    if args.knot_dt is not None:
-        kw["knot_dt"] = args.knot_dt
     ocp = redundancy_bound(
-        UAM.planar(args.dof), args.trajectory, t_max=args.t_max, settings=SolverSettings(**kw)
+        UAM.planar(args.dof),
+        args.trajectory,
+        t_max=args.t_max,
+        settings=SolverSettings(**_settings(args)),
     )
     if args.output:
         ocp.result.save(args.output)
@@ -85,17 +83,21 @@ def run(args: argparse.Namespace) -> int:
     return report_run(ocp.result, stream=sys.stderr)
 
 
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The solver settings given on the command line (``--max-iter``, ``--knot-dt``)."""
+    given = {"max_iter": args.max_iter, "knot_dt": args.knot_dt}
+    return {k: v for k, v in given.items() if v is not None}
+
+
 def _whole_body(args: argparse.Namespace) -> int:
     """``--problem whole-body``: solve and report (the result at the knot rate)."""
     from ..ocp import WholeBodySettings, whole_body_optimum
 
-    kw: dict[str, Any] = {}
-    if args.max_iter is not None:
-        kw["max_iter"] = args.max_iter
-    if args.knot_dt is not None:
-        kw["knot_dt"] = args.knot_dt
     wb = whole_body_optimum(
-        UAM.planar(args.dof), args.trajectory, t_max=args.t_max, settings=WholeBodySettings(**kw)
+        UAM.planar(args.dof),
+        args.trajectory,
+        t_max=args.t_max,
+        settings=WholeBodySettings(**_settings(args)),
     )
     if args.output:
         wb.result.save(args.output)
