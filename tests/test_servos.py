@@ -104,3 +104,28 @@ def test_gravity_is_counted_once(hextilt):
     out = servos.torque(q, v, q[iq], np.zeros(5), np.zeros(5))
     g = pin.computeGeneralizedGravity(hextilt.model, hextilt.model.createData(), q)
     np.testing.assert_allclose(out.tau, g[iv], atol=1e-12)
+
+
+@pytest.mark.parametrize("robot", ["planar", "hextilt_flying_arm_5"])
+def test_floating_base_torque_gives_the_commanded_acceleration_through_aba(robot):
+    """With the exact model and the actual base wrench, ABA returns qdd = a_cmd."""
+    import pinocchio as pin
+
+    import pinuam
+    from pinuam.actuation.servos import JointServos, ServoGains
+
+    uam = pinuam.UAM.planar(4) if robot == "planar" else pinuam.UAM.from_example_robot_data(robot)
+    servos = JointServos(uam, ServoGains(kp=400.0, kd=40.0), effort_limit=1e6)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = pin.randomConfiguration(uam.model, -np.ones(uam.model.nq), np.ones(uam.model.nq))
+        q[3:7] /= np.linalg.norm(q[3:7])
+        v = rng.normal(size=uam.model.nv)
+        q_ref, qd_ref, qdd_ref = (rng.normal(size=uam.n_dof) for _ in range(3))
+        F = rng.normal(size=6) * np.array([1, 1, 20, 0.1, 0.1, 0.1])  # a rotor wrench, B
+        tau = servos.floating_base_torque(q, v, q_ref, qd_ref, qdd_ref, F).tau
+        fext = [pin.Force.Zero() for _ in range(uam.model.njoints)]
+        fext[1] = pin.Force(F)
+        a = pin.aba(uam.model, uam.model.createData(), q, v, np.r_[np.zeros(6), tau], fext)
+        a_cmd = qdd_ref + 400.0 * (q_ref - q[7:]) + 40.0 * (qd_ref - v[6:])
+        np.testing.assert_allclose(a[6:], a_cmd, rtol=1e-8, atol=1e-8)
