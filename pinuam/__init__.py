@@ -20,10 +20,19 @@ from .errors import (  # noqa: E402
 from .model import UAM, ModelSpec  # noqa: E402
 from .params import HoverGains, PaperParams, PIDGains  # noqa: E402
 from .result import Metrics, Result, RunMeta  # noqa: E402
-from .sim import PaperPlant, Plant, SimOptions, StopCriteria, simulate  # noqa: E402
+from .sim import (  # noqa: E402
+    Engine,
+    PaperPlant,
+    Plant,
+    SimOptions,
+    StopCriteria,
+    simulate,
+    simulate_batch,
+)
 
 __all__ = [
     "ControllerError",
+    "Engine",
     "Eq17Variant",
     "GradientMode",
     "HoverGains",
@@ -48,4 +57,5 @@ __all__ = [
     "UAM",
     "__version__",
     "simulate",
+    "simulate_batch",
 ]

@@ -20,6 +20,7 @@ from .errors import ParameterError, PinuamError
 
 __all__ = [
     "DriftModel",
+    "Engine",
     "Eq17Variant",
     "ExecutorKind",
     "GradientMode",
@@ -131,6 +132,14 @@ class PlantKind(StrEnum):
 
     PAPER = "paper"  #: Section 3.2: prescribed joint rates, eq. 16 base, semi-implicit Euler
     FULL = "full"  #: rotors, joint servos and Pinocchio's ABA (:mod:`pinuam.sim.full_plant`)
+
+
+class Engine(StrEnum):
+    """What executes the loop of a run (:mod:`pinuam.sim.fast`)."""
+
+    AUTO = "auto"  #: the compiled loop where it applies, else the Python loop
+    PYTHON = "python"  #: the Python loop, the reference implementation
+    COMPILED = "compiled"  #: the compiled loop; an error where it does not apply
 
 
 class ExecutorKind(StrEnum):

@@ -22,6 +22,7 @@ remaining freedom is resolved by the minimum-norm Newton step from the seed.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -96,8 +97,21 @@ def solve_posture(
     return q
 
 
+_PAPER_POSTURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def paper_posture(uam: UAM) -> np.ndarray:
-    """Initial joint angles of the paper's runs for a generated planar UAM (see module doc)."""
+    """Initial joint angles of the paper's runs for a generated planar UAM (see module doc).
+
+    Solved once per model (a copy is returned): every run of a scan starts from it.
+    """
+    q = _PAPER_POSTURES.get(uam)
+    if q is None:
+        q = _PAPER_POSTURES[uam] = _paper_posture(uam)
+    return q.copy()
+
+
+def _paper_posture(uam: UAM) -> np.ndarray:
     if uam.params is None:
         return balanced_posture(uam)
     p = uam.params

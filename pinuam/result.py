@@ -288,6 +288,8 @@ class RunMeta:
         task_axes: Axes of the EE position task.
         q0: Initial joint angles [rad].
         pinuam_version: The version that ran it.
+        engine: What executed the loop: ``"python"`` or ``"compiled"``
+            (:class:`~pinuam.enums.Engine`, same results to 1e-12).
     """
 
     model: ModelSpec | None
@@ -307,6 +309,7 @@ class RunMeta:
     task_axes: tuple[int, ...] = (0, 2)
     q0: tuple[float, ...] = ()
     pinuam_version: str = ""
+    engine: str = "python"
 
     @property
     def robot(self) -> str:

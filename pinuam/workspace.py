@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from .control.registry import USES_OBJECTIVE, canonical_controller
-from .enums import ExecutorKind
+from .enums import Eq17Variant, ExecutorKind, parse_enum
 from .errors import (
     ControllerError,
     ParameterError,
@@ -65,7 +65,7 @@ from .fileio import (  # noqa: F401 (output_mode, write_text_atomic re-exported)
 from .model import UAM, ModelSpec
 from .params import PAPER_K0
 from .result import STOP_REASONS, Result
-from .sim import StopCriteria, default_dt, simulate
+from .sim import SimOptions, StopCriteria, default_dt, simulate, simulate_batch
 from .trajectories import PAPER_TA, Ray
 
 __all__ = [
@@ -481,62 +481,92 @@ def ray_angles(rays: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- worker
-def _simulate_ray(uam: UAM, settings: ScanSettings, angle: float) -> tuple[Ray, Result]:
-    """One ray of the scan on ``uam``."""
+def _ray_options(settings: ScanSettings) -> tuple[SimOptions, float | None]:
+    """The run options and ``k0`` every ray of a scan shares."""
     stop = StopCriteria(
         settings.max_joint_speed, settings.max_uav_translation, settings.max_ee_error
     )
-    ray = Ray(direction=angle, ta=settings.ta, speed=settings.speed)
     k0 = settings.k0 if settings.controller in USES_OBJECTIVE else None
-    return ray, simulate(
-        uam,
-        ray,
-        settings.controller,
+    opts = SimOptions(
         dt=settings.dt,
-        k0=k0,
-        q0=np.array(settings.q0),
         t_max=settings.t_cap,
         stop=stop,
-        eq17=settings.eq17,
+        eq17=parse_enum(Eq17Variant, settings.eq17, "eq17 variant"),
+    )
+    return opts, k0
+
+
+def _simulate_rays(uam: UAM, settings: ScanSettings, angles: Sequence[float]) -> list[Result]:
+    """The rays of ``angles`` on ``uam``, advanced together (:func:`pinuam.simulate_batch`)."""
+    opts, k0 = _ray_options(settings)
+    rays = [Ray(direction=a, ta=settings.ta, speed=settings.speed) for a in angles]
+    return simulate_batch(
+        uam, rays, settings.controller, options=opts, k0=k0, q0=np.array(settings.q0)
     )
 
 
-def _ray_task(payload: dict[str, Any]) -> dict[str, Any]:
-    """One ray in a worker: rebuild (or reuse) the UAM, simulate, return a RayResult dict."""
+def _ray_row(index: int, angle: float, res: Result, settings: ScanSettings) -> dict[str, Any]:
+    """The :class:`RayResult` fields of one finished ray."""
+    unit = Ray(direction=angle, ta=settings.ta, speed=settings.speed).unit
+    p = res.W_p_EE[-1]
+    m = res.metrics().as_dict()
+    return {
+        "index": index,
+        "angle_rad": angle,
+        "direction": tuple(float(x) for x in unit),
+        "stop_point": tuple(float(x) for x in p),
+        "stop_reason": str(res.stop_reason),
+        "stop_time_s": float(res.t[-1]),
+        "distance_m": float(np.linalg.norm(p - res.W_p_EE[0])),
+        "uav_translation_m": float(res.horizontal_translation[-1]),
+        "max_joint_speed_radps": m["max_joint_speed_radps"],
+        "max_ee_error_m": m["max_ee_error_m"],
+    }
+
+
+def _error_row(index: int, angle: float, start: tuple, exc: Exception) -> dict[str, Any]:
+    """A ray that failed: data, not a lost scan."""
+    msg = " ".join(str(exc).split())
+    return {
+        "index": index,
+        "angle_rad": angle,
+        "direction": (math.cos(angle), 0.0, math.sin(angle)),
+        "stop_point": start,
+        "stop_reason": f"error: {type(exc).__name__}: {msg}",
+        "stop_time_s": 0.0,
+        "distance_m": 0.0,
+        "uav_translation_m": 0.0,
+        "max_joint_speed_radps": 0.0,
+        "max_ee_error_m": 0.0,
+    }
+
+
+def _ray_task(payload: dict[str, Any]) -> list[dict[str, Any]]:
+    """One batch of rays in a worker: rebuild (or reuse) the UAM, run the batch in lockstep.
+
+    A batch that fails is run again ray by ray, so that one bad ray becomes one error row.
+    """
     settings = ScanSettings(**payload["settings"])
-    index, angle = payload["index"], payload["angle"]
+    rays = [(int(i), float(a)) for i, a in payload["rays"]]
     start = tuple(payload["ee_start"])
     try:
         uam = cached_uam(payload["spec"])
-        ray, res = _simulate_ray(uam, settings, angle)
-        p = res.W_p_EE[-1]
-        m = res.metrics().as_dict()
-        return {
-            "index": index,
-            "angle_rad": angle,
-            "direction": tuple(float(x) for x in ray.unit),
-            "stop_point": tuple(float(x) for x in p),
-            "stop_reason": str(res.stop_reason),
-            "stop_time_s": float(res.t[-1]),
-            "distance_m": float(np.linalg.norm(p - res.W_p_EE[0])),
-            "uav_translation_m": float(res.horizontal_translation[-1]),
-            "max_joint_speed_radps": m["max_joint_speed_radps"],
-            "max_ee_error_m": m["max_ee_error_m"],
-        }
-    except Exception as exc:  # a failed ray is data, not a lost scan
-        msg = " ".join(str(exc).split())
-        return {
-            "index": index,
-            "angle_rad": angle,
-            "direction": (math.cos(angle), 0.0, math.sin(angle)),
-            "stop_point": start,
-            "stop_reason": f"error: {type(exc).__name__}: {msg}",
-            "stop_time_s": 0.0,
-            "distance_m": 0.0,
-            "uav_translation_m": 0.0,
-            "max_joint_speed_radps": 0.0,
-            "max_ee_error_m": 0.0,
-        }
+        results = _simulate_rays(uam, settings, [a for _, a in rays])
+        return [_ray_row(i, a, r, settings) for (i, a), r in zip(rays, results, strict=True)]
+    except Exception:  # one ray at a time, to pin the failure to its ray
+        rows = []
+        for i, a in rays:
+            try:
+                (res,) = _simulate_rays(cached_uam(payload["spec"]), settings, [a])
+                rows.append(_ray_row(i, a, res, settings))
+            except Exception as exc:  # a failed ray is data, not a lost scan
+                rows.append(_error_row(i, a, start, exc))
+        return rows
+
+
+def batch_size(n_rays: int, workers: int) -> int:
+    """Rays per batch: about four batches per worker (load balance), 1 to 64 rays each."""
+    return max(1, min(64, math.ceil(n_rays / (4 * max(1, workers)))))
 
 
 # ---------------------------------------------------------------------- driver
@@ -789,7 +819,9 @@ def _run_rays(
     """
     kind, n, scheduler = where
     base = {"spec": uam.spec(), "settings": asdict(settings), "ee_start": ee_start}
-    payloads = [dict(base, index=i, angle=a) for i, a in enumerate(angle_list) if i not in done]
+    todo = [(i, a) for i, a in enumerate(angle_list) if i not in done]
+    size = batch_size(len(todo), n)
+    payloads = [dict(base, rays=todo[j : j + size]) for j in range(0, len(todo), size)]
     results: dict[int, RayResult] = dict(done)
     total = len(angle_list)
     t0 = time.perf_counter()
@@ -798,16 +830,17 @@ def _run_rays(
     sink = open(path, "a", newline="", encoding="utf-8") if path is not None else nullcontext()
     with sink as f:
         if payloads:
-            for _, row in run_tasks(
+            for _, rows in run_tasks(
                 _ray_task, payloads, executor=kind, workers=n, scheduler=scheduler
             ):
-                ray = RayResult(**row)
-                results[ray.index] = ray
-                if f is not None:
-                    f.write(_csv_line(ray, key))
-                    f.flush()
-                if progress is not None:
-                    progress(len(results), total)
+                for row in rows:  # a batch's rays, each kept before progress hears of it
+                    ray = RayResult(**row)
+                    results[ray.index] = ray
+                    if f is not None:
+                        f.write(_csv_line(ray, key))
+                        f.flush()
+                    if progress is not None:
+                        progress(len(results), total)
     rays = tuple(results[i] for i in range(total))
     if path is not None:
         write_text_atomic(path, _csv_header() + "".join(_csv_line(r, key) for r in rays))

@@ -26,6 +26,7 @@ the allocator commands).
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -681,12 +682,22 @@ class MotorState:
         return MotorState(new)
 
 
+_DEFAULT_ROTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def default_rotors(uam: UAM) -> RotorSet | None:
     """The rotor set a model flies with, or ``None`` where none is known.
 
     Its robot's layout (:func:`for_robot`), or the paper's quad X for a generated planar
-    UAM (:func:`paper_default`).
+    UAM (:func:`paper_default`). Built once per model (a :class:`RotorSet` is frozen).
     """
+    if uam in _DEFAULT_ROTORS:
+        return _DEFAULT_ROTORS[uam]
+    rotors = _DEFAULT_ROTORS[uam] = _default_rotors(uam)
+    return rotors
+
+
+def _default_rotors(uam: UAM) -> RotorSet | None:
     from ..robots import spec_of
 
     spec = spec_of(uam)

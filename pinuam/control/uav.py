@@ -117,6 +117,10 @@ class HoverController(UAVController):
         self.tau_trim = (trim[0], trim[1], trim[2])
         self.reset()
 
+    def pid_gains(self) -> tuple[tuple[float, float, float], ...]:
+        """``(kP, kD, kI)`` of the z, pitch, roll and yaw loops, as floats."""
+        return self._z, self._pitch, self._roll, self._yaw
+
     def reset(self, z_ref: float | None = None) -> None:
         """Zero the integrators (and optionally set a new altitude reference)."""
         if z_ref is not None:

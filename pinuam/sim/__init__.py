@@ -8,13 +8,16 @@
 * :mod:`~pinuam.sim.step`: eq. 17 and the stop checks;
 * :mod:`~pinuam.sim.plant`: the :class:`Plant` interface and the paper's plant;
 * :mod:`~pinuam.sim.recorder`: the rows, turned into the result;
-* :mod:`~pinuam.sim.loop`: :func:`simulate`, the orchestrator.
+* :mod:`~pinuam.sim.loop`: :func:`simulate`, the orchestrator, and
+  :func:`simulate_batch`, many runs in lockstep;
+* :mod:`~pinuam.sim.fast`: the compiled loop (the paper's plant in C++), equal to the
+  Python loop to 1e-12.
 """
 
-from ..enums import Eq17Variant, StopReason
+from ..enums import Engine, Eq17Variant, StopReason
 from ..errors import JointLimitReached, SingularTask, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
-from .loop import simulate
+from .loop import simulate, simulate_batch
 from .options import SimOptions, StopCriteria
 from .plant import PaperPlant, Plant
 from .setup import default_dt
@@ -25,6 +28,7 @@ EQ17_VARIANTS = Eq17Variant.values()
 __all__ = [
     "EQ17_VARIANTS",
     "BodyKinematics",
+    "Engine",
     "Eq17Variant",
     "JointLimitReached",
     "PaperPlant",
@@ -37,4 +41,5 @@ __all__ = [
     "StopSimulation",
     "default_dt",
     "simulate",
+    "simulate_batch",
 ]

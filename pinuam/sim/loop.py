@@ -22,6 +22,7 @@ through its rotation ``R`` alone. The start is a trimmed hover.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,8 +31,8 @@ from numpy.typing import ArrayLike
 
 from .. import __version__
 from ..control.base import IKController, Objective
-from ..control.uav import UAVController
-from ..enums import GradientMode, StopReason
+from ..control.uav import HoverController, UAVController
+from ..enums import Engine, GradientMode, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
 from ..model import UAM
@@ -39,6 +40,7 @@ from ..params import HoverGains
 from ..result import Result, RunMeta
 from ..trajectories import Trajectory, get_trajectory
 from ..violations import check_run
+from . import fast
 from .options import SimOptions, StopCriteria
 from .plant import Plant
 from .plants import make_plant
@@ -54,7 +56,7 @@ from .setup import (
 )
 from .step import Eq17Fn, StopChecks, make_eq17
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "simulate_batch"]
 
 
 @dataclass
@@ -68,9 +70,10 @@ class _Run:
     uav: UAVController
     plant: Plant
     rec: Recorder
-    eq17: Eq17Fn
+    eq17: Eq17Fn | None  # None for a run the compiled loop takes
     stops: StopChecks
     W_p_des: np.ndarray
+    W_v_des: np.ndarray
 
 
 def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
@@ -80,6 +83,7 @@ def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     update, plant_step = run.body.updater(), run.plant.stepper()
     kin, ctrl, uav, rec = run.kin, run.ctrl, run.uav, run.rec
     eq17, stops, dt, rows = run.eq17, run.stops, run.plan.dt, run.body.rows
+    assert eq17 is not None
     Q, V, A, F, EE, PG = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl, rec.B_r_EE, rec.B_p_G
     f_ctrl = kin.B_f_ctrl
     assert f_ctrl is not None
@@ -152,6 +156,7 @@ def simulate(
     planar: bool | None = None,
     task_axes: tuple[int, ...] | None = None,
     trim: bool | None = None,
+    engine: str | Engine | None = None,
 ) -> Result:
     """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
 
@@ -182,14 +187,52 @@ def simulate(
         planar: The planar problem.
         task_axes: Axes of the EE task.
         trim: Trimmed hover start.
+        engine: ``"auto"``, ``"python"`` or ``"compiled"`` (:class:`SimOptions`).
 
     Raises:
         ParameterError, ControllerError, TrajectoryError: a bad or unknown option, an
             option given twice or one that does not apply.
     """
     given: dict[str, Any] = {"dt": dt, "t_max": t_max, "stop": stop, "eq17": eq17}
-    given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim)
+    given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim, engine=engine)
     opts = _options(options, given)
+    p = _prepare(uam, trajectory, controller, opts, plant, q0, k0, objective, gradient, gains, uav)
+    wall0 = time.perf_counter()
+    if p.compiled is None:
+        reason, last = _loop(p.run, p.run.kin.q)
+    else:
+        fast.run_batch([p.compiled])
+        reason, last = p.compiled.outcome()
+    return _finish(p, reason, last, time.perf_counter() - wall0)
+
+
+@dataclass
+class _Prepared:
+    """A run set up and checked, ready for either loop (:func:`_prepare`)."""
+
+    uam: UAM
+    traj: Trajectory
+    opts: SimOptions
+    q_arm0: np.ndarray
+    engine: Engine
+    run: _Run
+    compiled: fast.FastRun | None
+
+
+def _prepare(
+    uam: UAM,
+    trajectory: str | Trajectory,
+    controller: str | IKController,
+    opts: SimOptions,
+    plant: Plant | str | None,
+    q0: ArrayLike | None,
+    k0: float | None,
+    objective: Objective | None,
+    gradient: str | GradientMode | None,
+    gains: HoverGains | None,
+    uav: UAVController | None,
+) -> _Prepared:
+    """Resolve, check and reset every part of a run (all errors raised here, before work)."""
     the_plant = make_plant(plant)
     traj = get_trajectory(trajectory)
     plan = plan_run(uam, traj, opts, the_plant.default_dt(uam))
@@ -203,14 +246,74 @@ def simulate(
     own = the_plant.uav_controller(uam, q, planar=plan.planar, trim=opts.trim is not False)
     own = own if gains is None else None
     hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav, own=own)
-    run = _assemble(uam, traj, plan, opts, ctrl, hover, the_plant, q)
-    wall0 = time.perf_counter()
-    reason, last = _loop(run, q)
-    wall = time.perf_counter() - wall0
-    meta = _meta(uam, traj, ctrl, run.plant, opts, plan, q_arm0)
-    res = run.rec.result(last, run.body, plan, run.W_p_des, reason, meta, wall, run.plant)
+    engine = fast.resolve_engine(opts.engine, uam, ctrl, hover, the_plant, opts.eq17)
+    python = engine is Engine.PYTHON
+    run = _assemble(uam, traj, plan, opts, ctrl, hover, the_plant, q, python)
+    compiled = None if python else _compiled(run, opts)
+    return _Prepared(uam, traj, opts, q_arm0, engine, run, compiled)
+
+
+def _finish(p: _Prepared, reason: StopReason, last: int, wall: float) -> Result:
+    """The :class:`Result` of a run that stopped at row ``last``, checked against limits."""
+    run, uam = p.run, p.uam
+    meta = _meta(uam, p.traj, run.ctrl, run.plant, p.opts, run.plan, p.q_arm0, p.engine)
+    res = run.rec.result(last, run.body, run.plan, run.W_p_des, reason, meta, wall, run.plant)
     res.violations = check_run(res, uam, run.plant.limit_set(uam), run.plant.rotor_model(uam))
     return res
+
+
+def simulate_batch(
+    uam: UAM,
+    trajectories: Sequence[str | Trajectory],
+    controller: str | IKController = "nullspace",
+    *,
+    options: SimOptions | None = None,
+    plant: str | None = None,
+    q0: ArrayLike | None = None,
+    k0: float | None = None,
+    gradient: str | GradientMode | None = None,
+    gains: HoverGains | None = None,
+) -> list[Result]:
+    """Run one controller along many trajectories, in lockstep, and return every Result.
+
+    Every run is set up and checked first (any error is raised before work), then the
+    runs the compiled loop takes advance together, step by step, in one call
+    (:func:`pinuam.sim.fast.run_batch`); a run that stops early drops out of the batch.
+    Runs the compiled loop does not take run one after the other in Python. Each
+    result equals :func:`simulate` of its trajectory to 1e-12 (the tests hold it); its
+    ``wall_time_s`` is its share of the batch's wall time, by steps run.
+
+    Args:
+        uam: The aerial manipulator.
+        trajectories: Names or :class:`~pinuam.trajectories.Trajectory` objects.
+        controller: A controller name, or an :class:`IKController` shared by the runs
+            (the built-in ones are stateless).
+        options: The runs' :class:`SimOptions` (default ``SimOptions()``).
+        plant: ``"paper"`` (default) or ``"full"``, a new plant per run.
+        q0: Initial joint angles [rad], as for :func:`simulate`.
+        k0: Null-space weight of eq. 11, as for :func:`simulate`.
+        gradient: Gradient mode of the CoG objective, as for :func:`simulate`.
+        gains: Hover PID gains, as for :func:`simulate`.
+
+    Raises:
+        ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
+    """
+    opts = _options(options, {})
+    prepared = [
+        _prepare(uam, t, controller, opts, plant, q0, k0, None, gradient, gains, None)
+        for t in trajectories
+    ]
+    outcomes: list[tuple[StopReason, int]] = []
+    wall0 = time.perf_counter()
+    fast.run_batch([p.compiled for p in prepared if p.compiled is not None])
+    for p in prepared:
+        outcomes.append(p.compiled.outcome() if p.compiled else _loop(p.run, p.run.kin.q))
+    wall = time.perf_counter() - wall0
+    steps = max(1, sum(last for _, last in outcomes))
+    return [
+        _finish(p, reason, last, wall * last / steps)
+        for p, (reason, last) in zip(prepared, outcomes, strict=True)
+    ]
 
 
 def _assemble(
@@ -222,8 +325,12 @@ def _assemble(
     uav: UAVController,
     plant: Plant,
     q: np.ndarray,
+    python: bool = True,
 ) -> _Run:
-    """Reset every part at the initial state ``q`` (at rest) and record row 0."""
+    """Reset every part at the initial state ``q`` (at rest) and record row 0.
+
+    ``python``: the Python loop runs it (it then needs the eq. 17 function).
+    """
     body = BodyKinematics(uam, plan.task_axes)
     W_dp_des, W_v_des = traj.sample(plan.t)
     W_p_des = body.frame(q[7:]).B_r_EE + W_dp_des  # base at the origin: B_r_EE = W_p_EE
@@ -235,9 +342,16 @@ def _assemble(
     rec = Recorder(uam, plan.n_steps)
     f0 = np.array([0.0, 0.0, uav.hover_thrust, *uav.tau_trim])
     rec.first_row(q, v, plant.initial_acceleration(q, v, f0), f0)
-    eq17 = make_eq17(opts.eq17, opts.ee_gain, W_v_des, W_p_des)
+    eq17 = make_eq17(opts.eq17, opts.ee_gain, W_v_des, W_p_des) if python else None
     stops = StopChecks(opts.stop, W_p_des, q[:3])
-    return _Run(plan, body, kin, ctrl, uav, plant, rec, eq17, stops, W_p_des)
+    return _Run(plan, body, kin, ctrl, uav, plant, rec, eq17, stops, W_p_des, W_v_des)
+
+
+def _compiled(run: _Run, opts: SimOptions) -> fast.FastRun:
+    """The run's twin for the compiled loop (:mod:`pinuam.sim.fast`), row 0 recorded."""
+    assert isinstance(run.uav, HoverController)
+    loop = fast.compiled_loop(run.body.uam, run.plan.task_axes, run.ctrl, opts.eq17, opts.ee_gain)
+    return fast.FastRun.make(loop, run.plan, run.rec, run.uav, run.stops, run.W_v_des, run.W_p_des)
 
 
 def _meta(
@@ -248,6 +362,7 @@ def _meta(
     opts: SimOptions,
     plan: RunPlan,
     q_arm0: np.ndarray,
+    engine: Engine = Engine.PYTHON,
 ) -> RunMeta:
     """The :class:`RunMeta` of a run (stages clipped to the simulated time)."""
     T = float(plan.t[-1])
@@ -270,4 +385,5 @@ def _meta(
         task_axes=plan.task_axes,
         q0=tuple(float(x) for x in q_arm0),
         pinuam_version=__version__,
+        engine=str(engine),
     )

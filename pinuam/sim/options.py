@@ -12,10 +12,10 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from ..enums import Eq17Variant, StopReason, parse_enum
+from ..enums import Engine, Eq17Variant, StopReason, parse_enum
 from ..errors import ParameterError, require_nonnegative, require_positive
 
-__all__ = ["Eq17Variant", "SimOptions", "StopCriteria", "StopReason"]
+__all__ = ["Engine", "Eq17Variant", "SimOptions", "StopCriteria", "StopReason"]
 
 
 @dataclass(frozen=True)
@@ -96,6 +96,11 @@ class SimOptions:
             model the paper's z and pitch PID) or the 3D one; ``None``: the model's.
         task_axes: Axes of the EE position task, e.g. ``(0, 2)``; ``None``: ``(0, 2)``
             when planar, else the robot's (:func:`pinuam.posture.default_task_axes`).
+        engine: What executes the loop (:class:`~pinuam.enums.Engine`): ``"auto"`` (the
+            compiled loop of :mod:`pinuam.sim.fast` where it applies, else the Python
+            loop), ``"python"`` (the reference implementation) or ``"compiled"`` (an
+            error where the compiled loop does not apply). Both give the same run to
+            1e-12; the result records which one ran (``meta.engine``).
     """
 
     dt: float | None = None
@@ -106,6 +111,7 @@ class SimOptions:
     trim: bool | None = None
     planar: bool | None = None
     task_axes: tuple[int, ...] | None = None
+    engine: Engine = Engine.AUTO
 
     def __post_init__(self) -> None:
         """Validate and normalise every field (strings become enums)."""
@@ -118,6 +124,7 @@ class SimOptions:
             raise ParameterError(f"stop must be a StopCriteria, got {type(self.stop).__name__}")
         set_(self, "eq17", parse_enum(Eq17Variant, self.eq17, "eq17 variant"))
         set_(self, "ee_gain", require_nonnegative("ee_gain", self.ee_gain))
+        set_(self, "engine", parse_enum(Engine, self.engine, "engine"))
         if self.trim is not None:
             set_(self, "trim", bool(self.trim))
         if self.planar is not None:

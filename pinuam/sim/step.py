@@ -135,6 +135,16 @@ class StopChecks:
         self._P_des = W_p_des
         self._x0, self._y0 = float(W_p_B0[0]), float(W_p_B0[1])
 
+    @property
+    def max_ee_error(self) -> float:
+        """The EE-error threshold [m] (``inf``: disabled)."""
+        return self._emax
+
+    @property
+    def max_uav_translation(self) -> float:
+        """The horizontal UAV translation threshold [m] (``inf``: disabled)."""
+        return self._tmax
+
     def before_step(self, kin: StepKinematics, R_l: list, row: int) -> StopReason | None:
         """The reason to stop at the state of ``row`` (tilt, EE error, translation), or None.
 

@@ -1,0 +1,604 @@
+// pinuam._fastloop: the Section 3.2 loop with the paper's plant, compiled.
+//
+// This is the compiled twin of pinuam/sim/loop.py::_loop driven by
+// pinuam.sim.plant.PaperPlant, pinuam.kinematics.BodyKinematics.updater,
+// pinuam.control.ik (eq. 9-11), pinuam.control.objectives.CogOffset (eq. 13-15),
+// pinuam.sim.step (eq. 17, stop checks) and pinuam.control.uav.HoverController
+// (eq. 4-5). The Python loop is the reference: every formula below names the Python
+// function it mirrors, in the same order of floating-point operations wherever the
+// Python code works on floats, so that the two agree to ~1e-15 per step (tests hold
+// them to 1e-12 over whole runs).
+//
+// Frames: B_ quantities are in the UAV body frame; Pinocchio's free-flyer velocity
+// v[0:6] is the LOCAL base twist (in B). Body-frame kinematics are evaluated at a
+// configuration whose base sits at the identity, so Pinocchio's world frame is B.
+// SI units throughout.
+//
+// The Pinocchio model is rebuilt here from its joints, inertias and EE frame
+// (pinuam/sim/fast.py exports them), header-only: no Pinocchio library is linked,
+// so the extension depends on the pip Pinocchio's headers only at build time.
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+namespace py = pybind11;
+namespace pin = pinocchio;
+
+using Model = pin::Model;
+using Data = pin::Data;
+using VecX = Eigen::VectorXd;
+using MatX = Eigen::MatrixXd;
+using Mat3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+using Mat6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+using Vec3 = Eigen::Vector3d;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat3 = Eigen::Matrix3d;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using CArray = py::array_t<double, py::array::c_style>;
+
+namespace {
+
+// Stop codes, in the order of pinuam.sim.fast.REASONS.
+enum Reason : int {
+  RUNNING = -1,
+  END = 0,  // the plan's end reason (completed or time cap)
+  JOINT_SPEED = 1,
+  UAV_TRANSLATION = 2,
+  EE_ERROR = 3,
+  SINGULAR = 4,
+  DIVERGED = 5,
+};
+
+enum Eq17 : int { EQ17_FULL = 0, EQ17_NO_OMEGA = 1, EQ17_NO_ROTATION = 2, EQ17_NO_BASE = 3 };
+
+struct Pid {
+  double kP = 0, kD = 0, kI = 0;
+};
+
+// A writable C-contiguous float64 array of the given shape, or an error naming it.
+double* rows_of(CArray& a, py::ssize_t rows, py::ssize_t cols, const char* name) {
+  if (a.ndim() != 2 || a.shape(0) < rows || a.shape(1) != cols)
+    throw std::invalid_argument(std::string(name) + " must be a C-contiguous float64 array of (" +
+                                std::to_string(rows) + ", " + std::to_string(cols) + ")");
+  if (!a.writeable()) throw std::invalid_argument(std::string(name) + " must be writeable");
+  return a.mutable_data();
+}
+
+pin::SE3 se3_of(const Eigen::Ref<const Eigen::Matrix4d>& M) {
+  return pin::SE3(Mat3(M.topLeftCorner<3, 3>()), Vec3(M.topRightCorner<3, 1>()));
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------ model
+// Rebuild a Pinocchio model from its joints (1..njoints-1), their inertias and the EE
+// frame. kinds: Pinocchio's shortname() of each joint.
+struct ModelBuilder {
+  static Model build(const std::vector<std::string>& kinds, const std::vector<int>& parents,
+                     const std::vector<Eigen::Matrix4d>& placements,
+                     const std::vector<Vec3>& axes, const std::vector<double>& masses,
+                     const std::vector<Vec3>& levers, const std::vector<Mat3>& inertias,
+                     const Vec3& gravity, int ee_parent, const Eigen::Matrix4d& ee_placement,
+                     pin::FrameIndex& fid) {
+    Model model;
+    const size_t nj = kinds.size();
+    if (parents.size() != nj || placements.size() != nj || axes.size() != nj ||
+        masses.size() != nj || levers.size() != nj || inertias.size() != nj)
+      throw std::invalid_argument("joint descriptions of different lengths");
+    for (size_t j = 0; j < nj; ++j) {
+      const std::string& k = kinds[j];
+      const pin::SE3 M = se3_of(placements[j]);
+      const std::string name = "j" + std::to_string(j + 1);
+      const pin::JointIndex parent = static_cast<pin::JointIndex>(parents[j]);
+      pin::JointIndex id;
+      if (k == "JointModelFreeFlyer")
+        id = model.addJoint(parent, pin::JointModelFreeFlyer(), M, name);
+      else if (k == "JointModelRX")
+        id = model.addJoint(parent, pin::JointModelRX(), M, name);
+      else if (k == "JointModelRY")
+        id = model.addJoint(parent, pin::JointModelRY(), M, name);
+      else if (k == "JointModelRZ")
+        id = model.addJoint(parent, pin::JointModelRZ(), M, name);
+      else if (k == "JointModelRevoluteUnaligned")
+        id = model.addJoint(parent, pin::JointModelRevoluteUnaligned(axes[j]), M, name);
+      else if (k == "JointModelPX")
+        id = model.addJoint(parent, pin::JointModelPX(), M, name);
+      else if (k == "JointModelPY")
+        id = model.addJoint(parent, pin::JointModelPY(), M, name);
+      else if (k == "JointModelPZ")
+        id = model.addJoint(parent, pin::JointModelPZ(), M, name);
+      else if (k == "JointModelPrismaticUnaligned")
+        id = model.addJoint(parent, pin::JointModelPrismaticUnaligned(axes[j]), M, name);
+      else
+        throw std::invalid_argument("joint type " + k + " is not supported by the compiled loop");
+      model.inertias[id] = pin::Inertia(masses[j], levers[j], inertias[j]);
+    }
+    model.gravity = pin::Motion(gravity, Vec3::Zero());
+    fid = model.addFrame(pin::Frame("ee", static_cast<pin::JointIndex>(ee_parent),
+                                    se3_of(ee_placement), pin::OP_FRAME));
+    return model;
+  }
+};
+
+// ------------------------------------------------------------------------------ one run
+// The per-run state and its output rows (pinuam.sim.recorder.Recorder), kept alive by
+// the py::array handles while the loop runs without the GIL.
+struct Run {
+  // inputs: q0 (nq), desired EE velocity / position per row (N+1, 3) in W
+  CArray Q, V, A, F, EE, PG, W_v_des, W_p_des;
+  int n_steps = 0;
+  int end_reason = END;
+  double dt = 0;
+  // hover PID (pinuam.control.uav.HoverController), its state and settings
+  bool planar_uav = true;
+  Pid z, pitch, roll, yaw;
+  double hover_thrust = 0, z_ref = 0;
+  double tau_trim[3] = {0, 0, 0};
+  double int_z = 0, int_roll = 0, int_pitch = 0, int_yaw = 0;
+  // stop thresholds (pinuam.sim.step.StopChecks)
+  double cos_tilt = -1, max_joint_speed = INFINITY, max_ee_error = INFINITY,
+         max_uav_translation = INFINITY;
+  double x0 = 0, y0 = 0;
+  // result
+  int reason = RUNNING;
+  int last = 0;
+  // working state
+  VecX q, v, qd_prev, q_dyn, a, f_ctrl;
+  double *pQ = nullptr, *pV = nullptr, *pA = nullptr, *pF = nullptr, *pEE = nullptr,
+         *pPG = nullptr;
+  const double *pVd = nullptr, *pPd = nullptr;
+};
+
+// ------------------------------------------------------------------------------ the loop
+class Loop {
+ public:
+  Loop(const std::vector<std::string>& kinds, const std::vector<int>& parents,
+       const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
+       const std::vector<double>& masses, const std::vector<Vec3>& levers,
+       const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
+       const Eigen::Matrix4d& ee_placement, int arm_root, const Vec3& c_base,
+       const std::vector<int>& task_rows, int controller, double k0,
+       const std::vector<int>& cog_axes, bool finite_difference, double epsilon, int eq17,
+       double ee_gain, double singular_tol)
+      : model_(ModelBuilder::build(kinds, parents, placements, axes, masses, levers, inertias,
+                                   gravity, ee_parent, ee_placement, fid_)),
+        data_(model_),
+        data_fd_(model_),
+        root_(static_cast<pin::JointIndex>(arm_root)),
+        c_base_(c_base),
+        has_c_(c_base.cwiseAbs().maxCoeff() != 0.0),
+        rows_(task_rows),
+        nullspace_(controller == 1),
+        k0_(k0),
+        axes_(cog_axes),
+        fd_(finite_difference),
+        eps_(epsilon),
+        eq17_(eq17),
+        ee_gain_(ee_gain),
+        tol_(singular_tol) {
+    if (model_.nq != model_.nv + 1) throw std::invalid_argument("the arm must have 1-DoF joints");
+    if (controller != 0 && controller != 1) throw std::invalid_argument("controller: 0 or 1");
+    if (eq17 < 0 || eq17 > 3) throw std::invalid_argument("eq17: 0..3");
+    for (int r : rows_)
+      if (r < 0 || r > 2) throw std::invalid_argument("task rows must be in 0..2");
+    for (int a : axes_)
+      if (a < 0 || a > 2) throw std::invalid_argument("CoG axes must be in 0..2");
+    nq_ = model_.nq;
+    nv_ = model_.nv;
+    n_ = nv_ - 6;
+    m_ = static_cast<int>(rows_.size());
+    q_body_ = pin::neutral(model_);
+    q_fd_ = q_body_;
+    J_ = Mat6X::Zero(6, nv_);
+    JG_ = Mat3X::Zero(3, nv_);
+    JG_fd_ = Mat3X::Zero(3, nv_);
+    Jt_ = MatX::Zero(m_, n_);
+    qd_ = VecX::Zero(n_);
+    qd0_ = VecX::Zero(n_);
+    grad_ = VecX::Zero(n_);
+  }
+
+  int nq() const { return nq_; }
+  int nv() const { return nv_; }
+
+  // Body-frame kinematics of a joint configuration (for the tests and the self-check):
+  // (B_r_EE, B_J_full, B_p_G, B_J_G, H (crba at q), rnea(q, v, a)).
+  py::tuple evaluate(const VecX& q, const VecX& v, const VecX& a) {
+    kinematics(q);
+    Data d(model_);
+    pin::crba(model_, d, q, pin::Convention::LOCAL);
+    MatX M = d.M.selfadjointView<Eigen::Upper>();
+    VecX tau = pin::rnea(model_, d, q, v, a);
+    return py::make_tuple(Vec3(ee_), MatX(J_), Vec3(pG_), MatX(JG_.rightCols(n_)), M, tau);
+  }
+
+  // Advance every run of the batch in lockstep (step-major); a run that stops drops out.
+  void run_batch(std::vector<Run*>& runs) {
+    int n_max = 0;
+    for (Run* r : runs) {
+      prepare(*r);
+      n_max = std::max(n_max, r->n_steps);
+    }
+    {
+      py::gil_scoped_release release;
+      std::vector<Run*> active(runs.begin(), runs.end());
+      for (int k = 1; k <= n_max && !active.empty(); ++k) {
+        size_t keep = 0;
+        for (size_t i = 0; i < active.size(); ++i) {
+          Run& r = *active[i];
+          if (k <= r.n_steps && step(r, k) == RUNNING)
+            active[keep++] = active[i];
+          else if (r.reason == RUNNING)
+            finish(r);
+        }
+        active.resize(keep);
+      }
+      for (Run* r : active)
+        if (r->reason == RUNNING) finish(*r);
+    }
+  }
+
+ private:
+  // pinuam.kinematics.BodyKinematics.updater: one FK pass, EE Jacobian (LOCAL_WORLD_ALIGNED
+  // at the identity base = B), EE position, subtree CoM and its Jacobian (data.com[root]
+  // is in WORLD = B after jacobianSubtreeCenterOfMass).
+  void kinematics(const VecX& q) {
+    q_body_.tail(n_) = q.tail(n_);
+    pin::computeJointJacobians(model_, data_, q_body_);
+    J_.setZero();  // Python hands Pinocchio fresh zero matrices: the calls add into them
+    JG_.setZero();
+    pin::getFrameJacobian(model_, data_, fid_, pin::LOCAL_WORLD_ALIGNED, J_);
+    ee_ = pin::updateFramePlacement(model_, data_, fid_).translation();
+    pin::jacobianSubtreeCenterOfMass(model_, data_, root_, JG_);
+    pG_ = has_c_ ? Vec3(data_.com[root_] - c_base_) : Vec3(data_.com[root_]);
+  }
+
+  void prepare(Run& r) {
+    if (r.n_steps < 1) throw std::invalid_argument("n_steps must be >= 1");
+    const py::ssize_t rows = r.n_steps + 1;
+    r.pQ = rows_of(r.Q, rows, nq_, "Q");
+    r.pV = rows_of(r.V, rows, nv_, "V");
+    r.pA = rows_of(r.A, rows, 6, "A");
+    r.pF = rows_of(r.F, rows, 6, "F");
+    r.pEE = rows_of(r.EE, rows, 3, "EE");
+    r.pPG = rows_of(r.PG, rows, 3, "PG");
+    r.pVd = rows_of(r.W_v_des, rows, 3, "W_v_des");
+    r.pPd = rows_of(r.W_p_des, rows, 3, "W_p_des");
+    r.q = Eigen::Map<const VecX>(r.pQ, nq_);  // row 0: the initial state (at rest)
+    r.v = Eigen::Map<const VecX>(r.pV, nv_);
+    r.qd_prev = VecX::Zero(n_);
+    r.q_dyn = r.q;
+    r.a = VecX::Zero(nv_);
+    r.f_ctrl = Vec6::Zero();
+    r.x0 = r.q[0];
+    r.y0 = r.q[1];
+    r.reason = RUNNING;
+    r.last = 0;
+  }
+
+  // The end of a run that reached its last step: the final state passes the same tilt
+  // check (R_22 = 1 - 2(x^2 + y^2)) and must be finite (pinuam.sim.loop._loop).
+  void finish(Run& r) {
+    const int last = r.n_steps;
+    const double* q = r.pQ + static_cast<size_t>(last) * nq_;
+    bool ok = true;
+    for (int i = 0; i < nq_; ++i) ok = ok && std::isfinite(q[i]);
+    const double x = q[3], y = q[4];
+    ok = ok && (1.0 - 2.0 * (x * x + y * y) > r.cos_tilt);
+    r.reason = ok ? END : DIVERGED;
+    r.last = last;
+  }
+
+  int stop(Run& r, int reason, int last) {
+    r.reason = reason;
+    r.last = last;
+    return reason;
+  }
+
+  // One step k of Section 3.2 (pinuam.sim.loop._loop).
+  int step(Run& r, int k) {
+    const VecX& q = r.q;
+    kinematics(q);  // kinematics of the state k-1, in B
+    // pin.XYZQUATToSE3(q[:7]).rotation: Eigen's quaternion (w, x, y, z) to matrix
+    const Mat3 R = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
+    double* EE = r.pEE + static_cast<size_t>(k - 1) * 3;
+    double* PG = r.pPG + static_cast<size_t>(k - 1) * 3;
+    for (int i = 0; i < 3; ++i) {
+      EE[i] = ee_[i];
+      PG[i] = pG_[i];
+    }
+    if (!(R(2, 2) > r.cos_tilt)) return stop(r, DIVERGED, k - 1);
+    if (std::isfinite(r.max_ee_error)) {  // StopChecks.before_step
+      const Vec3 W_p_EE = q.head<3>() + R * ee_;
+      const double* Pd = r.pPd + static_cast<size_t>(k - 1) * 3;
+      const double d = std::sqrt((W_p_EE[0] - Pd[0]) * (W_p_EE[0] - Pd[0]) +
+                                 (W_p_EE[1] - Pd[1]) * (W_p_EE[1] - Pd[1]) +
+                                 (W_p_EE[2] - Pd[2]) * (W_p_EE[2] - Pd[2]));
+      if (d > r.max_ee_error) return stop(r, EE_ERROR, k - 1);
+    }
+    if (std::isfinite(r.max_uav_translation) &&
+        std::hypot(q[0] - r.x0, q[1] - r.y0) > r.max_uav_translation)
+      return stop(r, UAV_TRANSLATION, k - 1);
+    const Vec3 B_v_e = eq17(r, k, R);                     // step 2
+    hover(r, q, R);                                        // step 4 -> f_ctrl[2:]
+    if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1);    // steps 1 and 3 -> qd_
+    const Vec6 a_b = plant(r);                             // step 5
+    Eigen::Map<VecX>(r.pQ + static_cast<size_t>(k) * nq_, nq_) = r.q;
+    Eigen::Map<VecX>(r.pV + static_cast<size_t>(k) * nv_, nv_) = r.v;
+    Eigen::Map<Vec6>(r.pA + static_cast<size_t>(k) * 6) = a_b;
+    Eigen::Map<Vec6>(r.pF + static_cast<size_t>(k) * 6) = r.f_ctrl;
+    if (std::isfinite(r.max_joint_speed) &&
+        std::max(std::abs(qd_.maxCoeff()), std::abs(qd_.minCoeff())) > r.max_joint_speed)
+      return stop(r, JOINT_SPEED, k);
+    return RUNNING;
+  }
+
+  // Eq. 17 (pinuam.sim.step.eq17_fast / eq17_plain); v is the state k-1.
+  Vec3 eq17(const Run& r, int k, const Mat3& R) const {
+    const double* Vd = r.pVd + static_cast<size_t>(k) * 3;
+    const VecX& v = r.v;
+    if (eq17_ == EQ17_FULL && ee_gain_ == 0.0) {  // eq17_fast, in floats
+      const double dx = Vd[0], dy = Vd[1], dz = Vd[2];
+      const double vx = v[0], vy = v[1], vz = v[2], wx = v[3], wy = v[4], wz = v[5];
+      const double rx = ee_[0], ry = ee_[1], rz = ee_[2];
+      return Vec3(R(0, 0) * dx + R(1, 0) * dy + R(2, 0) * dz - vx - wy * rz + wz * ry,
+                  R(0, 1) * dx + R(1, 1) * dy + R(2, 1) * dz - vy - wz * rx + wx * rz,
+                  R(0, 2) * dx + R(1, 2) * dy + R(2, 2) * dz - vz - wx * ry + wy * rx);
+    }
+    Vec3 W_v(Vd[0], Vd[1], Vd[2]);
+    if (ee_gain_ != 0.0) {
+      const double* Pd = r.pPd + static_cast<size_t>(k - 1) * 3;
+      const Vec3 err = Vec3(Pd[0], Pd[1], Pd[2]) - r.q.head<3>() - R * ee_;
+      W_v = W_v + ee_gain_ * err;
+    }
+    switch (eq17_) {
+      case EQ17_FULL:
+        return R.transpose() * W_v - J_.topLeftCorner<3, 6>() * v.head<6>();
+      case EQ17_NO_OMEGA:
+        return R.transpose() * W_v - v.head<3>();
+      case EQ17_NO_ROTATION:
+        return W_v - R * (J_.topLeftCorner<3, 6>() * v.head<6>());
+      default:
+        return R.transpose() * W_v;
+    }
+  }
+
+  // Eq. 4-5 (pinuam.control.uav.HoverController.command / update): f_ctrl[2:].
+  void hover(Run& r, const VecX& q, const Mat3& R) const {
+    const VecX& v = r.v;
+    const double dt = r.dt;
+    const double W_zdot = R(2, 0) * v[0] + R(2, 1) * v[1] + R(2, 2) * v[2];
+    const double ez = q[2] - r.z_ref;
+    r.int_z += ez * dt;
+    const double U1 = r.hover_thrust - r.z.kP * ez - r.z.kD * W_zdot - r.z.kI * r.int_z;
+    double tau_x, tau_y, tau_z;
+    if (r.planar_uav) {
+      const double pitch = std::atan2(R(0, 2), R(2, 2));
+      r.int_pitch += pitch * dt;
+      tau_y = r.tau_trim[1] - r.pitch.kP * pitch - r.pitch.kD * v[4] - r.pitch.kI * r.int_pitch;
+      tau_x = 0.0;
+      tau_z = 0.0;
+    } else {
+      const double pitch = std::asin(std::max(-1.0, std::min(1.0, -R(2, 0))));
+      const double roll = std::atan2(R(2, 1), R(2, 2));
+      const double yaw = std::atan2(R(1, 0), R(0, 0));
+      r.int_roll += roll * dt;
+      r.int_pitch += pitch * dt;
+      r.int_yaw += yaw * dt;
+      tau_y = r.tau_trim[1] - r.pitch.kP * pitch - r.pitch.kD * v[4] - r.pitch.kI * r.int_pitch;
+      tau_x = r.tau_trim[0] - r.roll.kP * roll - r.roll.kD * v[3] - r.roll.kI * r.int_roll;
+      tau_z = r.tau_trim[2] - r.yaw.kP * yaw - r.yaw.kD * v[5] - r.yaw.kI * r.int_yaw;
+    }
+    r.f_ctrl[2] = U1;
+    r.f_ctrl[3] = tau_x;
+    r.f_ctrl[4] = tau_y;
+    r.f_ctrl[5] = tau_z;
+  }
+
+  // w of eq. 13 at a joint configuration (CogOffset._w, for eq. 15).
+  double cog_value(const VecX& q_arm) {
+    q_fd_.tail(n_) = q_arm;
+    JG_fd_.setZero();
+    pin::jacobianSubtreeCenterOfMass(model_, data_fd_, q_fd_, root_, JG_fd_);
+    const Vec3 p = data_fd_.com[root_] - c_base_;
+    double s = 0.0;
+    for (int a : axes_) s += p[a] * p[a];
+    return -s;
+  }
+
+  // qd0 = k0 (dw/dq)^T of eq. 11 (CogOffset.scaled_gradient), into qd0_.
+  void secondary(const VecX& q) {
+    if (fd_) {  // eq. 15: forward difference, one coordinate at a time
+      const VecX q_arm = q.tail(n_);
+      const double w0 = cog_value(q_arm);
+      for (int i = 0; i < n_; ++i) {
+        VecX qp = q_arm;
+        qp[i] += eps_;
+        grad_[i] = (cog_value(qp) - w0) / eps_;
+      }
+      qd0_ = k0_ * grad_;
+      return;
+    }
+    if (axes_.size() == 1) {
+      const int a = axes_[0];
+      qd0_ = (-2.0 * k0_ * pG_[a]) * JG_.row(a).tail(n_).transpose();
+      return;
+    }
+    grad_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      double s = 0.0;
+      for (int a : axes_) s += pG_[a] * JG_(a, 6 + j);
+      grad_[j] = -2.0 * s;
+    }
+    qd0_ = k0_ * grad_;
+  }
+
+  // Eq. 9 / eq. 10 as qd0 + J^T (J J^T)^{-1} (b - J qd0) (pinuam.control.linalg
+  // min_norm_solution / solve_gram), into qd_. False when J J^T is singular.
+  bool ik(const Vec3& B_v_e, const VecX& q) {
+    for (int i = 0; i < m_; ++i) Jt_.row(i) = J_.row(rows_[i]).tail(n_);
+    if (nullspace_) secondary(q);
+    const bool with0 = nullspace_;
+    if (m_ == 2) {  // the planar task: closed form in floats, as in Python
+      double a00 = 0, a11 = 0, a01 = 0;
+      for (int j = 0; j < n_; ++j) a00 += Jt_(0, j) * Jt_(0, j);
+      for (int j = 0; j < n_; ++j) a11 += Jt_(1, j) * Jt_(1, j);
+      for (int j = 0; j < n_; ++j) a01 += Jt_(0, j) * Jt_(1, j);
+      const double det = a00 * a11 - a01 * a01;
+      const double tr = 0.5 * (a00 + a11);
+      if (!(det > tol_ * tr * tr)) return false;
+      double b0 = B_v_e[rows_[0]], b1 = B_v_e[rows_[1]];
+      if (with0) {
+        double s0 = 0, s1 = 0;
+        for (int j = 0; j < n_; ++j) s0 += Jt_(0, j) * qd0_[j];
+        for (int j = 0; j < n_; ++j) s1 += Jt_(1, j) * qd0_[j];
+        b0 -= s0;
+        b1 -= s1;
+      }
+      const double inv = 1.0 / det;
+      const double y0 = (a11 * b0 - a01 * b1) * inv;
+      const double y1 = (a00 * b1 - a01 * b0) * inv;
+      for (int j = 0; j < n_; ++j)
+        qd_[j] = with0 ? qd0_[j] + y0 * Jt_(0, j) + y1 * Jt_(1, j)
+                       : y0 * Jt_(0, j) + y1 * Jt_(1, j);
+      return true;
+    }
+    VecX b(m_);
+    for (int i = 0; i < m_; ++i) b[i] = B_v_e[rows_[i]];
+    if (with0) b -= Jt_ * qd0_;
+    const MatX A = Jt_ * Jt_.transpose();
+    const double tr = A.trace() / m_;
+    Eigen::PartialPivLU<MatX> lu(A);
+    if (!(lu.determinant() > tol_ * std::pow(tr, m_))) return false;
+    const VecX y = lu.solve(b);
+    qd_ = Jt_.transpose() * y;
+    if (with0) qd_ = qd0_ + qd_;
+    return true;
+  }
+
+  // Steps 3 and 5 (pinuam.sim.plant.PaperPlant): prescribed joints, eq. 16 base
+  // acceleration from one CRBA (H_b = Ycrb[1]) and one RNEA (gravity inside, counted
+  // once), semi-implicit Euler and Pinocchio's integrate. Advances r.q and r.v.
+  Vec6 plant(Run& r) {
+    const double dt = r.dt;
+    r.a.tail(n_) = (qd_ - r.qd_prev) / dt;  // qdd_k
+    r.qd_prev = qd_;
+    r.v.tail(n_) = qd_;
+    r.q_dyn = r.q;
+    r.q_dyn.tail(n_) += qd_ * dt;
+    pin::crba(model_, data_, r.q_dyn, pin::Convention::LOCAL);
+    const Mat6 Hinv = data_.Ycrb[1].inverse();
+    const VecX& tau = pin::rnea(model_, data_, r.q_dyn, r.v, r.a);
+    const Vec6 a_b = Hinv * (r.f_ctrl - tau.head<6>());
+    r.v.head<6>() += a_b * dt;
+    VecX q_next(nq_);
+    pin::integrate(model_, r.q, r.v * dt, q_next);
+    r.q = q_next;
+    return a_b;
+  }
+
+  Model model_;
+  pin::FrameIndex fid_;  // set by ModelBuilder::build in the initializer of model_
+  Data data_, data_fd_;
+  pin::JointIndex root_;
+  Vec3 c_base_;
+  bool has_c_;
+  std::vector<int> rows_;
+  bool nullspace_;
+  double k0_;
+  std::vector<int> axes_;
+  bool fd_;
+  double eps_;
+  int eq17_;
+  double ee_gain_;
+  double tol_;
+  int nq_ = 0, nv_ = 0, n_ = 0, m_ = 0;
+  VecX q_body_, q_fd_;
+  Mat6X J_;
+  Mat3X JG_, JG_fd_;
+  MatX Jt_;
+  VecX qd_, qd0_, grad_;
+  Vec3 ee_, pG_;
+};
+
+PYBIND11_MODULE(_fastloop, m) {
+  m.doc() = "The Section 3.2 loop with the paper's plant, compiled (pinuam.sim.fast).";
+  m.attr("EIGEN_VERSION") = std::to_string(EIGEN_WORLD_VERSION) + "." +
+                            std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                            std::to_string(EIGEN_MINOR_VERSION);
+  m.attr("PINOCCHIO_VERSION") = std::string(PINOCCHIO_VERSION);
+
+  py::class_<Run>(m, "Run")
+      .def(py::init<>())
+      .def_readwrite("Q", &Run::Q)
+      .def_readwrite("V", &Run::V)
+      .def_readwrite("A", &Run::A)
+      .def_readwrite("F", &Run::F)
+      .def_readwrite("EE", &Run::EE)
+      .def_readwrite("PG", &Run::PG)
+      .def_readwrite("W_v_des", &Run::W_v_des)
+      .def_readwrite("W_p_des", &Run::W_p_des)
+      .def_readwrite("n_steps", &Run::n_steps)
+      .def_readwrite("end_reason", &Run::end_reason)
+      .def_readwrite("dt", &Run::dt)
+      .def_readwrite("planar_uav", &Run::planar_uav)
+      .def("set_gains",
+           [](Run& r, const std::vector<double>& z, const std::vector<double>& pitch,
+              const std::vector<double>& roll, const std::vector<double>& yaw) {
+             auto set = [](Pid& p, const std::vector<double>& g) {
+               if (g.size() != 3) throw std::invalid_argument("gains are (kP, kD, kI)");
+               p = Pid{g[0], g[1], g[2]};
+             };
+             set(r.z, z);
+             set(r.pitch, pitch);
+             set(r.roll, roll);
+             set(r.yaw, yaw);
+           })
+      .def_readwrite("hover_thrust", &Run::hover_thrust)
+      .def_readwrite("z_ref", &Run::z_ref)
+      .def("set_trim",
+           [](Run& r, double x, double y, double z) {
+             r.tau_trim[0] = x;
+             r.tau_trim[1] = y;
+             r.tau_trim[2] = z;
+           })
+      .def_readwrite("int_z", &Run::int_z)
+      .def_readwrite("int_roll", &Run::int_roll)
+      .def_readwrite("int_pitch", &Run::int_pitch)
+      .def_readwrite("int_yaw", &Run::int_yaw)
+      .def_readwrite("cos_tilt", &Run::cos_tilt)
+      .def_readwrite("max_joint_speed", &Run::max_joint_speed)
+      .def_readwrite("max_ee_error", &Run::max_ee_error)
+      .def_readwrite("max_uav_translation", &Run::max_uav_translation)
+      .def_readonly("reason", &Run::reason)
+      .def_readonly("last", &Run::last);
+
+  py::class_<Loop>(m, "Loop")
+      .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
+                    const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
+                    const std::vector<double>&, const std::vector<Vec3>&,
+                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&, int,
+                    const Vec3&, const std::vector<int>&, int, double, const std::vector<int>&,
+                    bool, double, int, double, double>())
+      .def_property_readonly("nq", &Loop::nq)
+      .def_property_readonly("nv", &Loop::nv)
+      .def("evaluate", &Loop::evaluate)
+      .def("run_batch", [](Loop& loop, std::vector<Run*> runs) { loop.run_batch(runs); });
+}

@@ -1,0 +1,347 @@
+r"""The compiled loop: Section 3.2 with the paper's plant, in C++ (``csrc/fastloop.cpp``).
+
+The Python loop (:func:`pinuam.sim.loop._loop` with :class:`~pinuam.sim.plant.PaperPlant`)
+is the reference implementation. The compiled loop repeats it operation for operation:
+the same Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
+``jacobianSubtreeCenterOfMass``, ``crba``, ``rnea``, ``integrate``, compiled from the
+pip Pinocchio's headers), eq. 17 (:mod:`pinuam.sim.step`), eq. 9-11 and the CoG
+objective of eq. 13-15 (:mod:`pinuam.control.ik`, :class:`~pinuam.control.objectives.CogOffset`),
+the hover PID of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and
+semi-implicit Euler, and the stop checks. The tests hold the two equal to 1e-12 on the
+12 paper cases and on random configurations.
+
+It applies to a run with the paper's plant (no sensor noise), the ``pseudoinverse`` or
+``nullspace`` controller without joint limits and with the CoG objective (analytic or
+eq. 15's finite differences), the hover PID, and an arm of 1-DoF joints. Anything else
+(:func:`unsupported` says why) runs in Python; :class:`~pinuam.enums.Engine` chooses.
+
+The extension is built by ``pip install`` where a C++ compiler exists. Without it the
+package works the same on the Python loop and says so once, in one line on stderr.
+
+A batch (:func:`run_batch`) advances many runs in lockstep, step-major, on one model;
+a run that stops drops out of the batch.
+"""
+
+from __future__ import annotations
+
+import logging
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..control.ik import NullSpace, Pseudoinverse
+from ..control.linalg import SINGULAR_TOL
+from ..control.objectives import CogOffset
+from ..control.uav import HoverController
+from ..enums import Engine, Eq17Variant, GradientMode, StopReason
+from ..errors import ParameterError
+from .plant import PaperPlant
+
+if TYPE_CHECKING:
+    from ..control.base import IKController
+    from ..control.uav import UAVController
+    from ..model import UAM
+    from .plant import Plant
+    from .recorder import Recorder
+    from .setup import RunPlan
+    from .step import StopChecks
+
+try:  # built by pip where a C++ compiler exists (setup.py)
+    from .. import _fastloop  # type: ignore[attr-defined]
+
+    _WHY_NOT: str | None = None
+except ImportError as exc:  # pragma: no cover - depends on the install
+    _fastloop = None
+    _WHY_NOT = f"the compiled loop is not built ({' '.join(str(exc).split())})"
+
+__all__ = [
+    "REASONS",
+    "FastRun",
+    "available",
+    "build_info",
+    "compiled_loop",
+    "resolve_engine",
+    "run_batch",
+    "unavailable_reason",
+    "unsupported",
+]
+
+_log = logging.getLogger(__name__)
+
+#: Stop codes of the compiled loop (index) and the reasons they mean; 0 is the plan's
+#: own end reason (completed or time cap).
+REASONS: tuple[StopReason | None, ...] = (
+    None,
+    StopReason.JOINT_SPEED,
+    StopReason.UAV_TRANSLATION,
+    StopReason.EE_ERROR,
+    StopReason.SINGULAR,
+    StopReason.DIVERGED,
+)
+
+_EQ17 = {
+    Eq17Variant.FULL: 0,
+    Eq17Variant.NO_OMEGA: 1,
+    Eq17Variant.NO_ROTATION: 2,
+    Eq17Variant.NO_BASE: 3,
+}
+
+#: Pinocchio joint types the compiled model rebuilds.
+_JOINTS = frozenset(
+    {
+        "JointModelFreeFlyer",
+        "JointModelRX",
+        "JointModelRY",
+        "JointModelRZ",
+        "JointModelRevoluteUnaligned",
+        "JointModelPX",
+        "JointModelPY",
+        "JointModelPZ",
+        "JointModelPrismaticUnaligned",
+    }
+)
+
+#: Largest difference the construction-time self-check accepts between the compiled
+#: model's kinematics and dynamics and Pinocchio's own (a mis-exported model fails it).
+SELF_CHECK_TOL = 1e-10
+
+_warned = False
+_LOOPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def available() -> bool:
+    """True when the compiled loop is built and importable."""
+    return _fastloop is not None
+
+
+def unavailable_reason() -> str | None:
+    """Why the compiled loop cannot be imported, or ``None`` when it can."""
+    return _WHY_NOT
+
+
+def build_info() -> dict[str, Any]:
+    """What the compiled loop was built with (``available`` False when it is not built)."""
+    if _fastloop is None:
+        return {"available": False, "reason": _WHY_NOT}
+    return {
+        "available": True,
+        "pinocchio_headers": str(_fastloop.PINOCCHIO_VERSION),
+        "eigen": str(_fastloop.EIGEN_VERSION),
+        "module": str(getattr(_fastloop, "__file__", "")),
+    }
+
+
+def unsupported(
+    uam: UAM, ctrl: IKController, uav: UAVController, plant: Plant, eq17: Eq17Variant
+) -> str | None:
+    """Why this run cannot take the compiled loop, or ``None`` when it can."""
+    if _fastloop is None:
+        return _WHY_NOT
+    if type(plant) is not PaperPlant or plant.adds_noise:
+        return f"the compiled loop runs the paper's plant only (got {type(plant).__name__})"
+    if type(ctrl) not in (Pseudoinverse, NullSpace):
+        return f"the compiled loop has no {type(ctrl).__name__} controller"
+    if ctrl.limits is not None:
+        return "the compiled loop has no joint limits (SNS)"
+    if isinstance(ctrl, NullSpace) and type(ctrl.objective) is not CogOffset:
+        return f"the compiled loop has the CoG objective only (got {type(ctrl.objective).__name__})"
+    if type(uav) is not HoverController:
+        return f"the compiled loop flies the hover PID only (got {type(uav).__name__})"
+    if eq17 not in _EQ17:
+        return f"the compiled loop has no eq. 17 variant {eq17}"
+    model = uam.model
+    kinds = {model.joints[j].shortname() for j in range(1, model.njoints)}
+    if not kinds <= _JOINTS or model.nq != model.nv + 1:
+        return (
+            f"the compiled loop has no joint of type {sorted(kinds - _JOINTS) or 'with nq != nv'}"
+        )
+    return None
+
+
+def resolve_engine(
+    engine: Engine,
+    uam: UAM,
+    ctrl: IKController,
+    uav: UAVController,
+    plant: Plant,
+    eq17: Eq17Variant,
+) -> Engine:
+    """The engine that runs: ``PYTHON`` or ``COMPILED`` (``AUTO`` resolved).
+
+    Raises:
+        ParameterError: ``COMPILED`` asked for where it does not apply.
+    """
+    if engine is Engine.PYTHON:
+        return Engine.PYTHON
+    why = unsupported(uam, ctrl, uav, plant, eq17)
+    if why is None:
+        return Engine.COMPILED
+    if engine is Engine.COMPILED:
+        raise ParameterError(f"engine='compiled' cannot run this: {why}; use engine='auto'")
+    global _warned
+    if _fastloop is None and not _warned:
+        _warned = True
+        _log.warning("pinuam: %s; runs use the Python loop (same results, slower)", _WHY_NOT)
+    return Engine.PYTHON
+
+
+def _export(uam: UAM) -> tuple[Any, ...]:
+    """The joints, inertias, gravity and EE frame of ``uam``'s Pinocchio model."""
+    model = uam.model
+    kinds, parents, placements, axes, masses, levers, inertias = [], [], [], [], [], [], []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kinds.append(joint.shortname())
+        parents.append(int(model.parents[j]))
+        placements.append(np.array(model.jointPlacements[j].homogeneous))
+        axis = getattr(joint.extract(), "axis", None) if "Unaligned" in kinds[-1] else None
+        axes.append(np.zeros(3) if axis is None else np.array(axis, dtype=float))
+        inertia = model.inertias[j]
+        masses.append(float(inertia.mass))
+        levers.append(np.array(inertia.lever))
+        inertias.append(np.array(inertia.inertia))
+    frame = model.frames[uam.ee_frame_id]
+    return (
+        kinds,
+        parents,
+        placements,
+        axes,
+        masses,
+        levers,
+        inertias,
+        np.array(model.gravity.linear),
+        int(frame.parentJoint),
+        np.array(frame.placement.homogeneous),
+    )
+
+
+def _self_check(loop: Any, uam: UAM, q: np.ndarray) -> None:
+    """Compare the compiled model's kinematics and dynamics with Pinocchio's at ``q``."""
+    from ..kinematics import BodyKinematics
+
+    rng = np.random.default_rng(0)
+    v = rng.standard_normal(uam.model.nv)
+    a = rng.standard_normal(uam.model.nv)
+    p, J, pG, JG, M, tau = loop.evaluate(q, v, a)
+    f = BodyKinematics(uam).frame(q[7:])
+    data = uam.model.createData()
+    M_ref = pin.crba(uam.model, data, q)
+    M_ref = np.triu(M_ref) + np.triu(M_ref, 1).T
+    tau_ref = pin.rnea(uam.model, data, q, v, a)
+    pairs = ((p, f.B_r_EE), (J, f.B_J_full), (pG, f.B_p_G), (JG, f.B_J_G), (M, M_ref))
+    err = max(float(np.max(np.abs(x - y))) for x, y in (*pairs, (tau, tau_ref)))
+    if not err <= SELF_CHECK_TOL * max(1.0, float(np.max(np.abs(M_ref)))):
+        raise ParameterError(
+            f"the compiled model of {uam.name} differs from Pinocchio's by {err:.3g}"
+        )
+
+
+def compiled_loop(
+    uam: UAM, task_axes: Sequence[int], ctrl: IKController, eq17: Eq17Variant, ee_gain: float
+) -> Any:
+    """The compiled loop of ``uam`` for one task and controller (built once, then cached).
+
+    Raises:
+        ParameterError: the loop cannot be built (see :func:`unsupported`) or its model
+            fails the self-check against Pinocchio.
+    """
+    if _fastloop is None:
+        raise ParameterError(str(_WHY_NOT))
+    obj = ctrl.objective if isinstance(ctrl, NullSpace) else None
+    axes = tuple(int(a) for a in obj.axes) if isinstance(obj, CogOffset) else (0,)
+    fd = isinstance(obj, CogOffset) and obj.mode is GradientMode.FINITE_DIFFERENCE
+    eps = obj.epsilon if isinstance(obj, CogOffset) else 1e-6
+    k0 = float(ctrl.k0) if isinstance(ctrl, NullSpace) else 0.0
+    kind = 1 if isinstance(ctrl, NullSpace) else 0
+    key = (tuple(int(a) for a in task_axes), kind, k0, axes, fd, eps, _EQ17[eq17], ee_gain)
+    per_uam = _LOOPS.setdefault(uam, {})
+    loop = per_uam.get(key)
+    if loop is None:
+        c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
+        loop = _fastloop.Loop(
+            *_export(uam),
+            int(uam.arm_root_joint),
+            c_base,
+            list(key[0]),
+            kind,
+            k0,
+            list(axes),
+            fd,
+            float(eps),
+            _EQ17[eq17],
+            float(ee_gain),
+            float(SINGULAR_TOL),
+        )
+        _self_check(loop, uam, uam.configuration(np.full(uam.n_dof, 0.3)))
+        per_uam[key] = loop
+    return loop
+
+
+@dataclass
+class FastRun:
+    """One run handed to the compiled loop: its parts and its compiled twin.
+
+    Build it with :meth:`make` after :func:`pinuam.sim.loop._assemble` (row 0 recorded);
+    :func:`run_batch` runs it and :meth:`outcome` reads the stop reason and last row.
+    """
+
+    loop: Any
+    native: Any
+    uav: HoverController
+    plan: RunPlan
+
+    @classmethod
+    def make(
+        cls,
+        loop: Any,
+        plan: RunPlan,
+        rec: Recorder,
+        uav: HoverController,
+        stops: StopChecks,
+        W_v_des: np.ndarray,
+        W_p_des: np.ndarray,
+    ) -> FastRun:
+        """Bind the recorder's rows, the desired EE path and the PID's state and gains."""
+        r = _fastloop.Run()
+        r.Q, r.V, r.A, r.F = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl
+        r.EE, r.PG = rec.B_r_EE, rec.B_p_G
+        r.W_v_des = np.ascontiguousarray(W_v_des, dtype=float)
+        r.W_p_des = np.ascontiguousarray(W_p_des, dtype=float)
+        r.n_steps, r.dt = int(plan.n_steps), float(plan.dt)
+        r.planar_uav = bool(uav.planar)
+        r.set_gains(*uav.pid_gains())
+        r.hover_thrust, r.z_ref = float(uav.hover_thrust), float(uav.z_ref)
+        r.set_trim(*uav.tau_trim)
+        r.int_z, r.int_roll = uav.int_z, uav.int_roll
+        r.int_pitch, r.int_yaw = uav.int_pitch, uav.int_yaw
+        r.cos_tilt = float(stops.cos_tilt)
+        r.max_joint_speed = float(stops.max_joint_speed)
+        r.max_ee_error = float(stops.max_ee_error)
+        r.max_uav_translation = float(stops.max_uav_translation)
+        return cls(loop, r, uav, plan)
+
+    def outcome(self) -> tuple[StopReason, int]:
+        """The stop reason and the last recorded row; the PID's integrators written back."""
+        r, uav = self.native, self.uav
+        uav.int_z, uav.int_roll, uav.int_pitch, uav.int_yaw = (
+            r.int_z,
+            r.int_roll,
+            r.int_pitch,
+            r.int_yaw,
+        )
+        reason = REASONS[r.reason] if r.reason > 0 else self.plan.end_reason
+        assert reason is not None
+        return reason, int(r.last)
+
+
+def run_batch(runs: Sequence[FastRun]) -> None:
+    """Run ``runs`` in lockstep, grouped by compiled loop (one model and controller each)."""
+    groups: dict[int, tuple[Any, list[Any]]] = {}
+    for run in runs:
+        groups.setdefault(id(run.loop), (run.loop, []))[1].append(run.native)
+    for loop, natives in groups.values():
+        loop.run_batch(natives)

@@ -1,0 +1,216 @@
+"""The compiled loop (pinuam.sim.fast) against the Python reference loop.
+
+The Python loop is the reference: the compiled loop must give the same run to 1e-12 on
+the 12 paper cases, on early-stopping workspace rays, on the eq. 17 variants, with EE
+feedback, with eq. 15's finite-difference gradient and on a 3-D robot (LAPACK path);
+batches must give each run's single result; unsupported configurations fall back (auto)
+or are refused with one line (compiled).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+
+import numpy as np
+import pytest
+
+import pinuam
+from pinuam.errors import ParameterError
+from pinuam.paper import CASES
+from pinuam.sim import Engine, SimOptions, StopCriteria, fast
+from pinuam.trajectories import Ray
+
+pytestmark = pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
+
+FIELDS = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE", "U", "B_p_G", "B_w_arm")
+TOL = 1e-12
+
+
+def assert_same_run(
+    a: pinuam.Result, b: pinuam.Result, tol: float = TOL, rel: bool = False
+) -> None:
+    """Same stop, same rows, every recorded array equal to ``tol``.
+
+    ``rel``: ``tol`` relative to the array's largest entry (at least 1), for runs whose
+    m x m solves differ in rounding (LAPACK in numpy, Eigen's LU in the compiled loop).
+    """
+    assert str(a.stop_reason) == str(b.stop_reason)
+    assert a.n_steps == b.n_steps
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape, name
+        err = float(np.max(np.abs(x - y))) if x.size else 0.0
+        scale = max(1.0, float(np.max(np.abs(x)))) if rel and x.size else 1.0
+        assert err <= tol * scale, f"{name}: {err:.3g} (scale {scale:.3g})"
+    assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
+
+
+@pytest.fixture(scope="module")
+def models() -> dict[int, pinuam.UAM]:
+    return {d: pinuam.UAM.planar(d) for d in (3, 4)}
+
+
+def test_built_where_ci_requires_it() -> None:
+    """CI sets PINUAM_REQUIRE_COMPILED=1: there the extension must have been built."""
+    if os.environ.get("PINUAM_REQUIRE_COMPILED") == "1":
+        assert fast.available(), fast.unavailable_reason()
+    info = fast.build_info()
+    assert info["available"] is True
+    assert info["pinocchio_headers"].count(".") == 2
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.label() for c in CASES])
+def test_paper_cases_equal_the_python_loop(case, models) -> None:
+    uam = models[case.dof]
+    ref = pinuam.simulate(uam, case.trajectory, case.controller, engine="python")
+    got = pinuam.simulate(uam, case.trajectory, case.controller, engine="compiled")
+    assert ref.meta.engine == "python" and got.meta.engine == "compiled"
+    assert_same_run(ref, got)
+
+
+def test_auto_takes_the_compiled_loop(models) -> None:
+    res = pinuam.simulate(models[3], "circle", "nullspace", t_max=0.2)
+    assert res.meta.engine == "compiled"
+    assert pinuam.RunMeta.from_dict(res.meta.to_dict()).engine == "compiled"
+
+
+@pytest.mark.parametrize("angle", [0.0, 1.0, 2.5, 4.0, 5.5])
+@pytest.mark.parametrize("controller", ["pseudoinverse", "nullspace"])
+def test_early_stops_equal(angle, controller, models) -> None:
+    """Workspace rays stop on joint speed, UAV translation or EE error at the same row."""
+    opts = SimOptions(t_max=6.0, stop=StopCriteria.workspace())
+    ray = Ray(direction=angle)
+    ref = pinuam.simulate(models[4], ray, controller, options=opts.with_(engine="python"))
+    got = pinuam.simulate(models[4], ray, controller, options=opts.with_(engine="compiled"))
+    assert_same_run(ref, got)
+
+
+@pytest.mark.parametrize("eq17", ["full", "no-omega", "no-rotation", "no-base"])
+@pytest.mark.parametrize("ee_gain", [0.0, 5.0])
+def test_eq17_variants_and_feedback_equal(eq17, ee_gain, models) -> None:
+    kw = {"t_max": 3.0, "eq17": eq17, "ee_gain": ee_gain}
+    ref = pinuam.simulate(models[3], "circle", "nullspace", engine="python", **kw)
+    got = pinuam.simulate(models[3], "circle", "nullspace", engine="compiled", **kw)
+    assert_same_run(ref, got)
+
+
+def test_finite_difference_gradient_equal(models) -> None:
+    """Eq. 15's forward differences re-evaluate the CoG n times per step, in both loops."""
+    kw = {"t_max": 3.0, "gradient": "finite-difference"}
+    ref = pinuam.simulate(models[4], "tilted-line", "nullspace", engine="python", **kw)
+    got = pinuam.simulate(models[4], "tilted-line", "nullspace", engine="compiled", **kw)
+    assert_same_run(ref, got)
+
+
+def test_k0_and_stop_thresholds_equal(models) -> None:
+    stop = StopCriteria(max_joint_speed=0.5, max_tilt=0.2)
+    kw = {"t_max": 5.0, "k0": 5e3, "stop": stop}
+    ref = pinuam.simulate(models[4], "circle", "nullspace", engine="python", **kw)
+    got = pinuam.simulate(models[4], "circle", "nullspace", engine="compiled", **kw)
+    assert_same_run(ref, got)
+
+
+def test_three_d_robot_equal() -> None:
+    """The hextilt: RZ joints, 3-row task, 3-D PID and CoG on x and y.
+
+    Its 3 x 3 Gram solve is LAPACK's LU in numpy and Eigen's in C++: they round
+    differently (1e-16 per step), so the two loops agree to 1e-10 over 4000 steps, not
+    bit for bit as on the planar cases (whose 2 x 2 solve is the same closed form).
+    """
+    uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    for controller in ("pseudoinverse", "nullspace"):
+        ref = pinuam.simulate(uam, "circle", controller, engine="python", t_max=2.0)
+        got = pinuam.simulate(uam, "circle", controller, engine="compiled", t_max=2.0)
+        assert_same_run(ref, got, tol=1e-10, rel=True)
+
+
+def test_unaligned_joints_equal() -> None:
+    uam = pinuam.UAM.from_example_robot_data("borinot_flying_arm_2")
+    ref = pinuam.simulate(uam, "circle", "pseudoinverse", engine="python", t_max=3.0)
+    got = pinuam.simulate(uam, "circle", "pseudoinverse", engine="compiled", t_max=3.0)
+    assert_same_run(ref, got)
+
+
+def test_batch_equals_single_runs(models) -> None:
+    """Runs of different lengths advance in lockstep; those that stop drop out."""
+    opts = SimOptions(t_max=4.0, stop=StopCriteria.workspace())
+    rays = [Ray(direction=a) for a in np.linspace(0.0, 2 * math.pi, 9)[:-1]]
+    batch = pinuam.simulate_batch(models[3], rays, "nullspace", options=opts)
+    assert len({r.n_steps for r in batch}) > 1  # some dropped out early
+    for ray, got in zip(rays, batch, strict=True):
+        ref = pinuam.simulate(models[3], ray, "nullspace", options=opts.with_(engine="python"))
+        assert_same_run(ref, got)
+        assert got.meta.engine == "compiled"
+
+
+def test_batch_mixes_engines(models) -> None:
+    """A batch run on the Python engine gives the same results as the compiled batch."""
+    opts = SimOptions(t_max=1.0)
+    names = ["horizontal-line", "circle"]
+    py = pinuam.simulate_batch(models[4], names, "nullspace", options=opts.with_(engine="python"))
+    c = pinuam.simulate_batch(models[4], names, "nullspace", options=opts)
+    for a, b in zip(py, c, strict=True):
+        assert a.meta.engine == "python" and b.meta.engine == "compiled"
+        assert_same_run(a, b)
+
+
+def test_compiled_refuses_what_it_cannot_run(models) -> None:
+    with pytest.raises(ParameterError, match="engine='compiled' cannot run this: .*FullPlant"):
+        pinuam.simulate(models[3], "circle", "nullspace", plant="full", engine="compiled")
+    with pytest.raises(ParameterError, match="no GeneralizedJacobian"):
+        pinuam.simulate(models[3], "circle", "generalized-jacobian", engine="compiled")
+
+
+def test_auto_falls_back_for_what_it_cannot_run(models) -> None:
+    res = pinuam.simulate(models[3], "circle", "generalized-jacobian", t_max=0.1)
+    assert res.meta.engine == "python"
+
+
+def test_unknown_engine_is_one_line() -> None:
+    with pytest.raises(ParameterError, match="unknown engine 'fastest'; choose one of: auto"):
+        SimOptions(engine="fastest")
+    assert SimOptions(engine="compiled").engine is Engine.COMPILED
+
+
+def test_missing_extension_falls_back_with_one_line(models, monkeypatch, caplog) -> None:
+    monkeypatch.setattr(fast, "_fastloop", None)
+    monkeypatch.setattr(fast, "_WHY_NOT", "the compiled loop is not built (test)")
+    monkeypatch.setattr(fast, "_warned", False)
+    with caplog.at_level(logging.WARNING, logger="pinuam.sim.fast"):
+        a = pinuam.simulate(models[3], "circle", "nullspace", t_max=0.1)
+        b = pinuam.simulate(models[3], "circle", "nullspace", t_max=0.1)
+    assert a.meta.engine == b.meta.engine == "python"
+    lines = [r.getMessage() for r in caplog.records if r.name == "pinuam.sim.fast"]
+    assert len(lines) == 1 and "not built (test)" in lines[0] and "\n" not in lines[0]
+    with pytest.raises(ParameterError, match="not built"):
+        pinuam.simulate(models[3], "circle", "nullspace", t_max=0.1, engine="compiled")
+
+
+def test_self_check_catches_a_wrong_model(models) -> None:
+    """The compiled model is checked against Pinocchio's when it is built."""
+    uam = models[3]
+    args = list(fast._export(uam))
+    args[4] = [m * 1.01 for m in args[4]]  # masses off by 1 %
+    from pinuam import _fastloop  # type: ignore[attr-defined]
+
+    loop = _fastloop.Loop(
+        *args, int(uam.arm_root_joint), np.zeros(3), [0, 2], 1, 2e3, [0], False, 1e-6, 0, 0.0, 1e-10
+    )
+    with pytest.raises(ParameterError, match="differs from Pinocchio's"):
+        fast._self_check(loop, uam, uam.configuration(np.full(3, 0.3)))
+
+
+def test_bad_arrays_are_refused(models) -> None:
+    from pinuam import _fastloop  # type: ignore[attr-defined]
+
+    uam = models[3]
+    from pinuam.control.ik import NullSpace
+
+    loop = fast.compiled_loop(uam, (0, 2), NullSpace(), pinuam.Eq17Variant.FULL, 0.0)
+    r = _fastloop.Run()
+    r.n_steps = 10
+    r.Q = np.zeros((3, uam.model.nq))  # too few rows
+    with pytest.raises(ValueError, match="Q must be a C-contiguous float64 array of"):
+        loop.run_batch([r])
