@@ -96,13 +96,16 @@ nav:
   - Optimal control: optimal.md
   - Experiments: experiments.md
   - Gallery: gallery.md
+  - Speed: speed.md
   - API reference:
       - pinuam: api/pinuam.md
       - pinuam.sim: api/pinuam.sim.md
+      - pinuam.sim.fast: api/pinuam.sim.fast.md
       - pinuam.control: api/pinuam.control.md
       - pinuam.actuation: api/pinuam.actuation.md
       - pinuam.kinematics: api/pinuam.kinematics.md
       - pinuam.dynamics: api/pinuam.dynamics.md
+      - pinuam.linalg: api/pinuam.linalg.md
       - pinuam.model: api/pinuam.model.md
       - pinuam.compose: api/pinuam.compose.md
       - pinuam.params: api/pinuam.params.md

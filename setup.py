@@ -90,8 +90,15 @@ def _extensions() -> list[Extension]:
                 ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
             ],
-            # no -march=native or -ffast-math: the loop must repeat numpy's arithmetic
-            extra_compile_args=["-std=c++17", "-O2", "-fvisibility=hidden", "-w"],
+            # no -march=native, -ffast-math or fused multiply-adds: the loop repeats the
+            # Python loop's arithmetic operation for operation
+            extra_compile_args=[
+                "-std=c++17",
+                "-O2",
+                "-ffp-contract=off",
+                "-fvisibility=hidden",
+                "-w",
+            ],
             optional=True,
         )
     ]

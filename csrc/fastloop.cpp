@@ -24,12 +24,14 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <memory>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -85,6 +87,28 @@ pin::SE3 se3_of(const Eigen::Ref<const Eigen::Matrix4d>& M) {
   return pin::SE3(Mat3(M.topLeftCorner<3, 3>()), Vec3(M.topRightCorner<3, 1>()));
 }
 
+// Products in the fixed order of pinuam.linalg.matvec / matmul: column by column,
+// j = 0, 1, ..., one rounding per multiply and per add (built with -ffp-contract=off).
+template <class M, class V>
+VecX fixed_mv(const M& A, const V& x) {
+  VecX out(A.rows());
+  for (Eigen::Index i = 0; i < A.rows(); ++i) out[i] = A(i, 0) * x[0];
+  for (Eigen::Index j = 1; j < A.cols(); ++j)
+    for (Eigen::Index i = 0; i < A.rows(); ++i) out[i] = out[i] + A(i, j) * x[j];
+  return out;
+}
+
+template <class MA, class MB>
+MatX fixed_mm(const MA& A, const MB& B) {
+  MatX out(A.rows(), B.cols());
+  for (Eigen::Index i = 0; i < A.rows(); ++i)
+    for (Eigen::Index l = 0; l < B.cols(); ++l) out(i, l) = A(i, 0) * B(0, l);
+  for (Eigen::Index k = 1; k < A.cols(); ++k)
+    for (Eigen::Index i = 0; i < A.rows(); ++i)
+      for (Eigen::Index l = 0; l < B.cols(); ++l) out(i, l) = out(i, l) + A(i, k) * B(k, l);
+  return out;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------ model
@@ -137,12 +161,64 @@ struct ModelBuilder {
   }
 };
 
+
+// ------------------------------------------------------------------------------ plant model
+// The model the full plant integrates (the controllers' model, or one with the bodies
+// of a ModelMismatch), with its own data.
+struct Dynamics {
+  Model model;
+  Data data;
+  pin::FrameIndex fid;
+  Dynamics(const std::vector<std::string>& kinds, const std::vector<int>& parents,
+           const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
+           const std::vector<double>& masses, const std::vector<Vec3>& levers,
+           const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
+           const Eigen::Matrix4d& ee_placement)
+      : model(ModelBuilder::build(kinds, parents, placements, axes, masses, levers, inertias,
+                                  gravity, ee_parent, ee_placement, fid)),
+        data(model) {}
+  // ABA with an external wrench on the base body (joint 1, LOCAL): for the self-check.
+  VecX aba(const VecX& q, const VecX& v, const VecX& tau, const Vec6& B_f) {
+    PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext(model.njoints, pin::Force::Zero());
+    fext[1] = pin::Force(B_f);
+    return pin::aba(model, data, q, v, tau, fext);
+  }
+};
+
+// The full plant of one run (pinuam.sim.full_plant.FullPlant): rotors with first-order
+// lag and limits, computed-torque servos on the floating-base model, ABA with the rotor
+// (and wind) wrench on the base, semi-implicit Euler at the physics step h.
+struct FullPlant {
+  std::shared_ptr<Dynamics> dyn;  // the plant's bodies
+  int n_sub = 1;
+  double h = 0;
+  MatX A, demand_map;             // allocation matrix (6 x r) and its weighted pinv (r x 6)
+  VecX lb, ub, alpha_up, alpha_down, vel_lim, eff_lim;
+  double v_min = INFINITY, kp = 0, kd = 0;
+  Vec3 c_base = Vec3::Zero();
+  py::object allocate = py::none();   // B_f_ctrl[2:] -> thrusts, for a saturated demand
+  py::object wind = py::none();       // () -> W_f (3), one draw per physics step
+  // rows (FullPlant._Rows), filled at row k-1 by step k
+  CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a,
+      r_quat, r_nu, r_f_applied;
+  // state, read back into the Python plant after the run
+  VecX thrust, q_ref, qd_cmd_prev, tau, tau_cmd, qd_raw, hold_sp, hold_qd, q_end, v_end;
+  Vec6 B_f_ext = Vec6::Zero(), B_f_applied = Vec6::Zero(), hold_f = Vec6::Zero();
+  int steps = 0;  // control steps run
+  // the servos' floating-base model at the control rate (JointServos.floating_base_model)
+  MatX M_eff, G_T;
+  VecX h_m, tau_full;
+  Vec6 h_b = Vec6::Zero();
+  PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext;
+};
+
 // ------------------------------------------------------------------------------ one run
 // The per-run state and its output rows (pinuam.sim.recorder.Recorder), kept alive by
 // the py::array handles while the loop runs without the GIL.
 struct Run {
   // inputs: q0 (nq), desired EE velocity / position per row (N+1, 3) in W
   CArray Q, V, A, F, EE, PG, W_v_des, W_p_des;
+  CArray TAU;  // the paper plant's joint torques (N+1, n), or empty
   int n_steps = 0;
   int end_reason = END;
   double dt = 0;
@@ -162,8 +238,11 @@ struct Run {
   // working state
   VecX q, v, qd_prev, q_dyn, a, f_ctrl;
   double *pQ = nullptr, *pV = nullptr, *pA = nullptr, *pF = nullptr, *pEE = nullptr,
-         *pPG = nullptr;
+         *pPG = nullptr, *pTAU = nullptr;
   const double *pVd = nullptr, *pPd = nullptr;
+  // the full plant (None: the paper's plant) and the sensor-noise callback
+  std::shared_ptr<FullPlant> full;
+  py::object observe = py::none();  // (q, v) -> (q_obs, v_obs)
 };
 
 // ------------------------------------------------------------------------------ the loop
@@ -281,6 +360,7 @@ class Loop {
     r.pPG = rows_of(r.PG, rows, 3, "PG");
     r.pVd = rows_of(r.W_v_des, rows, 3, "W_v_des");
     r.pPd = rows_of(r.W_p_des, rows, 3, "W_p_des");
+    r.pTAU = (r.TAU && r.TAU.ndim() == 2) ? rows_of(r.TAU, rows, n_, "joint_torque") : nullptr;
     r.q = Eigen::Map<const VecX>(r.pQ, nq_);  // row 0: the initial state (at rest)
     r.v = Eigen::Map<const VecX>(r.pV, nv_);
     r.qd_prev = VecX::Zero(n_);
@@ -291,6 +371,38 @@ class Loop {
     r.y0 = r.q[1];
     r.reason = RUNNING;
     r.last = 0;
+    if (r.full) prepare_full(*r.full, rows);
+  }
+
+  void prepare_full(FullPlant& P, py::ssize_t rows) {
+    if (!P.dyn || P.dyn->model.nq != nq_ || P.dyn->model.nv != nv_)
+      throw std::invalid_argument("the full plant's model must have the controllers' nq and nv");
+    const py::ssize_t nr = P.A.cols();
+    if (P.A.rows() != 6 || P.demand_map.rows() != nr || P.demand_map.cols() != 6 ||
+        P.lb.size() != nr || P.ub.size() != nr || P.alpha_up.size() != nr ||
+        P.alpha_down.size() != nr || P.thrust.size() != nr)
+      throw std::invalid_argument("rotor arrays of inconsistent sizes");
+    if (P.vel_lim.size() != n_ || P.eff_lim.size() != n_ || P.q_ref.size() != n_ ||
+        P.qd_cmd_prev.size() != n_)
+      throw std::invalid_argument("joint arrays must have one entry per joint");
+    if (P.n_sub < 1 || !(P.h > 0)) throw std::invalid_argument("n_sub >= 1 and h > 0");
+    rows_of(P.r_thrust, rows, nr, "rotor_thrust");
+    rows_of(P.r_thrust_cmd, rows, nr, "rotor_thrust_cmd");
+    rows_of(P.r_thrust_sp, rows, nr, "rotor_thrust_setpoint");
+    rows_of(P.r_tau, rows, n_, "joint_torque");
+    rows_of(P.r_tau_cmd, rows, n_, "joint_torque_cmd");
+    rows_of(P.r_rate_cmd, rows, n_, "joint_rate_cmd");
+    rows_of(P.r_f_ext, rows, 6, "B_f_ext");
+    rows_of(P.r_a, rows, nv_, "a");
+    rows_of(P.r_quat, rows, 4, "quat");
+    rows_of(P.r_nu, rows, 6, "nu");
+    rows_of(P.r_f_applied, rows, 6, "B_f_applied");
+    P.fext.assign(P.dyn->model.njoints, pin::Force::Zero());
+    P.tau_full = VecX::Zero(nv_);
+    P.tau = VecX::Zero(n_);
+    P.tau_cmd = VecX::Zero(n_);
+    P.qd_raw = VecX::Zero(n_);
+    P.steps = 0;
   }
 
   // The end of a run that reached its last step: the final state passes the same tilt
@@ -314,7 +426,17 @@ class Loop {
 
   // One step k of Section 3.2 (pinuam.sim.loop._loop).
   int step(Run& r, int k) {
-    const VecX& q = r.q;
+    if (!r.observe.is_none()) {  // what the controllers see: the state with sensor noise
+      py::gil_scoped_acquire gil;
+      py::tuple obs = r.observe(r.q, r.v);
+      q_obs_ = obs[0].cast<VecX>();
+      v_obs_ = obs[1].cast<VecX>();
+    } else {
+      q_obs_ = r.q;
+      v_obs_ = r.v;
+    }
+    const VecX& q = q_obs_;
+    const VecX& v = v_obs_;
     kinematics(q);  // kinematics of the state k-1, in B
     // pin.XYZQUATToSE3(q[:7]).rotation: Eigen's quaternion (w, x, y, z) to matrix
     const Mat3 R = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
@@ -336,10 +458,16 @@ class Loop {
     if (std::isfinite(r.max_uav_translation) &&
         std::hypot(q[0] - r.x0, q[1] - r.y0) > r.max_uav_translation)
       return stop(r, UAV_TRANSLATION, k - 1);
-    const Vec3 B_v_e = eq17(r, k, R);                     // step 2
-    hover(r, q, R);                                        // step 4 -> f_ctrl[2:]
-    if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1);    // steps 1 and 3 -> qd_
-    const Vec6 a_b = plant(r);                             // step 5
+    const Vec3 B_v_e = eq17(r, k, R, q, v);              // step 2
+    hover(r, q, v, R);                                    // step 4 -> f_ctrl[2:]
+    if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1);   // steps 1 and 3 -> qd_
+    Vec6 a_b;                                             // step 5
+    if (r.full) {
+      if (!r.f_ctrl.allFinite()) return stop(r, DIVERGED, k - 1);
+      a_b = full_plant(r, k);
+    } else {
+      a_b = plant(r, k);
+    }
     Eigen::Map<VecX>(r.pQ + static_cast<size_t>(k) * nq_, nq_) = r.q;
     Eigen::Map<VecX>(r.pV + static_cast<size_t>(k) * nv_, nv_) = r.v;
     Eigen::Map<Vec6>(r.pA + static_cast<size_t>(k) * 6) = a_b;
@@ -350,10 +478,121 @@ class Loop {
     return RUNNING;
   }
 
+  // ---------------------------------------------------------------- the full plant
+  // One control step of pinuam.sim.full_plant.FullPlant.step: allocation, then n_sub
+  // physics steps of h. Advances r.q, r.v; returns the first physics step's base
+  // acceleration.
+  Vec6 full_plant(Run& r, int k) {
+    FullPlant& P = *r.full;
+    P.qd_raw = qd_;  // the IK's command, before the speed limits
+    VecX qd_cmd = qd_;
+    if (qd_.cwiseAbs().maxCoeff() > P.v_min) qd_cmd = qd_.cwiseMax(-P.vel_lim).cwiseMin(P.vel_lim);
+    const VecX qdd_ref = (qd_cmd - P.qd_cmd_prev) / r.dt;
+    P.qd_cmd_prev = qd_cmd;
+    const VecX demand = fixed_mv(P.demand_map, r.f_ctrl);  // the pseudoinverse thrusts, unsaturated
+    VecX setpoint;
+    if ((demand.array() < P.lb.array()).any() || (demand.array() > P.ub.array()).any()) {
+      py::gil_scoped_acquire gil;  // attitude before altitude: the Python allocator (rare)
+      setpoint = P.allocate(Eigen::Vector4d(r.f_ctrl.tail<4>())).cast<VecX>();
+    } else {
+      setpoint = demand;
+    }
+    P.hold_f = r.f_ctrl;
+    P.hold_sp = setpoint;
+    P.hold_qd = qd_cmd;
+    VecX& q = r.q;
+    VecX& v = r.v;
+    Vec6 a_first = Vec6::Zero();
+    VecX q_next(nq_);
+    for (int s = 0; s < P.n_sub; ++s) {
+      for (Eigen::Index i = 0; i < P.thrust.size(); ++i) {  // motor_step, held setpoint
+        const double alpha = setpoint[i] > P.thrust[i] ? P.alpha_up[i] : P.alpha_down[i];
+        P.thrust[i] = P.thrust[i] + alpha * (setpoint[i] - P.thrust[i]);
+      }
+      if (s == 0) servo_model(P, q, v);  // at the control rate, from the state k-1
+      const VecX q_ref = P.q_ref + qd_cmd * (static_cast<double>(s) * P.h);
+      const VecX a = physics(P, q, v, q_ref, qd_cmd, qdd_ref);
+      if (s == 0) {
+        record_row(P, k - 1, q, v, a, demand, setpoint);
+        a_first = a.head<6>();
+      }
+      v += a * P.h;
+      pin::integrate(P.dyn->model, q, v * P.h, q_next);
+      q = q_next;
+    }
+    P.q_ref = P.q_ref + qd_cmd * r.dt;
+    P.q_end = q;
+    P.v_end = v;
+    P.steps = k;
+    return a_first;
+  }
+
+  // JointServos.floating_base_model at (q, v), on the controllers' model.
+  void servo_model(FullPlant& P, const VecX& q, const VecX& v) {
+    pin::crba(model_, data_, q, pin::Convention::LOCAL);
+    const MatX M = data_.M.selfadjointView<Eigen::Upper>();
+    const Mat6 Hinv = data_.Ycrb[1].inverse();
+    const VecX& h = pin::nonLinearEffects(model_, data_, q, v);
+    const MatX H_bm = M.topRightCorner(6, n_);
+    const MatX G = fixed_mm(Hinv, H_bm);  // H_b^-1 H_bm
+    P.M_eff = M.bottomRightCorner(n_, n_) - fixed_mm(MatX(H_bm.transpose()), G);
+    P.G_T = G.transpose();
+    P.h_m = h.tail(n_);
+    P.h_b = h.head<6>();
+  }
+
+  // FullPlant._physics: servo torques, rotor (and wind) wrench, ABA at (q, v).
+  VecX physics(FullPlant& P, const VecX& q, const VecX& v, const VecX& q_ref,
+               const VecX& qd_ref, const VecX& qdd_ref) {
+    const Vec6 F_rotor = fixed_mv(P.A, P.thrust);
+    const VecX a_cmd = qdd_ref + P.kp * (q_ref - q.tail(n_)) + P.kd * (qd_ref - v.tail(n_));
+    const VecX tau = fixed_mv(P.M_eff, a_cmd) + P.h_m - fixed_mv(P.G_T, Vec6(P.h_b - F_rotor));
+    const VecX sat = tau.cwiseMax(-P.eff_lim).cwiseMin(P.eff_lim);
+    if (!P.wind.is_none()) {
+      const Mat3 R = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
+      Vec3 W_f;
+      {
+        py::gil_scoped_acquire gil;
+        W_f = P.wind().cast<Vec3>();
+      }
+      const Vec3 B_f = fixed_mv(Mat3(R.transpose()), W_f);  // wind at the UAV CoG
+      P.B_f_ext.head<3>() = B_f;
+      P.B_f_ext.tail<3>() = P.c_base.cross(B_f);
+      P.B_f_applied = F_rotor + P.B_f_ext;
+    } else {
+      P.B_f_applied = F_rotor;
+    }
+    P.fext[1] = pin::Force(P.B_f_applied);
+    P.tau_full.tail(n_) = sat;
+    P.tau = sat;
+    P.tau_cmd = tau;
+    return pin::aba(P.dyn->model, P.dyn->data, q, v, P.tau_full, P.fext);
+  }
+
+  // FullPlant._record_row: row k, its state, the inputs applied from it, ABA's a.
+  void record_row(FullPlant& P, int k, const VecX& q, const VecX& v, const VecX& a,
+                  const VecX& demand, const VecX& setpoint) {
+    auto put = [k](CArray& arr, const auto& x) {
+      const py::ssize_t c = arr.shape(1);
+      double* row = arr.mutable_data() + static_cast<size_t>(k) * c;
+      for (py::ssize_t i = 0; i < c; ++i) row[i] = x[i];
+    };
+    put(P.r_thrust_cmd, demand);
+    put(P.r_thrust_sp, setpoint);
+    put(P.r_thrust, P.thrust);
+    put(P.r_tau, P.tau);
+    put(P.r_tau_cmd, P.tau_cmd);
+    put(P.r_rate_cmd, P.qd_raw);
+    put(P.r_f_ext, P.B_f_ext);
+    put(P.r_a, a);
+    put(P.r_quat, q.segment<4>(3));
+    put(P.r_nu, v.head<6>());
+    put(P.r_f_applied, P.B_f_applied);
+  }
+
   // Eq. 17 (pinuam.sim.step.eq17_fast / eq17_plain); v is the state k-1.
-  Vec3 eq17(const Run& r, int k, const Mat3& R) const {
+  Vec3 eq17(const Run& r, int k, const Mat3& R, const VecX& q, const VecX& v) const {
     const double* Vd = r.pVd + static_cast<size_t>(k) * 3;
-    const VecX& v = r.v;
     if (eq17_ == EQ17_FULL && ee_gain_ == 0.0) {  // eq17_fast, in floats
       const double dx = Vd[0], dy = Vd[1], dz = Vd[2];
       const double vx = v[0], vy = v[1], vz = v[2], wx = v[3], wy = v[4], wz = v[5];
@@ -365,7 +604,7 @@ class Loop {
     Vec3 W_v(Vd[0], Vd[1], Vd[2]);
     if (ee_gain_ != 0.0) {
       const double* Pd = r.pPd + static_cast<size_t>(k - 1) * 3;
-      const Vec3 err = Vec3(Pd[0], Pd[1], Pd[2]) - r.q.head<3>() - R * ee_;
+      const Vec3 err = Vec3(Pd[0], Pd[1], Pd[2]) - q.head<3>() - R * ee_;
       W_v = W_v + ee_gain_ * err;
     }
     switch (eq17_) {
@@ -381,8 +620,7 @@ class Loop {
   }
 
   // Eq. 4-5 (pinuam.control.uav.HoverController.command / update): f_ctrl[2:].
-  void hover(Run& r, const VecX& q, const Mat3& R) const {
-    const VecX& v = r.v;
+  void hover(Run& r, const VecX& q, const VecX& v, const Mat3& R) const {
     const double dt = r.dt;
     const double W_zdot = R(2, 0) * v[0] + R(2, 1) * v[1] + R(2, 2) * v[2];
     const double ez = q[2] - r.z_ref;
@@ -480,6 +718,7 @@ class Loop {
                        : y0 * Jt_(0, j) + y1 * Jt_(1, j);
       return true;
     }
+    if (m_ == 3) return ik3(B_v_e, with0);  // linalg._min_norm_3, in floats
     VecX b(m_);
     for (int i = 0; i < m_; ++i) b[i] = B_v_e[rows_[i]];
     if (with0) b -= Jt_ * qd0_;
@@ -493,10 +732,45 @@ class Loop {
     return true;
   }
 
+  // The 3-row task by the adjugate of J J^T (pinuam.control.linalg._min_norm_3).
+  bool ik3(const Vec3& B_v_e, bool with0) {
+    auto dot = [this](int a, int b) {
+      double s = 0;
+      for (int j = 0; j < n_; ++j) s += Jt_(a, j) * Jt_(b, j);
+      return s;
+    };
+    const double a00 = dot(0, 0), a11 = dot(1, 1), a22 = dot(2, 2);
+    const double a01 = dot(0, 1), a02 = dot(0, 2), a12 = dot(1, 2);
+    const double c00 = a11 * a22 - a12 * a12;
+    const double c01 = a02 * a12 - a01 * a22;
+    const double c02 = a01 * a12 - a02 * a11;
+    const double c11 = a00 * a22 - a02 * a02;
+    const double c12 = a01 * a02 - a00 * a12;
+    const double c22 = a00 * a11 - a01 * a01;
+    const double det = a00 * c00 + a01 * c01 + a02 * c02;
+    const double tr = (a00 + a11 + a22) / 3.0;
+    if (!(det > tol_ * (tr * tr * tr))) return false;
+    double b[3] = {B_v_e[rows_[0]], B_v_e[rows_[1]], B_v_e[rows_[2]]};
+    if (with0)
+      for (int i = 0; i < 3; ++i) {
+        double s = 0;
+        for (int j = 0; j < n_; ++j) s += Jt_(i, j) * qd0_[j];
+        b[i] -= s;
+      }
+    const double inv = 1.0 / det;
+    const double y0 = (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv;
+    const double y1 = (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv;
+    const double y2 = (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv;
+    for (int j = 0; j < n_; ++j)  // left to right, as the Python expression
+      qd_[j] = with0 ? qd0_[j] + y0 * Jt_(0, j) + y1 * Jt_(1, j) + y2 * Jt_(2, j)
+                     : y0 * Jt_(0, j) + y1 * Jt_(1, j) + y2 * Jt_(2, j);
+    return true;
+  }
+
   // Steps 3 and 5 (pinuam.sim.plant.PaperPlant): prescribed joints, eq. 16 base
   // acceleration from one CRBA (H_b = Ycrb[1]) and one RNEA (gravity inside, counted
   // once), semi-implicit Euler and Pinocchio's integrate. Advances r.q and r.v.
-  Vec6 plant(Run& r) {
+  Vec6 plant(Run& r, int k) {
     const double dt = r.dt;
     r.a.tail(n_) = (qd_ - r.qd_prev) / dt;  // qdd_k
     r.qd_prev = qd_;
@@ -506,7 +780,15 @@ class Loop {
     pin::crba(model_, data_, r.q_dyn, pin::Convention::LOCAL);
     const Mat6 Hinv = data_.Ycrb[1].inverse();
     const VecX& tau = pin::rnea(model_, data_, r.q_dyn, r.v, r.a);
-    const Vec6 a_b = Hinv * (r.f_ctrl - tau.head<6>());
+    const Vec6 a_b = fixed_mv(Hinv, Vec6(r.f_ctrl - tau.head<6>()));
+    if (r.pTAU != nullptr) {  // joint torques: rnea(q, v, [0, qdd])_m + H_bm^T a_b
+      double* row = r.pTAU + static_cast<size_t>(k) * n_;
+      for (int j = 0; j < n_; ++j) {
+        double s = 0;
+        for (int i = 0; i < 6; ++i) s += data_.M(i, 6 + j) * a_b[i];
+        row[j] = tau[6 + j] + s;
+      }
+    }
     r.v.head<6>() += a_b * dt;
     VecX q_next(nq_);
     pin::integrate(model_, r.q, r.v * dt, q_next);
@@ -534,7 +816,7 @@ class Loop {
   Mat6X J_;
   Mat3X JG_, JG_fd_;
   MatX Jt_;
-  VecX qd_, qd0_, grad_;
+  VecX qd_, qd0_, grad_, q_obs_, v_obs_;
   Vec3 ee_, pG_;
 };
 
@@ -545,8 +827,62 @@ PYBIND11_MODULE(_fastloop, m) {
                             std::to_string(EIGEN_MINOR_VERSION);
   m.attr("PINOCCHIO_VERSION") = std::string(PINOCCHIO_VERSION);
 
+  py::class_<Dynamics, std::shared_ptr<Dynamics>>(m, "Dynamics")
+      .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
+                    const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
+                    const std::vector<double>&, const std::vector<Vec3>&,
+                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&>())
+      .def("aba", &Dynamics::aba);
+
+  py::class_<FullPlant, std::shared_ptr<FullPlant>>(m, "FullPlant")
+      .def(py::init<>())
+      .def_readwrite("dyn", &FullPlant::dyn)
+      .def_readwrite("n_sub", &FullPlant::n_sub)
+      .def_readwrite("h", &FullPlant::h)
+      .def_readwrite("A", &FullPlant::A)
+      .def_readwrite("demand_map", &FullPlant::demand_map)
+      .def_readwrite("lb", &FullPlant::lb)
+      .def_readwrite("ub", &FullPlant::ub)
+      .def_readwrite("alpha_up", &FullPlant::alpha_up)
+      .def_readwrite("alpha_down", &FullPlant::alpha_down)
+      .def_readwrite("vel_lim", &FullPlant::vel_lim)
+      .def_readwrite("eff_lim", &FullPlant::eff_lim)
+      .def_readwrite("v_min", &FullPlant::v_min)
+      .def_readwrite("kp", &FullPlant::kp)
+      .def_readwrite("kd", &FullPlant::kd)
+      .def_readwrite("c_base", &FullPlant::c_base)
+      .def_readwrite("allocate", &FullPlant::allocate)
+      .def_readwrite("wind", &FullPlant::wind)
+      .def_readwrite("rotor_thrust", &FullPlant::r_thrust)
+      .def_readwrite("rotor_thrust_cmd", &FullPlant::r_thrust_cmd)
+      .def_readwrite("rotor_thrust_setpoint", &FullPlant::r_thrust_sp)
+      .def_readwrite("joint_torque", &FullPlant::r_tau)
+      .def_readwrite("joint_torque_cmd", &FullPlant::r_tau_cmd)
+      .def_readwrite("joint_rate_cmd", &FullPlant::r_rate_cmd)
+      .def_readwrite("B_f_ext_rows", &FullPlant::r_f_ext)
+      .def_readwrite("a_rows", &FullPlant::r_a)
+      .def_readwrite("quat_rows", &FullPlant::r_quat)
+      .def_readwrite("nu_rows", &FullPlant::r_nu)
+      .def_readwrite("B_f_applied_rows", &FullPlant::r_f_applied)
+      .def_readwrite("thrust", &FullPlant::thrust)
+      .def_readwrite("q_ref", &FullPlant::q_ref)
+      .def_readwrite("qd_cmd_prev", &FullPlant::qd_cmd_prev)
+      .def_readwrite("B_f_ext", &FullPlant::B_f_ext)
+      .def_readwrite("B_f_applied", &FullPlant::B_f_applied)
+      .def_readonly("tau", &FullPlant::tau)
+      .def_readonly("tau_cmd", &FullPlant::tau_cmd)
+      .def_readonly("qd_raw", &FullPlant::qd_raw)
+      .def_readonly("hold_f", &FullPlant::hold_f)
+      .def_readonly("hold_sp", &FullPlant::hold_sp)
+      .def_readonly("hold_qd", &FullPlant::hold_qd)
+      .def_readonly("q_end", &FullPlant::q_end)
+      .def_readonly("v_end", &FullPlant::v_end)
+      .def_readonly("steps", &FullPlant::steps);
+
   py::class_<Run>(m, "Run")
       .def(py::init<>())
+      .def_readwrite("full", &Run::full)
+      .def_readwrite("observe", &Run::observe)
       .def_readwrite("Q", &Run::Q)
       .def_readwrite("V", &Run::V)
       .def_readwrite("A", &Run::A)
@@ -555,6 +891,7 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("PG", &Run::PG)
       .def_readwrite("W_v_des", &Run::W_v_des)
       .def_readwrite("W_p_des", &Run::W_p_des)
+      .def_readwrite("joint_torque", &Run::TAU)
       .def_readwrite("n_steps", &Run::n_steps)
       .def_readwrite("end_reason", &Run::end_reason)
       .def_readwrite("dt", &Run::dt)

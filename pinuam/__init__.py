@@ -24,10 +24,12 @@ from .sim import (  # noqa: E402
     Engine,
     PaperPlant,
     Plant,
+    RunSpec,
     SimOptions,
     StopCriteria,
     simulate,
     simulate_batch,
+    simulate_runs,
 )
 
 __all__ = [
@@ -47,6 +49,7 @@ __all__ = [
     "PinuamError",
     "Plant",
     "Result",
+    "RunSpec",
     "RunMeta",
     "SimOptions",
     "SingularTask",
@@ -58,4 +61,5 @@ __all__ = [
     "__version__",
     "simulate",
     "simulate_batch",
+    "simulate_runs",
 ]

@@ -44,7 +44,7 @@ from .fileio import read_complete_lines, write_text_atomic
 from .model import UAM, ModelSpec
 from .params import PAPER_DT, PAPER_K0, PaperParams
 from .result import METRIC_KEYS
-from .sim import SimOptions, simulate
+from .sim import RunSpec, SimOptions, simulate_runs
 from .sim.setup import build_controller, check_redundancy, plan_run
 from .trajectories import get_trajectory
 
@@ -217,23 +217,55 @@ def row_key(row: dict[str, Any]) -> tuple[float, int, str, str, float, float, fl
 
 
 # ---------------------------------------------------------------------- worker
-def _run_point(payload: dict[str, Any]) -> dict[str, Any]:
-    """One sweep run in a worker; never raises (a failure is a row)."""
-    point = payload["point"]
+def _point_spec(point: dict[str, Any]) -> RunSpec:
+    """The run of one sweep point (k0 only for a controller with a null-space term)."""
+    name = canonical_controller(point["controller"])
+    k0 = point["k0"] if name in USES_OBJECTIVE else None
+    opts = SimOptions(dt=point["dt_s"], t_max=point["t_max_s"])
+    return RunSpec(trajectory=point["trajectory"], controller=name, options=opts, k0=k0)
+
+
+def _error_row(point: dict[str, Any], exc: Exception) -> dict[str, Any]:
     row: dict[str, Any] = dict(point)
+    row.update(dict.fromkeys(METRIC_KEYS))
+    row["stop_reason"] = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"
+    return row
+
+
+def _run_points(payload: dict[str, Any]) -> list[dict[str, Any]]:
+    """A batch of sweep runs on one model in a worker, in lockstep; never raises.
+
+    A batch that fails is run again point by point, so that a failure is one row.
+    """
+    points = payload["points"]
     try:
         uam = cached_uam(payload["spec"])
-        # k0 is the null-space weight: a controller without a null-space term has none
-        name = canonical_controller(point["controller"])
-        k0 = point["k0"] if name in USES_OBJECTIVE else None
-        res = simulate(
-            uam, point["trajectory"], name, dt=point["dt_s"], k0=k0, t_max=point["t_max_s"]
-        )
-        row.update(res.metrics().as_dict())
-    except Exception as exc:
-        row.update(dict.fromkeys(METRIC_KEYS))
-        row["stop_reason"] = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"
-    return row
+        results = simulate_runs(uam, [_point_spec(p) for p in points])
+        return [{**p, **r.metrics().as_dict()} for p, r in zip(points, results, strict=True)]
+    except Exception:
+        rows = []
+        for p in points:
+            try:
+                (res,) = simulate_runs(cached_uam(payload["spec"]), [_point_spec(p)])
+                rows.append({**p, **res.metrics().as_dict()})
+            except Exception as exc:  # a failed run is a row, not a lost sweep
+                rows.append(_error_row(p, exc))
+        return rows
+
+
+def _batches(
+    todo: list[dict[str, Any]], specs: dict[Any, ModelSpec], workers: int
+) -> list[dict[str, Any]]:
+    """The points grouped by model, in batches of about four per worker (1-64 runs)."""
+    by_model: dict[Any, list[dict[str, Any]]] = {}
+    for p in todo:
+        by_model.setdefault((p["dof"], p["link_mass_kg"], p["link_length_m"]), []).append(p)
+    size = max(1, min(64, math.ceil(len(todo) / (4 * max(1, workers)))))
+    return [
+        {"points": pts[i : i + size], "spec": specs[key]}
+        for key, pts in by_model.items()
+        for i in range(0, len(pts), size)
+    ]
 
 
 # ---------------------------------------------------------------------- CSV
@@ -407,9 +439,7 @@ def run_sweep(
     t0 = time.perf_counter()
     if progress is not None:
         progress(resumed, len(points))
-    payloads = [
-        {"point": p, "spec": specs[(p["dof"], p["link_mass_kg"], p["link_length_m"])]} for p in todo
-    ]
+    payloads = _batches(todo, specs, n)
     if payloads:
         _append_runs(path, payloads, kind, n, scheduler, resumed, len(points), progress)
     ordered = _rewrite_in_order(path, points)
@@ -487,16 +517,17 @@ def _append_runs(
     total: int,
     progress: Callable[[int, int], None] | None,
 ) -> None:
-    """Run ``payloads`` and append each row to ``path`` as it finishes (one flush per row)."""
+    """Run the batches and append each row to ``path`` as its batch finishes (a flush per row)."""
     with open(path, "a", newline="", encoding="utf-8") as f:
-        for _, row in run_tasks(
-            _run_point, payloads, executor=kind, workers=n, scheduler=scheduler
+        for _, rows in run_tasks(
+            _run_points, payloads, executor=kind, workers=n, scheduler=scheduler
         ):
-            f.write(_format_row(row))
-            f.flush()
-            done += 1
-            if progress is not None:
-                progress(done, total)
+            for row in rows:
+                f.write(_format_row(row))
+                f.flush()
+                done += 1
+                if progress is not None:
+                    progress(done, total)
 
 
 def _rewrite_in_order(path: Path, points: list[dict[str, Any]]) -> list[dict[str, Any]]:

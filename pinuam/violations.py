@@ -356,11 +356,30 @@ def rotor_thrusts_for(result: Result, rotors: RotorSet) -> Array:
     returns whenever it is within the limits), so thrusts outside the limits stay
     visible instead of being clipped.
     """
+    M = _demand_matrix(rotors)  # (r, 6)
+    return np.asarray(control_wrenches(result) @ M.T, dtype=float)
+
+
+_DEMAND: dict[int, tuple[weakref.ref, Array]] = {}
+
+
+def _demand_matrix(rotors: RotorSet) -> Array:
+    """``pinv(W A) W`` of the allocator of ``rotors``, kept while that (frozen) set lives."""
     from .actuation.allocation import Allocator
 
+    hit = _DEMAND.get(id(rotors))
+    if hit is not None and hit[0]() is rotors:
+        return hit[1]
     alloc = Allocator(rotors)
-    M = np.linalg.pinv(alloc.W @ alloc.A) @ alloc.W  # (r, 6)
-    return np.asarray(control_wrenches(result) @ M.T, dtype=float)
+    M: Array = np.asarray(np.linalg.pinv(alloc.W @ alloc.A) @ alloc.W, dtype=np.float64)
+    M.setflags(write=False)
+    key = id(rotors)
+
+    def forget(_: weakref.ref, key: int = key) -> None:
+        _DEMAND.pop(key, None)
+
+    _DEMAND[key] = (weakref.ref(rotors, forget), M)
+    return M
 
 
 # ---------------------------------------------------------------------------- checks
@@ -374,10 +393,23 @@ def _exceed(x: Array, lo: Array, hi: Array) -> tuple[Array, Array]:
     return np.nan_to_num(below), np.nan_to_num(above)
 
 
+def _within(x: Array, lo: Array, hi: Array) -> bool:
+    """Every entry of ``x`` (N, m) is inside ``[lo, hi]`` within tolerance (two reductions)."""
+    if not x.size:
+        return True
+    with np.errstate(invalid="ignore"):
+        tol_lo = REL_TOL * np.maximum(1.0, np.where(np.isfinite(lo), np.abs(lo), 1.0))
+        tol_hi = REL_TOL * np.maximum(1.0, np.where(np.isfinite(hi), np.abs(hi), 1.0))
+        # a NaN fails both comparisons and goes to the full check
+        return bool(np.all(x.min(axis=0) >= lo - tol_lo) and np.all(x.max(axis=0) <= hi + tol_hi))
+
+
 def _range_violations(
     kind: ViolationKind, t: Array, x: Array, lo: Array, hi: Array
 ) -> list[Violation]:
     """One violation per column of ``x`` (N, m) that leaves ``[lo, hi]``."""
+    if _within(x, lo, hi):  # the common case, without the per-row arrays
+        return []
     below, above = _exceed(x, lo, hi)
     out = []
     unit = _KIND_TEXT[kind][1]

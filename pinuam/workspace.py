@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from .control.registry import USES_OBJECTIVE, canonical_controller
-from .enums import Eq17Variant, ExecutorKind, parse_enum
+from .enums import Engine, Eq17Variant, ExecutorKind, parse_enum
 from .errors import (
     ControllerError,
     ParameterError,
@@ -481,7 +481,7 @@ def ray_angles(rays: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- worker
-def _ray_options(settings: ScanSettings) -> tuple[SimOptions, float | None]:
+def _ray_options(settings: ScanSettings, engine: str = "auto") -> tuple[SimOptions, float | None]:
     """The run options and ``k0`` every ray of a scan shares."""
     stop = StopCriteria(
         settings.max_joint_speed, settings.max_uav_translation, settings.max_ee_error
@@ -492,13 +492,16 @@ def _ray_options(settings: ScanSettings) -> tuple[SimOptions, float | None]:
         t_max=settings.t_cap,
         stop=stop,
         eq17=parse_enum(Eq17Variant, settings.eq17, "eq17 variant"),
+        engine=parse_enum(Engine, engine, "engine"),
     )
     return opts, k0
 
 
-def _simulate_rays(uam: UAM, settings: ScanSettings, angles: Sequence[float]) -> list[Result]:
+def _simulate_rays(
+    uam: UAM, settings: ScanSettings, angles: Sequence[float], engine: str = "auto"
+) -> list[Result]:
     """The rays of ``angles`` on ``uam``, advanced together (:func:`pinuam.simulate_batch`)."""
-    opts, k0 = _ray_options(settings)
+    opts, k0 = _ray_options(settings, engine)
     rays = [Ray(direction=a, ta=settings.ta, speed=settings.speed) for a in angles]
     return simulate_batch(
         uam, rays, settings.controller, options=opts, k0=k0, q0=np.array(settings.q0)
@@ -551,13 +554,15 @@ def _ray_task(payload: dict[str, Any]) -> list[dict[str, Any]]:
     start = tuple(payload["ee_start"])
     try:
         uam = cached_uam(payload["spec"])
-        results = _simulate_rays(uam, settings, [a for _, a in rays])
+        engine = payload.get("engine", "auto")
+        results = _simulate_rays(uam, settings, [a for _, a in rays], engine)
         return [_ray_row(i, a, r, settings) for (i, a), r in zip(rays, results, strict=True)]
     except Exception:  # one ray at a time, to pin the failure to its ray
         rows = []
         for i, a in rays:
             try:
-                (res,) = _simulate_rays(cached_uam(payload["spec"]), settings, [a])
+                uam = cached_uam(payload["spec"])
+                (res,) = _simulate_rays(uam, settings, [a], payload.get("engine", "auto"))
                 rows.append(_ray_row(i, a, res, settings))
             except Exception as exc:  # a failed ray is data, not a lost scan
                 rows.append(_error_row(i, a, start, exc))
@@ -587,6 +592,7 @@ def scan(
     acceleration: float | None = None,
     q0: np.ndarray | None = None,
     eq17: str = "full",
+    engine: str | Engine = Engine.AUTO,
     executor: str | ExecutorKind = ExecutorKind.AUTO,
     workers: int | None = None,
     scheduler: Any = None,
@@ -618,6 +624,8 @@ def scan(
             (``speed = acceleration * ta``); give ``speed`` or ``acceleration``, not both.
         q0: Initial joint angles [rad]; default the posture of :func:`pinuam.simulate`.
         eq17: Reading of eq. 17 (default ``"full"``, as printed; see :func:`pinuam.simulate`).
+        engine: What runs each ray's loop (:class:`~pinuam.enums.Engine`; same results);
+            not part of the resume key.
         executor: ``"auto"`` (default: local processes, or Dask when ``scheduler``
             is given), ``"serial"``, ``"process"`` or ``"dask"``.
         workers: Local worker processes (default: all cores; 1 runs in-process).
@@ -642,13 +650,14 @@ def scan(
     t_cap = require_positive("t_cap", t_cap, "s")
     ray0 = _first_ray(ta, speed, acceleration)
     stop = StopCriteria(max_joint_speed, max_uav_translation, max_ee_error)
+    engine = parse_enum(Engine, engine, "engine")
     kind, n = choose_executor(
         executor, workers=workers, scheduler=scheduler, n_tasks=len(angle_list)
     )
     settings, ee_start = _probe_settings(
         uam, ray0, controller, dt=dt, k0=k0, t_cap=t_cap, stop=stop, q0=q0, eq17=eq17
     )
-    where = (kind, n, scheduler)
+    where = (kind, n, scheduler, engine)
     return _run_scan(uam, settings, ee_start, angle_list, where, progress, out_path, restart)
 
 
@@ -657,7 +666,7 @@ def _run_scan(
     settings: ScanSettings,
     ee_start: tuple[float, float, float],
     angle_list: list[float],
-    where: tuple[ExecutorKind, int, Any],
+    where: tuple[ExecutorKind, int, Any, Engine],
     progress: Callable[[int, int], None] | None,
     out_path: Path | None,
     restart: bool,
@@ -803,13 +812,13 @@ def _run_rays(
     settings: ScanSettings,
     ee_start: tuple[float, float, float],
     angle_list: list[float],
-    where: tuple[ExecutorKind, int, Any],
+    where: tuple[ExecutorKind, int, Any, Engine],
     done: dict[int, RayResult],
     progress: Callable[[int, int], None] | None,
     path: Path | None,
     key: str,
 ) -> tuple[tuple[RayResult, ...], float]:
-    """Run the rays not in ``done`` on ``where = (executor, workers, scheduler)``.
+    """Run the rays not in ``done`` on ``where = (executor, workers, scheduler, engine)``.
 
     Each finished ray is appended to ``path`` (flushed) before ``progress`` hears of it;
     when all are done, ``path`` is rewritten in ray order.
@@ -817,8 +826,9 @@ def _run_rays(
     Returns:
         Every ray in order, and the wall time of this call [s].
     """
-    kind, n, scheduler = where
+    kind, n, scheduler, engine = where
     base = {"spec": uam.spec(), "settings": asdict(settings), "ee_start": ee_start}
+    base["engine"] = str(engine)
     todo = [(i, a) for i, a in enumerate(angle_list) if i not in done]
     size = batch_size(len(todo), n)
     payloads = [dict(base, rays=todo[j : j + size]) for j in range(0, len(todo), size)]

@@ -2,9 +2,10 @@
 
 The Python loop is the reference: the compiled loop must give the same run to 1e-12 on
 the 12 paper cases, on early-stopping workspace rays, on the eq. 17 variants, with EE
-feedback, with eq. 15's finite-difference gradient and on a 3-D robot (LAPACK path);
-batches must give each run's single result; unsupported configurations fall back (auto)
-or are refused with one line (compiled).
+feedback, with eq. 15's finite-difference gradient, on a 3-D robot and on the full plant
+(with wind, sensor noise, a model mismatch, saturated servos and rotors); batches must
+give each run's single result; unsupported configurations fall back (auto) or are
+refused with one line (compiled).
 """
 
 from __future__ import annotations
@@ -33,8 +34,7 @@ def assert_same_run(
 ) -> None:
     """Same stop, same rows, every recorded array equal to ``tol``.
 
-    ``rel``: ``tol`` relative to the array's largest entry (at least 1), for runs whose
-    m x m solves differ in rounding (LAPACK in numpy, Eigen's LU in the compiled loop).
+    ``rel``: ``tol`` relative to the array's largest entry (at least 1).
     """
     assert str(a.stop_reason) == str(b.stop_reason)
     assert a.n_steps == b.n_steps
@@ -45,6 +45,10 @@ def assert_same_run(
         scale = max(1.0, float(np.max(np.abs(x)))) if rel and x.size else 1.0
         assert err <= tol * scale, f"{name}: {err:.3g} (scale {scale:.3g})"
     assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
+    assert set(a.extras) == set(b.extras)
+    for name in a.extras:
+        err = float(np.max(np.abs(a.extras[name] - b.extras[name]))) if a.extras[name].size else 0.0
+        assert err <= tol, f"extras[{name!r}]: {err:.3g}"
 
 
 @pytest.fixture(scope="module")
@@ -68,6 +72,19 @@ def test_paper_cases_equal_the_python_loop(case, models) -> None:
     got = pinuam.simulate(uam, case.trajectory, case.controller, engine="compiled")
     assert ref.meta.engine == "python" and got.meta.engine == "compiled"
     assert_same_run(ref, got)
+
+
+def test_recorded_joint_torques_are_the_inverse_dynamics(models) -> None:
+    """The paper plant's recorded torques equal the reconstruction from the result."""
+    from pinuam.violations import step_generalized_forces
+
+    for engine in ("python", "compiled"):
+        res = pinuam.simulate(models[4], "circle", "nullspace", engine=engine)
+        tau = step_generalized_forces(models[4], res)
+        assert np.max(np.abs(res.extras["joint_torque"] - tau[:, 6:])) < 1e-10
+        assert (
+            np.max(np.abs(tau[:, :6] - np.column_stack([np.zeros((len(res.t), 2)), res.U]))) < 1e-9
+        )
 
 
 def test_auto_takes_the_compiled_loop(models) -> None:
@@ -113,17 +130,12 @@ def test_k0_and_stop_thresholds_equal(models) -> None:
 
 
 def test_three_d_robot_equal() -> None:
-    """The hextilt: RZ joints, 3-row task, 3-D PID and CoG on x and y.
-
-    Its 3 x 3 Gram solve is LAPACK's LU in numpy and Eigen's in C++: they round
-    differently (1e-16 per step), so the two loops agree to 1e-10 over 4000 steps, not
-    bit for bit as on the planar cases (whose 2 x 2 solve is the same closed form).
-    """
+    """The hextilt: RZ joints, 3-row task (the 3 x 3 adjugate), 3-D PID, CoG on x and y."""
     uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
     for controller in ("pseudoinverse", "nullspace"):
         ref = pinuam.simulate(uam, "circle", controller, engine="python", t_max=2.0)
         got = pinuam.simulate(uam, "circle", controller, engine="compiled", t_max=2.0)
-        assert_same_run(ref, got, tol=1e-10, rel=True)
+        assert_same_run(ref, got)
 
 
 def test_unaligned_joints_equal() -> None:
@@ -157,8 +169,9 @@ def test_batch_mixes_engines(models) -> None:
 
 
 def test_compiled_refuses_what_it_cannot_run(models) -> None:
-    with pytest.raises(ParameterError, match="engine='compiled' cannot run this: .*FullPlant"):
-        pinuam.simulate(models[3], "circle", "nullspace", plant="full", engine="compiled")
+    hextilt = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    with pytest.raises(ParameterError, match="cannot run this: .*GeometricController"):
+        pinuam.simulate(hextilt, "circle", "nullspace", plant="full", engine="compiled")
     with pytest.raises(ParameterError, match="no GeneralizedJacobian"):
         pinuam.simulate(models[3], "circle", "generalized-jacobian", engine="compiled")
 
@@ -214,3 +227,90 @@ def test_bad_arrays_are_refused(models) -> None:
     r.Q = np.zeros((3, uam.model.nq))  # too few rows
     with pytest.raises(ValueError, match="Q must be a C-contiguous float64 array of"):
         loop.run_batch([r])
+
+
+# ---------------------------------------------------------------------- the full plant
+EXTRAS = (
+    "rotor_thrust",
+    "rotor_thrust_cmd",
+    "rotor_thrust_setpoint",
+    "joint_torque",
+    "joint_torque_cmd",
+    "joint_rate_cmd",
+    "B_f_ext",
+    "a",
+)
+
+
+def _full_pair(uam, trajectory, make_plant, **kw):
+    ref = pinuam.simulate(uam, trajectory, plant=make_plant(), engine="python", **kw)
+    got = pinuam.simulate(uam, trajectory, plant=make_plant(), engine="compiled", **kw)
+    return ref, got
+
+
+def assert_same_full_run(ref, got, tol: float = TOL) -> None:
+    assert_same_run(ref, got, tol)
+    assert set(ref.extras) == set(got.extras)
+    for name in EXTRAS:
+        err = float(np.max(np.abs(ref.extras[name] - got.extras[name])))
+        assert err <= tol, f"{name}: {err:.3g}"
+
+
+@pytest.mark.parametrize("controller", ["pseudoinverse", "nullspace"])
+@pytest.mark.parametrize("trajectory", ["horizontal-line", "circle"])
+def test_full_plant_equals_the_python_loop(controller, trajectory, models) -> None:
+    from pinuam.sim.full_plant import FullPlant
+
+    ref, got = _full_pair(models[4], trajectory, FullPlant, controller=controller)
+    assert got.meta.engine == "compiled" and got.meta.plant == "full"
+    assert_same_full_run(ref, got)
+
+
+def test_full_plant_disturbances_equal(models) -> None:
+    """Gusty wind (drawn per physics step), seeded sensor noise and a heavier arm."""
+    from pinuam.sim.disturbances import ModelMismatch, SensorNoise, Wind
+    from pinuam.sim.full_plant import FullPlant
+
+    def make():
+        return FullPlant(
+            wind=Wind((0.5, 0.0, 0.0), gust_std=0.5, gust_tau=0.5, seed=4),
+            noise=SensorNoise.preset("low", seed=3),
+            mismatch=ModelMismatch(mass=1.1, cog=1.05),
+        )
+
+    ref, got = _full_pair(models[4], "circle", make, controller="nullspace", t_max=4.0)
+    assert_same_full_run(ref, got)
+
+
+def test_full_plant_saturation_equal(models) -> None:
+    """Saturated servos (torque and rate clipping) and rotors (the Python allocator)."""
+    import dataclasses
+
+    from pinuam.actuation.rotors import RotorSet, paper_default
+    from pinuam.sim.full_plant import FullPlant
+
+    uam = models[4]
+    rs = paper_default(uam.m_total, uam.gravity)
+    tight = 1.03 * uam.m_total * uam.gravity / len(rs)  # 3 % above hover: saturates
+    weak = RotorSet(tuple(dataclasses.replace(r, thrust_max=tight) for r in rs.rotors))
+    for make in (
+        lambda: FullPlant(effort_limit=0.02),
+        lambda: FullPlant(velocity_limit=0.05),
+        lambda: FullPlant(rotors=weak),
+    ):
+        ref, got = _full_pair(uam, "circle", make, controller="nullspace", t_max=2.0)
+        assert_same_full_run(ref, got)
+
+
+def test_full_plant_early_stop_equal(models) -> None:
+    from pinuam.sim.full_plant import FullPlant
+
+    opts = SimOptions(t_max=6.0, stop=StopCriteria.workspace())
+    for angle in (0.5, 3.0):
+        ray = Ray(direction=angle)
+        ref = pinuam.simulate(
+            models[3], ray, plant=FullPlant(), options=opts.with_(engine="python")
+        )
+        got = pinuam.simulate(models[3], ray, plant=FullPlant(), options=opts)
+        assert got.meta.engine == "compiled"
+        assert_same_full_run(ref, got)

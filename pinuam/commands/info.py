@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from ..dynamics import partition
+from ..sim import fast
 from .common import add_robot_arguments, print_json, uam_from_args
 
 __all__ = ["register", "run"]
@@ -42,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
                 "m_total_kg": uam.m_total,
                 "H_b": part.H_b.tolist(),
                 "H_bm": part.H_bm.tolist(),
+                "compiled_loop": fast.build_info(),
             }
         )
         return 0
@@ -52,4 +54,10 @@ def run(args: argparse.Namespace) -> int:
         print(part.H_b)
         print(f"H_bm (6x{uam.n_dof}):")
         print(part.H_bm)
+    info = fast.build_info()
+    if info["available"]:
+        print(f"\nCompiled loop: built (Pinocchio {info['pinocchio_headers']} headers, "
+              f"Eigen {info['eigen']})")  # fmt: skip
+    else:
+        print(f"\nCompiled loop: not available: {info['reason']}; runs use the Python loop")
     return 0

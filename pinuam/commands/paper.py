@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from ..enums import Eq17Variant, PlantKind
+from ..enums import Engine, Eq17Variant, PlantKind
 from ..fileio import check_output_folder
 from ..paper import CASES, Case, format_plant_comparison, format_tables, report, run_cases
 from ..result import Result
@@ -35,6 +35,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=Eq17Variant.values(),
         help="eq. 17 variant for every case (reproduction study, docs/reproduction.md)",
     )
+    p.add_argument(
+        "--engine",
+        default="auto",
+        choices=Engine.values(),
+        help="what runs the loop: auto (the compiled loop where it applies), python (the "
+        "reference implementation) or compiled (an error where it does not apply); same "
+        "results to 1e-12",
+    )
     p.set_defaults(func=run)
 
 
@@ -51,11 +59,13 @@ def run(args: argparse.Namespace) -> int:
         bar(offset + i, note=f"{case.label()} {res.wall_time_s:.2f} s")
 
     with bar:
-        results = run_cases(CASES, progress=progress, eq17=args.eq17)
+        results = run_cases(CASES, progress=progress, eq17=args.eq17, engine=args.engine)
         full = None
         if args.plant == PlantKind.FULL:
             offset = len(CASES)
-            full = run_cases(CASES, progress=progress, eq17=args.eq17, plant="full")
+            full = run_cases(
+                CASES, progress=progress, eq17=args.eq17, plant="full", engine=args.engine
+            )
     if args.json:
         out = report(results)
         if full is not None:

@@ -13,7 +13,7 @@ from ..control.base import IKController
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, make_objective
 from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
-from ..enums import Eq17Variant, GradientMode
+from ..enums import Engine, Eq17Variant, GradientMode
 from ..errors import ParameterError, TrajectoryError
 from ..fileio import check_output_path
 from ..model import UAM
@@ -119,6 +119,14 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
         default="full",
         choices=Eq17Variant.values(),
         help="eq. 17 variant (reproduction study; default the paper's)",
+    )
+    p.add_argument(
+        "--engine",
+        default="auto",
+        choices=Engine.values(),
+        help="what runs the loop: auto (the compiled loop where it applies), python (the "
+        "reference implementation) or compiled (an error where it does not apply); same "
+        "results to 1e-12",
     )
 
 
@@ -308,6 +316,7 @@ def run(args: argparse.Namespace) -> int:
             dt=args.dt,
             q0=q0,
             eq17=args.eq17,
+            engine=args.engine,
             t_max=args.t_max,
             planar=planar,
             task_axes=task_axes,

@@ -17,7 +17,7 @@
 from ..enums import Engine, Eq17Variant, StopReason
 from ..errors import JointLimitReached, SingularTask, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
-from .loop import simulate, simulate_batch
+from .loop import RunSpec, simulate, simulate_batch, simulate_runs
 from .options import SimOptions, StopCriteria
 from .plant import PaperPlant, Plant
 from .setup import default_dt
@@ -32,6 +32,7 @@ __all__ = [
     "Eq17Variant",
     "JointLimitReached",
     "PaperPlant",
+    "RunSpec",
     "Plant",
     "SimOptions",
     "SingularTask",
@@ -42,4 +43,5 @@ __all__ = [
     "default_dt",
     "simulate",
     "simulate_batch",
+    "simulate_runs",
 ]

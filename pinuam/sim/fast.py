@@ -39,6 +39,7 @@ from ..control.objectives import CogOffset
 from ..control.uav import HoverController
 from ..enums import Engine, Eq17Variant, GradientMode, StopReason
 from ..errors import ParameterError
+from .full_plant import FullPlant
 from .plant import PaperPlant
 
 if TYPE_CHECKING:
@@ -141,8 +142,8 @@ def unsupported(
     """Why this run cannot take the compiled loop, or ``None`` when it can."""
     if _fastloop is None:
         return _WHY_NOT
-    if type(plant) is not PaperPlant or plant.adds_noise:
-        return f"the compiled loop runs the paper's plant only (got {type(plant).__name__})"
+    if type(plant) not in (PaperPlant, FullPlant):
+        return f"the compiled loop has no plant {type(plant).__name__}"
     if type(ctrl) not in (Pseudoinverse, NullSpace):
         return f"the compiled loop has no {type(ctrl).__name__} controller"
     if ctrl.limits is not None:
@@ -189,9 +190,9 @@ def resolve_engine(
     return Engine.PYTHON
 
 
-def _export(uam: UAM) -> tuple[Any, ...]:
-    """The joints, inertias, gravity and EE frame of ``uam``'s Pinocchio model."""
-    model = uam.model
+def _export(uam: UAM, model: pin.Model | None = None) -> tuple[Any, ...]:
+    """The joints, inertias, gravity and EE frame of ``uam``'s Pinocchio model (or ``model``)."""
+    model = uam.model if model is None else model
     kinds, parents, placements, axes, masses, levers, inertias = [], [], [], [], [], [], []
     for j in range(1, model.njoints):
         joint = model.joints[j]
@@ -204,7 +205,7 @@ def _export(uam: UAM) -> tuple[Any, ...]:
         masses.append(float(inertia.mass))
         levers.append(np.array(inertia.lever))
         inertias.append(np.array(inertia.inertia))
-    frame = model.frames[uam.ee_frame_id]
+    frame = uam.model.frames[uam.ee_frame_id]
     return (
         kinds,
         parents,
@@ -293,6 +294,7 @@ class FastRun:
     native: Any
     uav: HoverController
     plan: RunPlan
+    plant: Plant
 
     @classmethod
     def make(
@@ -304,9 +306,16 @@ class FastRun:
         stops: StopChecks,
         W_v_des: np.ndarray,
         W_p_des: np.ndarray,
+        plant: Plant,
     ) -> FastRun:
-        """Bind the recorder's rows, the desired EE path and the PID's state and gains."""
+        """Bind the recorder's rows, the desired EE path, the PID's state and gains, the plant."""
         r = _fastloop.Run()
+        if isinstance(plant, FullPlant):
+            r.full = _full_plant(plant)
+            r.observe = plant.observe if plant.adds_noise else None
+        else:
+            assert isinstance(plant, PaperPlant)
+            r.joint_torque = plant.joint_torque
         r.Q, r.V, r.A, r.F = rec.Q, rec.V, rec.B_a_B, rec.B_f_ctrl
         r.EE, r.PG = rec.B_r_EE, rec.B_p_G
         r.W_v_des = np.ascontiguousarray(W_v_des, dtype=float)
@@ -322,7 +331,7 @@ class FastRun:
         r.max_joint_speed = float(stops.max_joint_speed)
         r.max_ee_error = float(stops.max_ee_error)
         r.max_uav_translation = float(stops.max_uav_translation)
-        return cls(loop, r, uav, plan)
+        return cls(loop, r, uav, plan, plant)
 
     def outcome(self) -> tuple[StopReason, int]:
         """The stop reason and the last recorded row; the PID's integrators written back."""
@@ -333,9 +342,71 @@ class FastRun:
             r.int_pitch,
             r.int_yaw,
         )
+        if isinstance(self.plant, FullPlant) and r.full.steps > 0:
+            _write_back(self.plant, r.full)
         reason = REASONS[r.reason] if r.reason > 0 else self.plan.end_reason
         assert reason is not None
         return reason, int(r.last)
+
+
+def _dynamics(uam: UAM, model: pin.Model) -> Any:
+    """The compiled twin of the plant's ``model`` (``uam.model`` or one with a mismatch)."""
+    per_uam = _LOOPS.setdefault(uam, {})
+    key = ("dynamics", id(model))
+    dyn = per_uam.get(key) if model is uam.model else None
+    if dyn is None:
+        dyn = _fastloop.Dynamics(*_export(uam, model))
+        rng = np.random.default_rng(1)
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        v, tau, f = (rng.standard_normal(n) for n in (model.nv, model.nv, 6))
+        fext = pin.StdVec_Force()
+        for j in range(model.njoints):
+            fext.append(pin.Force(f) if j == 1 else pin.Force.Zero())
+        ref = pin.aba(model, model.createData(), q, v, tau, fext)
+        err = float(np.max(np.abs(dyn.aba(q, v, tau, f) - ref)))
+        if not err <= SELF_CHECK_TOL * max(1.0, float(np.max(np.abs(ref)))):
+            raise ParameterError(f"the compiled plant model differs from Pinocchio's by {err:.3g}")
+        if model is uam.model:
+            per_uam[key] = dyn
+    return dyn
+
+
+def _full_plant(plant: FullPlant) -> Any:
+    """The compiled twin of a reset :class:`FullPlant` (its arrays bound, not copied)."""
+    uam, rows = plant.uam, plant.rows
+    P = _fastloop.FullPlant()
+    P.dyn = _dynamics(uam, plant.model)
+    P.n_sub, P.h = int(plant.n_sub), float(plant.h)
+    r = len(plant.rotor_set)
+    P.A, P.demand_map = plant.A, plant._demand
+    P.lb = np.broadcast_to(plant._lb, (r,)).astype(float)
+    P.ub = np.broadcast_to(plant._ub, (r,)).astype(float)
+    P.alpha_up = np.broadcast_to(plant._alpha_up, (r,)).astype(float)
+    P.alpha_down = np.broadcast_to(plant._alpha_down, (r,)).astype(float)
+    P.vel_lim, P.eff_lim = plant.servos.velocity_limit, plant.servos.effort_limit
+    P.v_min = float(plant._v_min)
+    P.kp, P.kd = float(plant.servos.gains.kp), float(plant.servos.gains.kd)
+    P.c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
+    alloc = plant.alloc
+    P.allocate = lambda u: alloc.allocate(u).thrust  # attitude before altitude (rare)
+    P.wind = plant.wind_proc.step if plant.wind_proc.active else None
+    P.rotor_thrust, P.rotor_thrust_cmd = rows.rotor_thrust, rows.rotor_thrust_cmd
+    P.rotor_thrust_setpoint, P.joint_torque = rows.rotor_thrust_setpoint, rows.joint_torque
+    P.joint_torque_cmd, P.joint_rate_cmd = rows.joint_torque_cmd, rows.joint_rate_cmd
+    P.B_f_ext_rows, P.a_rows, P.quat_rows = rows.B_f_ext, rows.a, rows.quat
+    P.nu_rows, P.B_f_applied_rows = rows.nu, rows.B_f_applied
+    P.thrust, P.q_ref, P.qd_cmd_prev = plant.thrust, plant.q_ref, plant.qd_cmd_prev
+    P.B_f_ext, P.B_f_applied = plant._B_f_ext, plant._B_f_applied
+    return P
+
+
+def _write_back(plant: FullPlant, P: Any) -> None:
+    """The compiled plant's state after its last step, into the Python plant (its last row)."""
+    plant.thrust, plant.q_ref, plant.qd_cmd_prev = P.thrust, P.q_ref, P.qd_cmd_prev
+    plant._hold = (P.hold_f, P.hold_sp, P.hold_qd)
+    plant._q_end, plant._v_end = P.q_end, P.v_end
+    plant._qd_raw, plant._tau, plant._tau_cmd = P.qd_raw, P.tau, P.tau_cmd
+    plant._B_f_ext, plant._B_f_applied = P.B_f_ext, P.B_f_applied
 
 
 def run_batch(runs: Sequence[FastRun]) -> None:

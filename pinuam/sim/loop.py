@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -56,7 +56,7 @@ from .setup import (
 )
 from .step import Eq17Fn, StopChecks, make_eq17
 
-__all__ = ["simulate", "simulate_batch"]
+__all__ = ["RunSpec", "simulate", "simulate_batch", "simulate_runs"]
 
 
 @dataclass
@@ -299,10 +299,71 @@ def simulate_batch(
         ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
     """
     opts = _options(options, {})
-    prepared = [
-        _prepare(uam, t, controller, opts, plant, q0, k0, None, gradient, gains, None)
+    q0_t = None if q0 is None else tuple(float(x) for x in np.asarray(q0, float).reshape(-1))
+    specs = [
+        RunSpec(
+            trajectory=t,
+            controller=controller,
+            options=opts,
+            plant=plant,
+            q0=q0_t,
+            k0=k0,
+            gradient=gradient,
+            gains=gains,
+        )  # fmt: skip
         for t in trajectories
     ]
+    return simulate_runs(uam, specs)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunSpec:
+    """One run of :func:`simulate_runs`: the arguments of :func:`simulate` but the model.
+
+    Attributes:
+        trajectory: A name or a :class:`~pinuam.trajectories.Trajectory`.
+        controller: A name or an :class:`IKController` (shared runs: the built-in ones
+            are stateless).
+        options: The run's :class:`SimOptions`.
+        plant: ``"paper"`` (default) or ``"full"`` (a new plant per run).
+        q0: Initial joint angles [rad]; ``None``: as :func:`simulate`.
+        k0: Null-space weight of eq. 11 for a controller given by name.
+        gradient: Gradient mode of the default CoG objective.
+        gains: Hover PID gains (Table 3 by default).
+    """
+
+    trajectory: str | Trajectory = "horizontal-line"
+    controller: str | IKController = "nullspace"
+    options: SimOptions = field(default_factory=SimOptions)
+    plant: str | None = None
+    q0: tuple[float, ...] | None = None
+    k0: float | None = None
+    gradient: str | GradientMode | None = None
+    gains: HoverGains | None = None
+
+
+def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
+    """Run ``specs`` on ``uam`` as one batch, in lockstep; a :class:`Result` per spec.
+
+    Every run is set up and checked first (any error is raised before work). The runs
+    the compiled loop takes advance together, step by step, one call per controller
+    configuration (:func:`pinuam.sim.fast.run_batch`); a run that stops early drops out
+    of the batch. The others run one after the other in Python. Each result equals
+    :func:`simulate` of its spec to 1e-12 (the tests hold it); its ``wall_time_s`` is
+    its share of the batch's wall time, by steps run.
+
+    Raises:
+        ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
+    """
+    prepared = []
+    for sp in specs:
+        if not isinstance(sp, RunSpec):
+            raise ParameterError(f"simulate_runs takes RunSpec records, got {type(sp).__name__}")
+        opts = _options(sp.options, {})
+        prepared.append(
+            _prepare(uam, sp.trajectory, sp.controller, opts, sp.plant, sp.q0, sp.k0, None,
+                     sp.gradient, sp.gains, None)
+        )  # fmt: skip
     outcomes: list[tuple[StopReason, int]] = []
     wall0 = time.perf_counter()
     fast.run_batch([p.compiled for p in prepared if p.compiled is not None])
@@ -351,7 +412,9 @@ def _compiled(run: _Run, opts: SimOptions) -> fast.FastRun:
     """The run's twin for the compiled loop (:mod:`pinuam.sim.fast`), row 0 recorded."""
     assert isinstance(run.uav, HoverController)
     loop = fast.compiled_loop(run.body.uam, run.plan.task_axes, run.ctrl, opts.eq17, opts.ee_gain)
-    return fast.FastRun.make(loop, run.plan, run.rec, run.uav, run.stops, run.W_v_des, run.W_p_des)
+    return fast.FastRun.make(
+        loop, run.plan, run.rec, run.uav, run.stops, run.W_v_des, run.W_p_des, run.plant
+    )
 
 
 def _meta(

@@ -14,6 +14,12 @@ with rotors, servos and full forward dynamics plugs in behind the same two metho
   (gravity inside Pinocchio's RNEA, counted once);
 * semi-implicit Euler: ``nu_b,k = nu_b,k-1 + a_b dt``, then the base pose by
   Pinocchio's ``integrate`` (the exact SE(3) exponential of ``nu_b,k dt``).
+
+It records the joint torques the prescribed motion needs (``extras["joint_torque"]``),
+the arm rows of the inverse dynamics at the state of step 5 with the base acceleration
+just found: ``tau_k = rnea(q, v, [0, qdd_k])_m + H_bm^T a_b`` (RNEA is linear in the
+acceleration, and its ``[0, qdd_k]`` and the CRBA's ``H_bm`` are those of eq. 16), the
+same torque :func:`~pinuam.violations.step_generalized_forces` reconstructs from a result.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ import pinocchio as pin
 
 from ..dynamics import base_acceleration
 from ..enums import PlantKind
+from ..linalg import matvec
 
 if TYPE_CHECKING:
     from ..actuation.rotors import RotorSet
@@ -151,13 +158,22 @@ class PaperPlant(Plant):
         self._q_dyn = np.array(q0, dtype=float)  # (x_b,k-1, q_k): the configuration of step 5
         self._q_dyn_arm = self._q_dyn[7:]
         self._qd_prev = np.zeros(n)
+        self.joint_torque = np.zeros((n_steps + 1, n))  # rows 0..N [N·m]
         self._fn = self._closure()  # one closure per run: it holds the previous command
 
     def initial_acceleration(
         self, q: np.ndarray, v: np.ndarray, B_f_ctrl: np.ndarray
     ) -> np.ndarray:
-        """Eq. 16 at the initial state with no joint acceleration."""
-        return base_acceleration(self.uam, q, v, np.zeros(self.uam.n_dof), B_f_ctrl)
+        """Eq. 16 at the initial state with no joint acceleration (and row 0's torques)."""
+        a_b = base_acceleration(self.uam, q, v, np.zeros(self.uam.n_dof), B_f_ctrl)
+        a = np.zeros(self.model.nv)
+        a[:6] = a_b
+        self.joint_torque[0] = pin.rnea(self.model, self.data, q, v, a)[6:]
+        return a_b
+
+    def records(self, last: int) -> dict[str, np.ndarray]:
+        """``joint_torque`` (rows 0..last, n) [N·m]: what the prescribed motion needs."""
+        return {"joint_torque": self.joint_torque[: last + 1].copy()}
 
     def step(
         self, k: int, q: np.ndarray, v: np.ndarray, qd_cmd: np.ndarray, B_f_ctrl: np.ndarray
@@ -178,6 +194,7 @@ class PaperPlant(Plant):
         """The closure behind :meth:`stepper`."""
         model, data, dt, a, a_arm = self.model, self.data, self.dt, self._a, self._a_arm
         q_dyn, q_dyn_arm, Ycrb = self._q_dyn, self._q_dyn_arm, self.data.Ycrb
+        tau_rows = self.joint_torque
         crba, rnea, integrate = pin.crba, pin.rnea, pin.integrate
         qd_prev = [self._qd_prev]  # the previous command, rebound every step
 
@@ -191,9 +208,12 @@ class PaperPlant(Plant):
             q_dyn[:] = q
             q_dyn_arm += qd_cmd * dt
             # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
-            # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 vs 4 us)
-            crba(model, data, q_dyn)
-            a_b = Ycrb[1].inverse() @ (B_f_ctrl - rnea(model, data, q_dyn, v, a)[:6])
+            # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 vs 4 us);
+            # the product in a fixed order (pinuam.linalg), repeated by the compiled loop
+            M = crba(model, data, q_dyn)
+            tau = rnea(model, data, q_dyn, v, a)
+            a_b = matvec(Ycrb[1].inverse(), B_f_ctrl - tau[:6])
+            tau_rows[k] = tau[6:] + a_b @ M[:6, 6:]  # the joint torques (module docstring)
             v[:6] += a_b * dt
             return integrate(model, q, v * dt), a_b
 

@@ -1,0 +1,39 @@
+"""Small matrix products in a fixed order of floating-point operations.
+
+``numpy``'s ``@`` goes to BLAS, whose kernels (chosen at run time by CPU: Haswell,
+SkylakeX, ...) sum in blocks and use fused multiply-adds, so the last bits of a product
+depend on the machine. The plants' base position is an open-loop double integrator
+(the paper's UAV controls altitude and attitude, not x), so those bits grow about a
+million-fold over a 15 s run: enough to make two correct implementations disagree at
+1e-12. The plants therefore form their small products here, in one documented order,
+which the compiled loop (``csrc/fastloop.cpp``, ``fixed_mv`` / ``fixed_mm``) repeats:
+
+* :func:`matvec`: ``out = M[:, 0] x_0``, then ``out = out + M[:, j] x_j`` for
+  ``j = 1, 2, ...`` (one rounding per multiply and per add, no fused multiply-add);
+* :func:`matmul`: the same, with the outer products of the columns of ``A`` and the
+  rows of ``B``.
+
+Each is a handful of numpy operations on vectors of 3-12 entries.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["matmul", "matvec"]
+
+
+def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``M @ x`` (m x n times n), summed over the columns in order (module docstring)."""
+    out = M[:, 0] * x[0]
+    for j in range(1, M.shape[1]):
+        out += M[:, j] * x[j]
+    return out
+
+
+def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B`` (m x k times k x n), summed over ``k`` in order (module docstring)."""
+    out = np.multiply.outer(A[:, 0], B[0])
+    for k in range(1, A.shape[1]):
+        out += np.multiply.outer(A[:, k], B[k])
+    return out
