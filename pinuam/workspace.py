@@ -600,15 +600,14 @@ def scan(
     output: str | os.PathLike[str] | None = None,
     restart: bool = False,
 ) -> WorkspaceScan:
-    """Scan the workspace with straight EE rays (Section 5).
+    """Scan the workspace with straight EE rays (Section 5), in lockstep batches.
 
-    Every ray runs on the model rebuilt from ``uam.spec()`` (the same in every
-    executor), from the posture ``q0`` with the UAV hovering at the origin.
+    Every ray runs on the model rebuilt from ``uam.spec()`` (the same in every executor),
+    from the posture ``q0`` with the UAV hovering at the origin.
 
     Args:
         uam: The aerial manipulator.
-        rays: Number of equally spaced directions (paper: 720); ignored when
-            ``angles`` is given.
+        rays: Number of equally spaced directions (paper: 720); ignored with ``angles``.
         controller: IK controller name (``"nullspace"`` or ``"pseudoinverse"``).
         angles: Explicit ray directions [rad] in the W xz plane, from +x toward +z.
         dt: Time step [s]; default the robot's (:func:`pinuam.sim.default_dt`).
@@ -618,14 +617,12 @@ def scan(
         max_uav_translation: UAV horizontal translation threshold [m]; ``math.inf`` disables.
         max_ee_error: EE position error threshold [m]; ``math.inf`` disables.
         ta: Duration of the constant-acceleration phase [s] (paper lines: 0.79).
-        speed: Speed of the constant-speed phase [m/s] (default: the paper's line
-            stages, 0.0316 m/s).
+        speed: Speed of the constant-speed phase [m/s] (default the paper's, 0.0316 m/s).
         acceleration: Alternatively, the acceleration of the first phase [m/s²]
             (``speed = acceleration * ta``); give ``speed`` or ``acceleration``, not both.
         q0: Initial joint angles [rad]; default the posture of :func:`pinuam.simulate`.
         eq17: Reading of eq. 17 (default ``"full"``, as printed; see :func:`pinuam.simulate`).
-        engine: What runs each ray's loop (:class:`~pinuam.enums.Engine`; same results);
-            not part of the resume key.
+        engine: What runs the rays (:class:`~pinuam.enums.Engine`); not in the resume key.
         executor: ``"auto"`` (default: local processes, or Dask when ``scheduler``
             is given), ``"serial"``, ``"process"`` or ``"dask"``.
         workers: Local worker processes (default: all cores; 1 runs in-process).
@@ -650,14 +647,13 @@ def scan(
     t_cap = require_positive("t_cap", t_cap, "s")
     ray0 = _first_ray(ta, speed, acceleration)
     stop = StopCriteria(max_joint_speed, max_uav_translation, max_ee_error)
-    engine = parse_enum(Engine, engine, "engine")
     kind, n = choose_executor(
         executor, workers=workers, scheduler=scheduler, n_tasks=len(angle_list)
     )
+    where = (kind, n, scheduler, parse_enum(Engine, engine, "engine"))
     settings, ee_start = _probe_settings(
         uam, ray0, controller, dt=dt, k0=k0, t_cap=t_cap, stop=stop, q0=q0, eq17=eq17
     )
-    where = (kind, n, scheduler, engine)
     return _run_scan(uam, settings, ee_start, angle_list, where, progress, out_path, restart)
 
 

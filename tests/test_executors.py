@@ -243,6 +243,8 @@ def test_sigterm_leaves_no_worker_process_behind():
             "--workers",
             "2",
             "--no-progress",
+            "--engine",
+            "python",  # the reference loop: the workers stay busy long enough
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,

@@ -128,6 +128,8 @@ ARGS = [
     "off",
     "--max-ee-error",
     "off",
+    "--engine",
+    "python",  # the reference loop: slow enough to be interrupted mid-scan
     "--quiet",
 ]
 

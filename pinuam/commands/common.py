@@ -162,6 +162,20 @@ def parse_list(text: str, cast: Callable[[str], Any] = float, name: str = "value
     return out
 
 
+def add_engine_argument(p: argparse.ArgumentParser) -> None:
+    """``--engine auto|python|compiled`` (:class:`~pinuam.enums.Engine`)."""
+    from ..enums import Engine
+
+    p.add_argument(
+        "--engine",
+        default="auto",
+        choices=Engine.values(),
+        help="what runs the loop: auto (the compiled loop where it applies), python (the "
+        "reference implementation) or compiled (an error where it does not apply); same "
+        "results to 1e-12",
+    )
+
+
 def add_plant_arguments(p: argparse.ArgumentParser) -> None:
     """The ``plant`` group: ``--plant``, ``--physics-dt``, ``--wind``, ``--noise``, ...."""
     from ..enums import PlantKind

@@ -6,11 +6,17 @@ import argparse
 import sys
 import time
 
-from ..enums import Engine, Eq17Variant, PlantKind
+from ..enums import Eq17Variant, PlantKind
 from ..fileio import check_output_folder
 from ..paper import CASES, Case, format_plant_comparison, format_tables, report, run_cases
 from ..result import Result
-from .common import add_progress_arguments, print_json, progress_bar, report_run
+from .common import (
+    add_engine_argument,
+    add_progress_arguments,
+    print_json,
+    progress_bar,
+    report_run,
+)
 
 __all__ = ["register", "run"]
 
@@ -35,14 +41,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=Eq17Variant.values(),
         help="eq. 17 variant for every case (reproduction study, docs/reproduction.md)",
     )
-    p.add_argument(
-        "--engine",
-        default="auto",
-        choices=Engine.values(),
-        help="what runs the loop: auto (the compiled loop where it applies), python (the "
-        "reference implementation) or compiled (an error where it does not apply); same "
-        "results to 1e-12",
-    )
+    add_engine_argument(p)
     p.set_defaults(func=run)
 
 

@@ -13,7 +13,7 @@ from ..control.base import IKController
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, make_objective
 from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
-from ..enums import Engine, Eq17Variant, GradientMode
+from ..enums import Eq17Variant, GradientMode
 from ..errors import ParameterError, TrajectoryError
 from ..fileio import check_output_path
 from ..model import UAM
@@ -22,6 +22,7 @@ from ..sim import simulate
 from ..sim.setup import build_controller
 from ..trajectories import PAPER_TA, TRAJECTORIES, Trajectory, Waypoints
 from .common import (
+    add_engine_argument,
     add_plant_arguments,
     add_robot_arguments,
     parse_list,
@@ -120,14 +121,7 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
         choices=Eq17Variant.values(),
         help="eq. 17 variant (reproduction study; default the paper's)",
     )
-    p.add_argument(
-        "--engine",
-        default="auto",
-        choices=Engine.values(),
-        help="what runs the loop: auto (the compiled loop where it applies), python (the "
-        "reference implementation) or compiled (an error where it does not apply); same "
-        "results to 1e-12",
-    )
+    add_engine_argument(p)
 
 
 class _DefaultTrajectory(str):

@@ -7,7 +7,7 @@ import math
 import sys
 
 from ..control.registry import CONTROLLERS
-from ..enums import Engine, Eq17Variant
+from ..enums import Eq17Variant
 from ..fileio import FIGURE_SUFFIXES, check_output_path
 from ..workspace import (
     DEFAULT_T_CAP,
@@ -18,6 +18,7 @@ from ..workspace import (
     scan,
 )
 from .common import (
+    add_engine_argument,
     add_executor_arguments,
     add_robot_arguments,
     print_json,
@@ -107,14 +108,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=Eq17Variant.values(),
         help="eq. 17 variant (reproduction study; default the paper's)",
     )
-    p.add_argument(
-        "--engine",
-        default="auto",
-        choices=Engine.values(),
-        help="what runs the loop: auto (the compiled loop where it applies), python (the "
-        "reference implementation) or compiled (an error where it does not apply); same "
-        "results to 1e-12",
-    )
+    add_engine_argument(p)
     add_executor_arguments(p)
     _add_output_arguments(p)
     p.set_defaults(func=run)

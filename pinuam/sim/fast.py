@@ -24,6 +24,8 @@ a run that stops drops out of the batch.
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import logging
 import weakref
 from collections.abc import Sequence
@@ -51,13 +53,22 @@ if TYPE_CHECKING:
     from .setup import RunPlan
     from .step import StopChecks
 
-try:  # built by pip where a C++ compiler exists (setup.py)
-    from .. import _fastloop  # type: ignore[attr-defined]
 
-    _WHY_NOT: str | None = None
-except ImportError as exc:  # pragma: no cover - depends on the install
-    _fastloop = None
-    _WHY_NOT = f"the compiled loop is not built ({' '.join(str(exc).split())})"
+def _import_extension() -> tuple[Any, str | None]:
+    """The compiled extension, or ``None`` and why it is missing (one line)."""
+    if importlib.util.find_spec("pinuam._fastloop") is None:
+        return None, (
+            "the compiled loop is not built (no working C++ compiler when pinuam was "
+            "installed, or PINUAM_NO_COMPILE was set)"
+        )
+    try:
+        return importlib.import_module("pinuam._fastloop"), None
+    except ImportError as exc:  # built, but does not load here
+        return None, f"the compiled loop does not load ({' '.join(str(exc).split())})"
+
+
+# built by pip where a C++ compiler exists (setup.py)
+_fastloop, _WHY_NOT = _import_extension()
 
 __all__ = [
     "REASONS",
