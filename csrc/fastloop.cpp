@@ -308,29 +308,32 @@ class Loop {
     return py::make_tuple(Vec3(ee_), MatX(J_), Vec3(pG_), MatX(JG_.rightCols(n_)), M, tau);
   }
 
-  // Advance every run of the batch in lockstep (step-major); a run that stops drops out.
-  void run_batch(std::vector<Run*>& runs) {
+  // Advance every run of the batch in lockstep, `block` steps at a time (runs advance
+  // together block by block; within a block one run's state stays in cache); a run that
+  // stops drops out.
+  void run_batch(std::vector<Run*>& runs, int block) {
+    if (block < 1) throw std::invalid_argument("block must be >= 1");
     int n_max = 0;
     for (Run* r : runs) {
       prepare(*r);
       n_max = std::max(n_max, r->n_steps);
     }
-    {
-      py::gil_scoped_release release;
-      std::vector<Run*> active(runs.begin(), runs.end());
-      for (int k = 1; k <= n_max && !active.empty(); ++k) {
-        size_t keep = 0;
-        for (size_t i = 0; i < active.size(); ++i) {
-          Run& r = *active[i];
-          if (k <= r.n_steps && step(r, k) == RUNNING)
-            active[keep++] = active[i];
-          else if (r.reason == RUNNING)
-            finish(r);
+    py::gil_scoped_release release;
+    std::vector<Run*> active(runs.begin(), runs.end());
+    for (int k0 = 1; k0 <= n_max && !active.empty(); k0 += block) {
+      size_t keep = 0;
+      for (size_t i = 0; i < active.size(); ++i) {
+        Run& r = *active[i];
+        const int k_end = std::min(k0 + block - 1, r.n_steps);
+        bool running = true;
+        for (int k = k0; k <= k_end && running; ++k) running = step(r, k) == RUNNING;
+        if (running && k_end == r.n_steps) {
+          finish(r);  // reached its last step
+          running = false;
         }
-        active.resize(keep);
+        if (running) active[keep++] = active[i];
       }
-      for (Run* r : active)
-        if (r->reason == RUNNING) finish(*r);
+      active.resize(keep);
     }
   }
 
@@ -937,5 +940,8 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_property_readonly("nq", &Loop::nq)
       .def_property_readonly("nv", &Loop::nv)
       .def("evaluate", &Loop::evaluate)
-      .def("run_batch", [](Loop& loop, std::vector<Run*> runs) { loop.run_batch(runs); });
+      .def(
+          "run_batch",
+          [](Loop& loop, std::vector<Run*> runs, int block) { loop.run_batch(runs, block); },
+          py::arg("runs"), py::arg("block") = 32);
 }

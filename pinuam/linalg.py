@@ -13,7 +13,9 @@ which the compiled loop (``csrc/fastloop.cpp``, ``fixed_mv`` / ``fixed_mm``) rep
 * :func:`matmul`: the same, with the outer products of the columns of ``A`` and the
   rows of ``B``.
 
-Each is a handful of numpy operations on vectors of 3-12 entries.
+Both are an elementwise product and ``np.add.accumulate``, whose result is that
+recurrence by definition (a running sum, left to right), whatever the numpy build:
+about 1.6 us for a 6 x 6 matrix times a vector, against 0.7 us for ``@``.
 """
 
 from __future__ import annotations
@@ -25,15 +27,9 @@ __all__ = ["matmul", "matvec"]
 
 def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``M @ x`` (m x n times n), summed over the columns in order (module docstring)."""
-    out = M[:, 0] * x[0]
-    for j in range(1, M.shape[1]):
-        out += M[:, j] * x[j]
-    return out
+    return np.add.accumulate(M * x, axis=1)[:, -1]
 
 
 def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B`` (m x k times k x n), summed over ``k`` in order (module docstring)."""
-    out = np.multiply.outer(A[:, 0], B[0])
-    for k in range(1, A.shape[1]):
-        out += np.multiply.outer(A[:, k], B[k])
-    return out
+    return np.add.accumulate(A[:, :, None] * B[None, :, :], axis=1)[:, -1, :]

@@ -314,3 +314,15 @@ def test_full_plant_early_stop_equal(models) -> None:
         got = pinuam.simulate(models[3], ray, plant=FullPlant(), options=opts)
         assert got.meta.engine == "compiled"
         assert_same_full_run(ref, got)
+
+
+def test_a_model_edited_after_a_run_gets_a_new_compiled_loop() -> None:
+    import pinocchio as pin
+
+    uam = pinuam.UAM.planar(3)
+    pinuam.simulate(uam, "circle", "nullspace", t_max=0.5)  # builds and caches the loop
+    Y = uam.model.inertias[3]
+    uam.model.inertias[3] = pin.Inertia(1.5 * Y.mass, Y.lever, Y.inertia)
+    ref = pinuam.simulate(uam, "circle", "nullspace", t_max=0.5, engine="python")
+    got = pinuam.simulate(uam, "circle", "nullspace", t_max=0.5, engine="compiled")
+    assert_same_run(ref, got)
