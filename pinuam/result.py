@@ -432,8 +432,10 @@ class Result:
     @property
     def tilt(self) -> np.ndarray:
         """Angle between the body z axis and the vertical [rad] (= |phi| when planar)."""
-        R = self.W_R_B
-        return np.arctan2(np.hypot(R[:, 0, 2], R[:, 1, 2]), R[:, 2, 2])
+        x, y, z, w = np.moveaxis(np.asarray(self.W_quat_B, float), -1, 0)
+        # the third column of quat_to_matrix, the same products
+        R02, R12, R22 = 2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)
+        return np.arctan2(np.hypot(R02, R12), R22)
 
     @property
     def base(self) -> np.ndarray:

@@ -433,12 +433,19 @@ def _range_violations(
     return out
 
 
+def _bad_rows(*arrays: Array) -> NDArray[np.bool_]:
+    """Rows (N,) where any of ``arrays`` (N, m_i) is not finite (no stacking: one test each)."""
+    bad = np.zeros(len(arrays[0]), dtype=bool)
+    for x in arrays:
+        fin = np.isfinite(x)
+        if not fin.all():
+            bad |= ~fin.all(axis=1)
+    return bad
+
+
 def _divergence(result: Result) -> list[Violation]:
     """A ``diverged`` violation when the run stopped as diverged or has a non-finite state."""
-    state = np.column_stack(
-        [result.W_p_B, result.W_quat_B, result.B_nu_B, result.q, result.qd, result.B_a_B]
-    )
-    bad = ~np.all(np.isfinite(state), axis=1)
+    bad = _bad_rows(result.W_p_B, result.W_quat_B, result.B_nu_B, result.q, result.qd, result.B_a_B)
     if not (bad.any() or str(result.stop_reason) == StopReason.DIVERGED):
         return []
     first = int(np.argmax(bad)) if bad.any() else len(result.t) - 1
@@ -499,12 +506,13 @@ def check_run(
         raise ParameterError(f"the limits are for {limits.n_joints} joints, {uam.name} has {n}")
     t = np.asarray(result.t, dtype=float)
     out = _divergence(result)
-    ok = np.all(np.isfinite(np.column_stack([result.q, result.qd, result.B_a_B])), axis=1)
-    ok &= np.all(np.isfinite(np.column_stack([result.W_p_B, result.B_nu_B])), axis=1)
-    t_ok = t[ok]
+    bad = _bad_rows(result.q, result.qd, result.B_a_B, result.W_p_B, result.B_nu_B)
+    every = not bad.any()  # the common case: no row to drop, no copies
+    t_ok = t if every else t[~bad]
 
     def check(kind: ViolationKind, x: Array, lo: Array, hi: Array) -> None:
-        out.extend(_range_violations(kind, t_ok, np.asarray(x, dtype=float)[ok], lo, hi))
+        x = np.asarray(x, dtype=float)
+        out.extend(_range_violations(kind, t_ok, x if every else x[~bad], lo, hi))
 
     check(ViolationKind.JOINT_POSITION, result.q, limits.q_lower, limits.q_upper)
     qd = result.extras.get("joint_rate_cmd", result.qd)  # a clipped command is a crossing
