@@ -1,19 +1,24 @@
-r"""The compiled loop: Section 3.2 with the paper's plant, in C++ (``csrc/fastloop.cpp``).
+r"""The compiled loop: Section 3.2 with the paper's and the full plant, in C++.
 
-The Python loop (:func:`pinuam.sim.loop._loop` with :class:`~pinuam.sim.plant.PaperPlant`)
-is the reference implementation. The compiled loop repeats it operation for operation:
-the same Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
-``jacobianSubtreeCenterOfMass``, ``crba``, ``rnea``, ``integrate``, compiled from the
-pip Pinocchio's headers), eq. 17 (:mod:`pinuam.sim.step`), eq. 9-11 and the CoG
-objective of eq. 13-15 (:mod:`pinuam.control.ik`, :class:`~pinuam.control.objectives.CogOffset`),
-the hover PID of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and
-semi-implicit Euler, and the stop checks. The tests hold the two equal to 1e-12 on the
-12 paper cases and on random configurations.
+The Python loop (:func:`pinuam.sim.loop._loop` with :class:`~pinuam.sim.plant.PaperPlant`
+or :class:`~pinuam.sim.full_plant.FullPlant`) is the reference implementation. The
+compiled loop (``csrc/fastloop.cpp``) repeats it operation for operation: the same
+Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
+``jacobianSubtreeCenterOfMass``, ``crba``, ``rnea``, ``nonLinearEffects``, ``aba``,
+``integrate``, compiled from the pip Pinocchio's headers), eq. 17
+(:mod:`pinuam.sim.step`), eq. 9-11 and the CoG objective of eq. 13-15
+(:mod:`pinuam.control.ik`, :class:`~pinuam.control.objectives.CogOffset`), the hover PID
+of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and semi-implicit
+Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos and
+ABA, and the stop checks; small products in the order of :mod:`pinuam.linalg`. The
+tests (``tests/test_fast.py``) hold the two equal to 1e-12; they agree bit for bit.
 
-It applies to a run with the paper's plant (no sensor noise), the ``pseudoinverse`` or
-``nullspace`` controller without joint limits and with the CoG objective (analytic or
-eq. 15's finite differences), the hover PID, and an arm of 1-DoF joints. Anything else
-(:func:`unsupported` says why) runs in Python; :class:`~pinuam.enums.Engine` chooses.
+It applies to the paper's plant and the full plant (its wind, sensor noise and
+saturated allocation call back into Python, the same functions), the ``pseudoinverse``
+or ``nullspace`` controller without joint limits and with the CoG objective (analytic
+or eq. 15's finite differences), the hover PID, and an arm of 1-DoF joints. Anything
+else (:func:`unsupported` says why) runs in Python; :class:`~pinuam.enums.Engine`
+chooses.
 
 The extension is built by ``pip install`` where a C++ compiler exists. Without it the
 package works the same on the Python loop and says so once, in one line on stderr.
