@@ -25,6 +25,7 @@
 
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -66,7 +67,12 @@ enum Reason : int {
   EE_ERROR = 3,
   SINGULAR = 4,
   DIVERGED = 5,
+  JOINT_LIMIT = 6,
 };
+
+// The StopReason values of the codes above (pinuam.enums.StopReason), for a callback's stop.
+const char* const REASON_NAMES[] = {"", "joint_speed", "uav_translation", "ee_error",
+                                    "singular", "diverged", "joint_limit"};
 
 enum Eq17 : int { EQ17_FULL = 0, EQ17_NO_OMEGA = 1, EQ17_NO_ROTATION = 2, EQ17_NO_BASE = 3 };
 
@@ -120,7 +126,7 @@ struct ModelBuilder {
                      const std::vector<Vec3>& axes, const std::vector<double>& masses,
                      const std::vector<Vec3>& levers, const std::vector<Mat3>& inertias,
                      const Vec3& gravity, int ee_parent, const Eigen::Matrix4d& ee_placement,
-                     pin::FrameIndex& fid) {
+                     const VecX& armature, pin::FrameIndex& fid) {
     Model model;
     const size_t nj = kinds.size();
     if (parents.size() != nj || placements.size() != nj || axes.size() != nj ||
@@ -155,6 +161,8 @@ struct ModelBuilder {
       model.inertias[id] = pin::Inertia(masses[j], levers[j], inertias[j]);
     }
     model.gravity = pin::Motion(gravity, Vec3::Zero());
+    if (armature.size() != model.nv) throw std::invalid_argument("armature must have nv entries");
+    model.armature = armature;  // CRBA, RNEA and ABA add it on the diagonal
     fid = model.addFrame(pin::Frame("ee", static_cast<pin::JointIndex>(ee_parent),
                                     se3_of(ee_placement), pin::OP_FRAME));
     return model;
@@ -165,20 +173,20 @@ struct ModelBuilder {
 // ------------------------------------------------------------------------------ plant model
 // The model the full plant integrates (the controllers' model, or one with the bodies
 // of a ModelMismatch), with its own data.
+// Read-only once built (shared between runs and threads; each run has its own Data).
 struct Dynamics {
   Model model;
-  Data data;
   pin::FrameIndex fid;
   Dynamics(const std::vector<std::string>& kinds, const std::vector<int>& parents,
            const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
            const std::vector<double>& masses, const std::vector<Vec3>& levers,
            const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
-           const Eigen::Matrix4d& ee_placement)
+           const Eigen::Matrix4d& ee_placement, const VecX& armature)
       : model(ModelBuilder::build(kinds, parents, placements, axes, masses, levers, inertias,
-                                  gravity, ee_parent, ee_placement, fid)),
-        data(model) {}
+                                  gravity, ee_parent, ee_placement, armature, fid)) {}
   // ABA with an external wrench on the base body (joint 1, LOCAL): for the self-check.
-  VecX aba(const VecX& q, const VecX& v, const VecX& tau, const Vec6& B_f) {
+  VecX aba(const VecX& q, const VecX& v, const VecX& tau, const Vec6& B_f) const {
+    Data data(model);
     PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext(model.njoints, pin::Force::Zero());
     fext[1] = pin::Force(B_f);
     return pin::aba(model, data, q, v, tau, fext);
@@ -189,7 +197,9 @@ struct Dynamics {
 // lag and limits, computed-torque servos on the floating-base model, ABA with the rotor
 // (and wind) wrench on the base, semi-implicit Euler at the physics step h.
 struct FullPlant {
-  std::shared_ptr<Dynamics> dyn;  // the plant's bodies
+  std::shared_ptr<Dynamics> dyn;  // the plant's bodies (read-only)
+  std::unique_ptr<Data> data;     // this run's Data of dyn->model (made by prepare)
+  bool touched = false;           // a step began: its state is read back
   int n_sub = 1;
   double h = 0;
   MatX A, demand_map;             // allocation matrix (6 x r) and its weighted pinv (r x 6)
@@ -252,12 +262,13 @@ class Loop {
        const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
        const std::vector<double>& masses, const std::vector<Vec3>& levers,
        const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
-       const Eigen::Matrix4d& ee_placement, int arm_root, const Vec3& c_base,
+       const Eigen::Matrix4d& ee_placement, const VecX& armature, int arm_root,
+       const Vec3& c_base,
        const std::vector<int>& task_rows, int controller, double k0,
        const std::vector<int>& cog_axes, bool finite_difference, double epsilon, int eq17,
        double ee_gain, double singular_tol)
       : model_(ModelBuilder::build(kinds, parents, placements, axes, masses, levers, inertias,
-                                   gravity, ee_parent, ee_placement, fid_)),
+                                   gravity, ee_parent, ee_placement, armature, fid_)),
         data_(model_),
         data_fd_(model_),
         root_(static_cast<pin::JointIndex>(arm_root)),
@@ -300,25 +311,46 @@ class Loop {
   // Body-frame kinematics of a joint configuration (for the tests and the self-check):
   // (B_r_EE, B_J_full, B_p_G, B_J_G, H (crba at q), rnea(q, v, a)).
   py::tuple evaluate(const VecX& q, const VecX& v, const VecX& a) {
-    kinematics(q);
-    Data d(model_);
-    pin::crba(model_, d, q, pin::Convention::LOCAL);
-    MatX M = d.M.selfadjointView<Eigen::Upper>();
-    VecX tau = pin::rnea(model_, d, q, v, a);
-    return py::make_tuple(Vec3(ee_), MatX(J_), Vec3(pG_), MatX(JG_.rightCols(n_)), M, tau);
+    Vec3 ee, pG;
+    MatX J, JG, M;
+    VecX tau;
+    {
+      py::gil_scoped_release release;  // the lock is never waited for with the GIL held
+      std::lock_guard<std::mutex> lock(mutex_);
+      kinematics(q);
+      Data d(model_);
+      pin::crba(model_, d, q, pin::Convention::LOCAL);
+      M = d.M.selfadjointView<Eigen::Upper>();
+      tau = pin::rnea(model_, d, q, v, a);
+      ee = ee_;
+      pG = pG_;
+      J = J_;
+      JG = JG_.rightCols(n_);
+    }
+    return py::make_tuple(ee, J, pG, JG, M, tau);
   }
+
+  // The Python class whose exceptions stop a run (pinuam.errors.StopSimulation), for the
+  // plant's callbacks: the Python loop turns them into a stop reason, so must this one.
+  void set_stop_class(py::object cls) { stop_class_ = std::move(cls); }
 
   // Advance every run of the batch in lockstep, `block` steps at a time (runs advance
   // together block by block; within a block one run's state stays in cache); a run that
   // stops drops out.
   void run_batch(std::vector<Run*>& runs, int block) {
     if (block < 1) throw std::invalid_argument("block must be >= 1");
-    int n_max = 0;
-    for (Run* r : runs) {
-      prepare(*r);
-      n_max = std::max(n_max, r->n_steps);
-    }
     py::gil_scoped_release release;
+    // one thread at a time: the Loop's Data and work arrays are shared by its runs
+    // (taken without the GIL, so a thread waiting here never blocks one that needs it)
+    std::lock_guard<std::mutex> lock(mutex_);
+    int n_max = 0;
+    {
+      py::gil_scoped_acquire gil;
+      for (Run* r : runs) {
+        prepare(*r);
+        n_max = std::max(n_max, r->n_steps);
+      }
+    }
     std::vector<Run*> active(runs.begin(), runs.end());
     for (int k0 = 1; k0 <= n_max && !active.empty(); k0 += block) {
       size_t keep = 0;
@@ -401,6 +433,8 @@ class Loop {
     rows_of(P.r_nu, rows, 6, "nu");
     rows_of(P.r_f_applied, rows, 6, "B_f_applied");
     P.fext.assign(P.dyn->model.njoints, pin::Force::Zero());
+    P.data = std::make_unique<Data>(P.dyn->model);
+    P.touched = false;
     P.tau_full = VecX::Zero(nv_);
     P.tau = VecX::Zero(n_);
     P.tau_cmd = VecX::Zero(n_);
@@ -451,23 +485,31 @@ class Loop {
     }
     if (!(R(2, 2) > r.cos_tilt)) return stop(r, DIVERGED, k - 1);
     if (std::isfinite(r.max_ee_error)) {  // StopChecks.before_step
-      const Vec3 W_p_EE = q.head<3>() + R * ee_;
+      const Vec3 W_p_EE = q.head<3>() + fixed_mv(R, ee_);
       const double* Pd = r.pPd + static_cast<size_t>(k - 1) * 3;
       const double d = std::sqrt((W_p_EE[0] - Pd[0]) * (W_p_EE[0] - Pd[0]) +
                                  (W_p_EE[1] - Pd[1]) * (W_p_EE[1] - Pd[1]) +
                                  (W_p_EE[2] - Pd[2]) * (W_p_EE[2] - Pd[2]));
       if (d > r.max_ee_error) return stop(r, EE_ERROR, k - 1);
     }
-    if (std::isfinite(r.max_uav_translation) &&
-        std::hypot(q[0] - r.x0, q[1] - r.y0) > r.max_uav_translation)
-      return stop(r, UAV_TRANSLATION, k - 1);
+    if (std::isfinite(r.max_uav_translation)) {  // StopChecks: a plain sqrt, as in Python
+      const double dx = q[0] - r.x0, dy = q[1] - r.y0;
+      if (std::sqrt(dx * dx + dy * dy) > r.max_uav_translation)
+        return stop(r, UAV_TRANSLATION, k - 1);
+    }
     const Vec3 B_v_e = eq17(r, k, R, q, v);              // step 2
     hover(r, q, v, R);                                    // step 4 -> f_ctrl[2:]
     if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1);   // steps 1 and 3 -> qd_
     Vec6 a_b;                                             // step 5
     if (r.full) {
       if (!r.f_ctrl.allFinite()) return stop(r, DIVERGED, k - 1);
-      a_b = full_plant(r, k);
+      try {
+        a_b = full_plant(r, k);
+      } catch (py::error_already_set& e) {  // a callback (wind, allocation) raised
+        const int code = callback_stop(e);
+        if (code < 0) throw;
+        return stop(r, code, k - 1);
+      }
     } else {
       a_b = plant(r, k);
     }
@@ -481,12 +523,23 @@ class Loop {
     return RUNNING;
   }
 
+  // The stop code of a StopSimulation raised in a callback, or -1 for any other error.
+  int callback_stop(py::error_already_set& e) {
+    py::gil_scoped_acquire gil;
+    if (stop_class_.is_none() || !e.matches(stop_class_)) return -1;
+    const std::string reason = py::str(e.value().attr("reason"));
+    for (int code = 1; code <= JOINT_LIMIT; ++code)
+      if (reason == REASON_NAMES[code]) return code;
+    return -1;
+  }
+
   // ---------------------------------------------------------------- the full plant
   // One control step of pinuam.sim.full_plant.FullPlant.step: allocation, then n_sub
   // physics steps of h. Advances r.q, r.v; returns the first physics step's base
   // acceleration.
   Vec6 full_plant(Run& r, int k) {
     FullPlant& P = *r.full;
+    P.touched = true;
     P.qd_raw = qd_;  // the IK's command, before the speed limits
     VecX qd_cmd = qd_;
     if (qd_.cwiseAbs().maxCoeff() > P.v_min) qd_cmd = qd_.cwiseMax(-P.vel_lim).cwiseMin(P.vel_lim);
@@ -569,7 +622,7 @@ class Loop {
     P.tau_full.tail(n_) = sat;
     P.tau = sat;
     P.tau_cmd = tau;
-    return pin::aba(P.dyn->model, P.dyn->data, q, v, P.tau_full, P.fext);
+    return pin::aba(P.dyn->model, *P.data, q, v, P.tau_full, P.fext);
   }
 
   // FullPlant._record_row: row k, its state, the inputs applied from it, ABA's a.
@@ -607,18 +660,20 @@ class Loop {
     Vec3 W_v(Vd[0], Vd[1], Vd[2]);
     if (ee_gain_ != 0.0) {
       const double* Pd = r.pPd + static_cast<size_t>(k - 1) * 3;
-      const Vec3 err = Vec3(Pd[0], Pd[1], Pd[2]) - q.head<3>() - R * ee_;
+      const Vec3 err = Vec3(Pd[0], Pd[1], Pd[2]) - q.head<3>() - fixed_mv(R, ee_);
       W_v = W_v + ee_gain_ * err;
     }
-    switch (eq17_) {
+    const Mat3 Rt = R.transpose();
+    const Vec6 nu = v.head<6>();
+    switch (eq17_) {  // eq17_plain, its products in the fixed order of pinuam.linalg
       case EQ17_FULL:
-        return R.transpose() * W_v - J_.topLeftCorner<3, 6>() * v.head<6>();
+        return fixed_mv(Rt, W_v) - fixed_mv(J_.topLeftCorner<3, 6>(), nu);
       case EQ17_NO_OMEGA:
-        return R.transpose() * W_v - v.head<3>();
+        return fixed_mv(Rt, W_v) - v.head<3>();
       case EQ17_NO_ROTATION:
-        return W_v - R * (J_.topLeftCorner<3, 6>() * v.head<6>());
+        return W_v - fixed_mv(R, fixed_mv(J_.topLeftCorner<3, 6>(), nu));
       default:
-        return R.transpose() * W_v;
+        return fixed_mv(Rt, W_v);
     }
   }
 
@@ -722,6 +777,7 @@ class Loop {
       return true;
     }
     if (m_ == 3) return ik3(B_v_e, with0);  // linalg._min_norm_3, in floats
+    if (m_ == 1) return ik1(B_v_e, with0);  // linalg._min_norm_1
     VecX b(m_);
     for (int i = 0; i < m_; ++i) b[i] = B_v_e[rows_[i]];
     if (with0) b -= Jt_ * qd0_;
@@ -732,6 +788,22 @@ class Loop {
     const VecX y = lu.solve(b);
     qd_ = Jt_.transpose() * y;
     if (with0) qd_ = qd0_ + qd_;
+    return true;
+  }
+
+  // The 1-row task (pinuam.control.linalg._min_norm_1): y = b / (J J^T).
+  bool ik1(const Vec3& B_v_e, bool with0) {
+    double a = 0;
+    for (int j = 0; j < n_; ++j) a += Jt_(0, j) * Jt_(0, j);
+    if (!(a > tol_ * a)) return false;
+    double b = B_v_e[rows_[0]];
+    if (with0) {
+      double s = 0;
+      for (int j = 0; j < n_; ++j) s += Jt_(0, j) * qd0_[j];
+      b -= s;
+    }
+    const double y = b / a;
+    for (int j = 0; j < n_; ++j) qd_[j] = with0 ? qd0_[j] + y * Jt_(0, j) : y * Jt_(0, j);
     return true;
   }
 
@@ -800,6 +872,8 @@ class Loop {
   }
 
   Model model_;
+  std::mutex mutex_;
+  py::object stop_class_ = py::none();
   pin::FrameIndex fid_;  // set by ModelBuilder::build in the initializer of model_
   Data data_, data_fd_;
   pin::JointIndex root_;
@@ -834,7 +908,8 @@ PYBIND11_MODULE(_fastloop, m) {
       .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
                     const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
                     const std::vector<double>&, const std::vector<Vec3>&,
-                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&>())
+                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&,
+                    const VecX&>())
       .def("aba", &Dynamics::aba);
 
   py::class_<FullPlant, std::shared_ptr<FullPlant>>(m, "FullPlant")
@@ -880,7 +955,8 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readonly("hold_qd", &FullPlant::hold_qd)
       .def_readonly("q_end", &FullPlant::q_end)
       .def_readonly("v_end", &FullPlant::v_end)
-      .def_readonly("steps", &FullPlant::steps);
+      .def_readonly("steps", &FullPlant::steps)
+      .def_readonly("touched", &FullPlant::touched);
 
   py::class_<Run>(m, "Run")
       .def(py::init<>())
@@ -934,12 +1010,13 @@ PYBIND11_MODULE(_fastloop, m) {
       .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
                     const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
                     const std::vector<double>&, const std::vector<Vec3>&,
-                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&, int,
-                    const Vec3&, const std::vector<int>&, int, double, const std::vector<int>&,
-                    bool, double, int, double, double>())
+                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&,
+                    const VecX&, int, const Vec3&, const std::vector<int>&, int, double,
+                    const std::vector<int>&, bool, double, int, double, double>())
       .def_property_readonly("nq", &Loop::nq)
       .def_property_readonly("nv", &Loop::nv)
       .def("evaluate", &Loop::evaluate)
+      .def("set_stop_class", &Loop::set_stop_class)
       .def(
           "run_batch",
           [](Loop& loop, std::vector<Run*> runs, int block) { loop.run_batch(runs, block); },

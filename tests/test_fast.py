@@ -326,3 +326,112 @@ def test_a_model_edited_after_a_run_gets_a_new_compiled_loop() -> None:
     ref = pinuam.simulate(uam, "circle", "nullspace", t_max=0.5, engine="python")
     got = pinuam.simulate(uam, "circle", "nullspace", t_max=0.5, engine="compiled")
     assert_same_run(ref, got)
+
+
+# ---------------------------------------------------------------------- review findings
+def test_threads_sharing_one_model_get_their_own_results() -> None:
+    """Dask runs tasks in threads: one compiled loop serves them one at a time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    uam = pinuam.UAM.planar(4)
+    trajs = ["circle", "horizontal-line", "tilted-line", "circle"] * 2
+
+    def run(t, engine="compiled"):
+        return pinuam.simulate(uam, t, "nullspace", t_max=2.0, engine=engine)
+
+    refs = [run(t, "python") for t in trajs]
+    with ThreadPoolExecutor(4) as ex:
+        got = list(ex.map(run, trajs))
+    for a, b in zip(refs, got, strict=True):
+        assert_same_run(a, b)
+
+
+def test_batch_plants_are_made_per_run(models) -> None:
+    from pinuam.sim import PaperPlant, RunSpec
+    from pinuam.sim.full_plant import FullPlant
+
+    with pytest.raises(ParameterError, match="RunSpec.plant must be 'paper', 'full' or a function"):
+        RunSpec(plant=PaperPlant())
+    with pytest.raises(ParameterError, match="RunSpec.plant must be"):
+        pinuam.simulate_batch(models[4], ["circle"], plant=FullPlant())  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="made a int, not a Plant"):
+        pinuam.simulate_runs(models[4], [RunSpec(plant=lambda: 3)])  # type: ignore[arg-type,return-value]
+    opts = SimOptions(t_max=1.0)
+    names = ["circle", "horizontal-line"]
+    batch = pinuam.simulate_batch(models[4], names, "nullspace", options=opts, plant=FullPlant)
+    for name, got in zip(names, batch, strict=True):
+        ref = pinuam.simulate(
+            models[4], name, "nullspace", plant="full", t_max=1.0, engine="python"
+        )
+        assert got.meta.plant == "full"
+        assert_same_full_run(ref, got)
+
+
+def test_armature_is_part_of_the_compiled_model() -> None:
+    uam = pinuam.UAM.planar(3)
+    uam.model.armature[6:] = 0.01
+    for plant in ("paper", "full"):
+        ref = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="python")
+        got = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="compiled")
+        assert_same_run(ref, got)
+
+
+def test_a_stop_raised_by_a_plant_callback_is_a_stop_reason(models, monkeypatch) -> None:
+    """A StopSimulation from the wind (a Python callback of the compiled loop) stops both."""
+    from pinuam.errors import StopSimulation
+    from pinuam.sim.disturbances import Wind, WindProcess
+    from pinuam.sim.full_plant import FullPlant
+
+    original = WindProcess.step
+    calls = {"n": 0}
+
+    def step(self):
+        calls["n"] += 1
+        if calls["n"] == 40:
+            raise StopSimulation("the wind says stop", pinuam.StopReason.DIVERGED)
+        return original(self)
+
+    monkeypatch.setattr(WindProcess, "step", step)
+    out = []
+    for engine in ("python", "compiled"):
+        calls["n"] = 0
+        plant = FullPlant(wind=Wind((0.5, 0.0, 0.0), gust_std=0.3, seed=1))
+        out.append(pinuam.simulate(models[4], "circle", plant=plant, t_max=1.0, engine=engine))
+    assert out[0].stop_reason == "diverged" and out[0].n_steps < 30
+    assert_same_full_run(*out)
+
+
+@pytest.mark.parametrize("eq17", ["full", "no-omega", "no-rotation", "no-base"])
+def test_eq17_variants_with_feedback_on_four_joints_equal(eq17, models) -> None:
+    kw = {"t_max": 3.0, "eq17": eq17, "ee_gain": 5.0}
+    ref = pinuam.simulate(models[4], "circle", "nullspace", engine="python", **kw)
+    got = pinuam.simulate(models[4], "circle", "nullspace", engine="compiled", **kw)
+    assert_same_run(ref, got, tol=0.0)  # bit for bit
+
+
+def test_one_axis_task_equal(models) -> None:
+    kw = {"t_max": 3.0, "task_axes": (0,)}
+    ref = pinuam.simulate(models[3], "circle", "nullspace", engine="python", **kw)
+    got = pinuam.simulate(models[3], "circle", "nullspace", engine="compiled", **kw)
+    assert_same_run(ref, got, tol=0.0)
+
+
+def test_a_full_plant_run_stopped_at_row_0_is_a_result(models) -> None:
+    from pinuam.sim.disturbances import SensorNoise
+    from pinuam.sim.full_plant import FullPlant
+
+    opts = SimOptions(t_max=2.0, stop=StopCriteria.workspace())
+    out = []
+    for engine in ("python", "compiled"):
+        plant = FullPlant(noise=SensorNoise.preset("high", seed=2))
+        out.append(pinuam.simulate(models[4], Ray(direction=1.0), plant=plant,
+                                   options=opts.with_(engine=engine)))  # fmt: skip
+    assert out[0].n_steps == 0 and out[0].stop_reason == "ee_error"
+    assert_same_full_run(*out)
+
+
+def test_headers_of_another_pinocchio_fall_back(models, monkeypatch) -> None:
+    monkeypatch.setattr(fast.pin, "__version__", "0.0.1")
+    assert pinuam.simulate(models[3], "circle", t_max=0.1).meta.engine == "python"
+    with pytest.raises(ParameterError, match="built with Pinocchio .* headers and Pinocchio 0.0.1"):
+        pinuam.simulate(models[3], "circle", t_max=0.1, engine="compiled")

@@ -59,11 +59,14 @@ def min_norm_solution(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None = Non
     is singular. For a 2-row task (the planar arm) the whole expression is evaluated
     in Python floats: about 1 us against 4 us for the same numpy operations, in the
     hot loop; a 3-row task (the 3-D EE position) likewise by the adjugate of the 3 x 3
-    Gram matrix (:func:`_min_norm_3`). Both are sums in a fixed order that the compiled
-    loop repeats bit for bit. Other task sizes go through :func:`solve_gram`.
+    Gram matrix (:func:`_min_norm_3`), a 1-row task by a division. All are sums in a
+    fixed order that the compiled loop repeats bit for bit. Other task sizes (none: a
+    task has 1 to 3 rows) would go through :func:`solve_gram`.
     """
     if J.shape[0] == 3:
         return _min_norm_3(J, b, qd0)
+    if J.shape[0] == 1:
+        return _min_norm_1(J, b, qd0)
     if J.shape[0] != 2:
         if qd0 is None:
             y = solve_gram(J, b)
@@ -89,6 +92,22 @@ def min_norm_solution(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None = Non
     if qd0 is None:
         return np.array([y0 * x + y1 * z for x, z in zip(r0, r1)])  # noqa: B905 (same length)
     return np.array([q + y0 * x + y1 * z for q, x, z in zip(q0, r0, r1)])  # noqa: B905
+
+
+def _min_norm_1(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None):
+    """:func:`min_norm_solution` for a 1-row task, in Python floats: ``y = b / (J J^T)``."""
+    (r0,) = J.tolist()
+    a = _dot(r0, r0)
+    if not a > SINGULAR_TOL * a:  # solve_gram's test for m = 1 (zero row)
+        return None
+    b0 = float(b[0])
+    if qd0 is not None:
+        q0 = qd0.tolist()
+        b0 -= _dot(r0, q0)
+        y = b0 / a
+        return np.array([q + y * x for q, x in zip(q0, r0)])  # noqa: B905
+    y = b0 / a
+    return np.array([y * x for x in r0])
 
 
 def _min_norm_3(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None):

@@ -46,7 +46,7 @@ from ..control.linalg import SINGULAR_TOL
 from ..control.objectives import CogOffset
 from ..control.uav import HoverController
 from ..enums import Engine, Eq17Variant, GradientMode, StopReason
-from ..errors import ParameterError
+from ..errors import ParameterError, StopSimulation
 from .full_plant import FullPlant
 from .plant import PaperPlant
 
@@ -165,6 +165,11 @@ def unsupported(
     """Why this run cannot take the compiled loop, or ``None`` when it can."""
     if _fastloop is None:
         return _WHY_NOT
+    if str(_fastloop.PINOCCHIO_VERSION) != pin.__version__:
+        return (
+            f"the compiled loop was built with Pinocchio {_fastloop.PINOCCHIO_VERSION}'s headers "
+            f"and Pinocchio {pin.__version__} runs (reinstall pinuam to rebuild it)"
+        )
     if type(plant) not in (PaperPlant, FullPlant):
         return f"the compiled loop has no plant {type(plant).__name__}"
     if type(ctrl) not in (Pseudoinverse, NullSpace):
@@ -239,13 +244,14 @@ def _export(uam: UAM, model: pin.Model | None = None) -> tuple[Any, ...]:
         np.array(model.gravity.linear),
         int(frame.parentJoint),
         np.array(frame.placement.homogeneous),
+        np.array(model.armature, dtype=float),
     )
 
 
 def _fingerprint(exported: tuple[Any, ...], *more: Any) -> bytes:
     """A key that changes whenever any exported number of a model changes (about 30 us)."""
-    kinds, parents, placements, axes, masses, levers, inertias, g, ee_parent, ee_M = exported
-    numbers = [np.ravel(x) for x in (*placements, *axes, masses, *levers, *inertias, g, ee_M)]
+    kinds, parents, placements, axes, masses, levers, inertias, g, ee_parent, ee_M, arm = exported
+    numbers = [np.ravel(x) for x in (*placements, *axes, masses, *levers, *inertias, g, ee_M, arm)]
     head = "|".join(kinds) + repr((parents, ee_parent, *(np.ravel(m).tolist() for m in more)))
     return head.encode() + np.concatenate(numbers).tobytes()
 
@@ -316,6 +322,7 @@ def compiled_loop(
             float(SINGULAR_TOL),
         )
         _self_check(loop, uam, uam.configuration(np.full(uam.n_dof, 0.3)))
+        loop.set_stop_class(StopSimulation)  # a callback's stop is a stop reason, as in Python
         per_uam[key] = loop
     return loop
 
@@ -347,6 +354,8 @@ class FastRun:
         plant: Plant,
     ) -> FastRun:
         """Bind the recorder's rows, the desired EE path, the PID's state and gains, the plant."""
+        for name in ("Q", "V", "B_a_B", "B_f_ctrl", "B_r_EE", "B_p_G"):
+            _check_rows(name, getattr(rec, name))
         r = _fastloop.Run()
         if isinstance(plant, FullPlant):
             r.full = _full_plant(plant)
@@ -380,7 +389,9 @@ class FastRun:
             r.int_pitch,
             r.int_yaw,
         )
-        if isinstance(self.plant, FullPlant) and r.full.steps > 0:
+        if r.reason < 0:
+            raise RuntimeError("FastRun.outcome() of a run that has not run (run_batch first)")
+        if isinstance(self.plant, FullPlant) and r.full.touched:
             _write_back(self.plant, r.full)
         reason = REASONS[r.reason] if r.reason > 0 else self.plan.end_reason
         assert reason is not None
@@ -416,6 +427,8 @@ def _dynamics(uam: UAM, model: pin.Model) -> Any:
 def _full_plant(plant: FullPlant) -> Any:
     """The compiled twin of a reset :class:`FullPlant` (its arrays bound, not copied)."""
     uam, rows = plant.uam, plant.rows
+    for name, a in vars(rows).items():
+        _check_rows(name, a)
     P = _fastloop.FullPlant()
     P.dyn = _dynamics(uam, plant.model)
     P.n_sub, P.h = int(plant.n_sub), float(plant.h)
@@ -443,12 +456,24 @@ def _full_plant(plant: FullPlant) -> Any:
 
 
 def _write_back(plant: FullPlant, P: Any) -> None:
-    """The compiled plant's state after its last step, into the Python plant (its last row)."""
+    """The compiled plant's state after its last step, into the Python plant (its last row).
+
+    As the Python plant leaves it: a step that began (``touched``) has set the command,
+    the hold and the motors, one that ended (``steps``) the end state too.
+    """
     plant.thrust, plant.q_ref, plant.qd_cmd_prev = P.thrust, P.q_ref, P.qd_cmd_prev
     plant._hold = (P.hold_f, P.hold_sp, P.hold_qd)
-    plant._q_end, plant._v_end = P.q_end, P.v_end
+    if P.steps > 0:
+        plant._q_end, plant._v_end = P.q_end, P.v_end
     plant._qd_raw, plant._tau, plant._tau_cmd = P.qd_raw, P.tau, P.tau_cmd
     plant._B_f_ext, plant._B_f_applied = P.B_f_ext, P.B_f_applied
+
+
+def _check_rows(name: str, a: np.ndarray) -> None:
+    """The loop writes into ``a`` in place: it must not be copied on the way in."""
+    if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
+            and a.flags.writeable):  # fmt: skip
+        raise ParameterError(f"{name} must be a writeable C-contiguous float64 array")
 
 
 def run_batch(runs: Sequence[FastRun]) -> None:

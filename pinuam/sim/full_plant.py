@@ -219,6 +219,7 @@ class FullPlant(Plant):
         self._B_f_ext = np.zeros(6)
         self.q_ref = np.array(q0[7:], dtype=float)
         self.qd_cmd_prev = np.zeros(n)
+        self._qd_raw = np.zeros(n)  # the IK's last command (row 0 of a run stopped at once)
         self.thrust = np.zeros(r)
 
     # ------------------------------------------------------------------ rows and steps
@@ -229,7 +230,7 @@ class FullPlant(Plant):
         self.thrust = self.alloc.allocate(B_f_ctrl[2:]).thrust.copy()
         self._servo_model = self.servos.floating_base_model(q, v)
         self._hold = (B_f_ctrl.copy(), self.thrust.copy(), np.zeros(self.uam.n_dof))
-        self._q_end, self._v_end = q, v
+        self._q_end, self._v_end = q.copy(), v.copy()  # the loop advances its v in place
         zero = np.zeros(self.uam.n_dof)
         a0 = self._physics(q, v, self.q_ref, zero, zero, advance_wind=False)
         self._hover = (q[3:7].copy(), v[:6].copy(), self._B_f_applied.copy())  # B_a_B row 0
@@ -272,7 +273,9 @@ class FullPlant(Plant):
             v += a * h
             q = pin.integrate(self.model, q, v * h)
         self.q_ref = self.q_ref + qd_cmd * self.dt
-        self._q_end, self._v_end = q, v
+        # a copy: the loop's v is advanced in place by the next step, and a step cut short
+        # (a StopSimulation) must leave the last row at the state k-1
+        self._q_end, self._v_end = q, v.copy()
         return q, a_first
 
     def _physics(

@@ -22,7 +22,7 @@ through its rotation ``R`` alone. The start is a trimmed hover.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -268,7 +268,7 @@ def simulate_batch(
     controller: str | IKController = "nullspace",
     *,
     options: SimOptions | None = None,
-    plant: str | None = None,
+    plant: str | Callable[[], Plant] | None = None,
     q0: ArrayLike | None = None,
     k0: float | None = None,
     gradient: str | GradientMode | None = None,
@@ -289,7 +289,9 @@ def simulate_batch(
         controller: A controller name, or an :class:`IKController` shared by the runs
             (the built-in ones are stateless).
         options: The runs' :class:`SimOptions` (default ``SimOptions()``).
-        plant: ``"paper"`` (default) or ``"full"``, a new plant per run.
+        plant: ``"paper"`` (default), ``"full"``, or a function of no argument that
+            makes a new plant (``FullPlant``, ``lambda: FullPlant(wind=...)``): each run
+            needs a plant of its own, so a plant instance is refused.
         q0: Initial joint angles [rad], as for :func:`simulate`.
         k0: Null-space weight of eq. 11, as for :func:`simulate`.
         gradient: Gradient mode of the CoG objective, as for :func:`simulate`.
@@ -325,7 +327,8 @@ class RunSpec:
         controller: A name or an :class:`IKController` (shared runs: the built-in ones
             are stateless).
         options: The run's :class:`SimOptions`.
-        plant: ``"paper"`` (default) or ``"full"`` (a new plant per run).
+        plant: ``"paper"`` (default), ``"full"``, or a function of no argument that makes
+            a new plant (each run needs its own; a plant instance is refused).
         q0: Initial joint angles [rad]; ``None``: as :func:`simulate`.
         k0: Null-space weight of eq. 11 for a controller given by name.
         gradient: Gradient mode of the default CoG objective.
@@ -335,11 +338,36 @@ class RunSpec:
     trajectory: str | Trajectory = "horizontal-line"
     controller: str | IKController = "nullspace"
     options: SimOptions = field(default_factory=SimOptions)
-    plant: str | None = None
+    plant: str | Callable[[], Plant] | None = None
     q0: tuple[float, ...] | None = None
     k0: float | None = None
     gradient: str | GradientMode | None = None
     gains: HoverGains | None = None
+
+    def __post_init__(self) -> None:
+        """Refuse a plant instance (runs would share its state) and non-SimOptions."""
+        p = self.plant
+        if isinstance(p, Plant) or not (p is None or isinstance(p, str) or callable(p)):
+            raise ParameterError(
+                f"RunSpec.plant must be 'paper', 'full' or a function that makes a new plant "
+                f"(each run of a batch needs its own), got a {type(p).__name__}"
+            )
+        if not isinstance(self.options, SimOptions):
+            raise ParameterError(
+                f"RunSpec.options must be a SimOptions, got {type(self.options).__name__}"
+            )
+
+    def make_plant(self) -> Plant | str | None:
+        """A new plant for one run: the name, or what the function makes."""
+        p = self.plant
+        if p is None or isinstance(p, str):
+            return p
+        made = p()
+        if not isinstance(made, Plant):
+            raise ParameterError(
+                f"RunSpec.plant made a {type(made).__name__}, not a Plant (pinuam.sim.Plant)"
+            )
+        return made
 
 
 def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
@@ -361,8 +389,8 @@ def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
             raise ParameterError(f"simulate_runs takes RunSpec records, got {type(sp).__name__}")
         opts = _options(sp.options, {})
         prepared.append(
-            _prepare(uam, sp.trajectory, sp.controller, opts, sp.plant, sp.q0, sp.k0, None,
-                     sp.gradient, sp.gains, None)
+            _prepare(uam, sp.trajectory, sp.controller, opts, sp.make_plant(), sp.q0, sp.k0,
+                     None, sp.gradient, sp.gains, None)
         )  # fmt: skip
     outcomes: list[tuple[StopReason, int]] = []
     wall0 = time.perf_counter()

@@ -213,7 +213,7 @@ class PaperPlant(Plant):
             M = crba(model, data, q_dyn)
             tau = rnea(model, data, q_dyn, v, a)
             a_b = matvec(Ycrb[1].inverse(), B_f_ctrl - tau[:6])
-            tau_rows[k] = tau[6:] + a_b @ M[:6, 6:]  # the joint torques (module docstring)
+            tau_rows[k] = tau[6:] + matvec(M[:6, 6:].T, a_b)  # joint torques (module docstring)
             v[:6] += a_b * dt
             return integrate(model, q, v * dt), a_b
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..enums import Eq17Variant, StopReason
 from ..kinematics import StepKinematics
+from ..linalg import matvec
 from .options import StopCriteria
 
 __all__ = ["Eq17Fn", "StopChecks", "eq17_fast", "eq17_plain", "make_eq17"]
@@ -53,13 +54,14 @@ def eq17_plain(
     Returns:
         ``B_v_e`` (3) [m/s]: the EE velocity relative to the base, in B.
     """
+    # products in the fixed order of pinuam.linalg (the compiled loop repeats them)
     if variant is Eq17Variant.FULL:
-        return W_R_B.T @ W_v_des - B_J_full[:3, :6] @ v[:6]
+        return matvec(W_R_B.T, W_v_des) - matvec(B_J_full[:3, :6], v[:6])
     if variant is Eq17Variant.NO_OMEGA:
-        return W_R_B.T @ W_v_des - v[:3]
+        return matvec(W_R_B.T, W_v_des) - v[:3]
     if variant is Eq17Variant.NO_ROTATION:
-        return W_v_des - W_R_B @ (B_J_full[:3, :6] @ v[:6])
-    return W_R_B.T @ W_v_des  # NO_BASE
+        return W_v_des - matvec(W_R_B, matvec(B_J_full[:3, :6], v[:6]))
+    return matvec(W_R_B.T, W_v_des)  # NO_BASE
 
 
 def eq17_fast(W_v_des: list, R_l: list, v_l: list, B_r_EE: list) -> np.ndarray:
@@ -106,7 +108,7 @@ def make_eq17(
     def plain(k: int, kin: StepKinematics, R_l: list, v_l: list) -> np.ndarray:
         W_v = W_v_des[k]
         if ee_gain:
-            W_v = W_v + ee_gain * (W_p_des[k - 1] - kin.q[:3] - kin.W_R_B @ kin.B_r_EE)
+            W_v = W_v + ee_gain * (W_p_des[k - 1] - kin.q[:3] - matvec(kin.W_R_B, kin.B_r_EE))
         return eq17_plain(variant, kin.W_R_B, kin.B_J_full, kin.v, W_v)
 
     return plain
@@ -153,12 +155,14 @@ class StopChecks:
         if not R_l[2][2] > self.cos_tilt:
             return StopReason.DIVERGED
         q = kin.q
-        if self._check_err:
-            W_p_EE = q[:3] + kin.W_R_B @ kin.B_r_EE
-            if math.dist(W_p_EE, self._P_des[row]) > self._emax:
+        if self._check_err:  # plain sums and sqrt (not math.dist): the compiled loop's
+            d = (q[:3] + matvec(kin.W_R_B, kin.B_r_EE) - self._P_des[row]).tolist()
+            if math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) > self._emax:
                 return StopReason.EE_ERROR
-        if self._check_trans and math.hypot(q[0] - self._x0, q[1] - self._y0) > self._tmax:
-            return StopReason.UAV_TRANSLATION
+        if self._check_trans:
+            dx, dy = float(q[0]) - self._x0, float(q[1]) - self._y0
+            if math.sqrt(dx * dx + dy * dy) > self._tmax:
+                return StopReason.UAV_TRANSLATION
         return None
 
     def joint_speed_exceeded(self, qd: np.ndarray) -> bool:
