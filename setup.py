@@ -91,10 +91,12 @@ def _extensions() -> list[Extension]:
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
             ],
             # no -march=native, -ffast-math or fused multiply-adds: the loop repeats the
-            # Python loop's arithmetic operation for operation
+            # Python loop's arithmetic operation for operation; no debug information (-g0:
+            # Python's own CFLAGS carry -g, which doubles the memory the compile needs)
             extra_compile_args=[
                 "-std=c++17",
                 "-O2",
+                "-g0",
                 "-ffp-contract=off",
                 "-fvisibility=hidden",
                 "-w",
