@@ -197,13 +197,24 @@ def simulate(
     given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim, engine=engine)
     opts = _options(options, given)
     p = _prepare(uam, trajectory, controller, opts, plant, q0, k0, objective, gradient, gains, uav)
+    return _execute([p])[0]
+
+
+def _execute(prepared: list[_Prepared]) -> list[Result]:
+    """Run prepared runs (the compiled ones in one lockstep batch) and make their Results.
+
+    Each result's ``wall_time_s`` is its share of the wall time, by steps run.
+    """
     wall0 = time.perf_counter()
-    if p.compiled is None:
-        reason, last = _loop(p.run, p.run.kin.q)
-    else:
-        fast.run_batch([p.compiled])
-        reason, last = p.compiled.outcome()
-    return _finish(p, reason, last, time.perf_counter() - wall0)
+    fast.run_batch([p.compiled for p in prepared if p.compiled is not None])
+    outcomes = [p.compiled.outcome() if p.compiled else _loop(p.run, p.run.kin.q) for p in prepared]
+    wall = time.perf_counter() - wall0
+    steps = max(1, sum(last for _, last in outcomes))
+    share = [wall] if len(prepared) == 1 else [wall * last / steps for _, last in outcomes]
+    return [
+        _finish(p, reason, last, w)
+        for p, (reason, last), w in zip(prepared, outcomes, share, strict=True)
+    ]
 
 
 @dataclass
@@ -384,25 +395,14 @@ def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
         ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
     """
     prepared = []
-    for sp in specs:
+    for sp in specs:  # RunSpec validated its options and plant when it was made
         if not isinstance(sp, RunSpec):
             raise ParameterError(f"simulate_runs takes RunSpec records, got {type(sp).__name__}")
-        opts = _options(sp.options, {})
         prepared.append(
-            _prepare(uam, sp.trajectory, sp.controller, opts, sp.make_plant(), sp.q0, sp.k0,
-                     None, sp.gradient, sp.gains, None)
+            _prepare(uam, sp.trajectory, sp.controller, sp.options, sp.make_plant(), sp.q0,
+                     sp.k0, None, sp.gradient, sp.gains, None)
         )  # fmt: skip
-    outcomes: list[tuple[StopReason, int]] = []
-    wall0 = time.perf_counter()
-    fast.run_batch([p.compiled for p in prepared if p.compiled is not None])
-    for p in prepared:
-        outcomes.append(p.compiled.outcome() if p.compiled else _loop(p.run, p.run.kin.q))
-    wall = time.perf_counter() - wall0
-    steps = max(1, sum(last for _, last in outcomes))
-    return [
-        _finish(p, reason, last, wall * last / steps)
-        for p, (reason, last) in zip(prepared, outcomes, strict=True)
-    ]
+    return _execute(prepared)
 
 
 def _assemble(
