@@ -37,7 +37,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO, TypeVar
 
 from tqdm import tqdm
 
@@ -52,11 +52,14 @@ __all__ = [
     "UAM_CACHE_SIZE",
     "ExecutorKind",
     "ProgressBar",
+    "batch_size",
+    "batches",
     "cached_uam",
     "check_scheduler_address",
     "choose_executor",
     "parse_executor",
     "resolve_workers",
+    "rows_by_batch",
     "run_tasks",
     "spec_key",
 ]
@@ -69,6 +72,47 @@ UAM_CACHE_SIZE = 8
 
 _local = threading.local()
 _log = logging.getLogger(__name__)
+
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: Largest batch of runs one task advances in lockstep.
+MAX_BATCH = 64
+
+
+# ---------------------------------------------------------------------- batches of runs
+def batch_size(n_items: int, workers: int) -> int:
+    """Runs per task: about four tasks per worker (load balance), 1 to :data:`MAX_BATCH`."""
+    return max(1, min(MAX_BATCH, -(-n_items // (4 * max(1, workers)))))
+
+
+def batches(items: Sequence[T], workers: int) -> list[list[T]]:
+    """``items`` cut into the tasks of :func:`batch_size` (in order)."""
+    size = batch_size(len(items), workers)
+    return [list(items[i : i + size]) for i in range(0, len(items), size)]
+
+
+def rows_by_batch(
+    items: Sequence[T],
+    run: Callable[[Sequence[T]], list[R]],
+    on_error: Callable[[T, Exception], R],
+) -> list[R]:
+    """``run(items)`` (one lockstep batch), or, if that raises, item by item.
+
+    A batch that fails is run again one item at a time, so that a bad run becomes one
+    ``on_error(item, exc)`` row, not a lost batch (the workspace scan and the sweep).
+    """
+    try:
+        return run(items)
+    except Exception:
+        rows = []
+        for item in items:
+            try:
+                rows.extend(run([item]))
+            except Exception as exc:  # a failed run is data, not a lost scan
+                rows.append(on_error(item, exc))
+        return rows
 
 
 # ---------------------------------------------------------------------- worker side

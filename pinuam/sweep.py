@@ -39,7 +39,7 @@ from typing import Any
 from .control.registry import USES_OBJECTIVE, canonical_controller
 from .enums import ExecutorKind
 from .errors import ParameterError, PinuamError, require_nonnegative, require_positive
-from .executors import cached_uam, choose_executor, run_tasks
+from .executors import batches, cached_uam, choose_executor, rows_by_batch, run_tasks
 from .fileio import read_complete_lines, write_text_atomic
 from .model import UAM, ModelSpec
 from .params import PAPER_DT, PAPER_K0, PaperParams
@@ -238,33 +238,25 @@ def _run_points(payload: dict[str, Any]) -> list[dict[str, Any]]:
     A batch that fails is run again point by point, so that a failure is one row.
     """
     points = payload["points"]
-    try:
-        uam = cached_uam(payload["spec"])
-        results = simulate_runs(uam, [_point_spec(p) for p in points])
-        return [{**p, **r.metrics().as_dict()} for p, r in zip(points, results, strict=True)]
-    except Exception:
-        rows = []
-        for p in points:
-            try:
-                (res,) = simulate_runs(cached_uam(payload["spec"]), [_point_spec(p)])
-                rows.append({**p, **res.metrics().as_dict()})
-            except Exception as exc:  # a failed run is a row, not a lost sweep
-                rows.append(_error_row(p, exc))
-        return rows
+
+    def run(batch: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+        results = simulate_runs(cached_uam(payload["spec"]), [_point_spec(p) for p in batch])
+        return [{**p, **r.metrics().as_dict()} for p, r in zip(batch, results, strict=True)]
+
+    return rows_by_batch(points, run, _error_row)
 
 
 def _batches(
     todo: list[dict[str, Any]], specs: dict[Any, ModelSpec], workers: int
 ) -> list[dict[str, Any]]:
-    """The points grouped by model, in batches of about four per worker (1-64 runs)."""
+    """The points grouped by model, cut into the executors' batches (:func:`batches`)."""
     by_model: dict[Any, list[dict[str, Any]]] = {}
     for p in todo:
         by_model.setdefault((p["dof"], p["link_mass_kg"], p["link_length_m"]), []).append(p)
-    size = max(1, min(64, math.ceil(len(todo) / (4 * max(1, workers)))))
     return [
-        {"points": pts[i : i + size], "spec": specs[key]}
+        {"points": batch, "spec": specs[key]}
         for key, pts in by_model.items()
-        for i in range(0, len(pts), size)
+        for batch in batches(pts, workers)
     ]
 
 

@@ -55,7 +55,7 @@ from .errors import (
     require_nonnegative,
     require_positive,
 )
-from .executors import cached_uam, choose_executor, run_tasks
+from .executors import batches, cached_uam, choose_executor, rows_by_batch, run_tasks
 from .fileio import (  # noqa: F401 (output_mode, write_text_atomic re-exported)
     check_output_path,
     output_mode,
@@ -552,26 +552,14 @@ def _ray_task(payload: dict[str, Any]) -> list[dict[str, Any]]:
     settings = ScanSettings(**payload["settings"])
     rays = [(int(i), float(a)) for i, a in payload["rays"]]
     start = tuple(payload["ee_start"])
-    try:
+    engine = payload.get("engine", "auto")
+
+    def run(batch: Sequence[tuple[int, float]]) -> list[dict[str, Any]]:
         uam = cached_uam(payload["spec"])
-        engine = payload.get("engine", "auto")
-        results = _simulate_rays(uam, settings, [a for _, a in rays], engine)
-        return [_ray_row(i, a, r, settings) for (i, a), r in zip(rays, results, strict=True)]
-    except Exception:  # one ray at a time, to pin the failure to its ray
-        rows = []
-        for i, a in rays:
-            try:
-                uam = cached_uam(payload["spec"])
-                (res,) = _simulate_rays(uam, settings, [a], payload.get("engine", "auto"))
-                rows.append(_ray_row(i, a, res, settings))
-            except Exception as exc:  # a failed ray is data, not a lost scan
-                rows.append(_error_row(i, a, start, exc))
-        return rows
+        results = _simulate_rays(uam, settings, [a for _, a in batch], engine)
+        return [_ray_row(i, a, r, settings) for (i, a), r in zip(batch, results, strict=True)]
 
-
-def batch_size(n_rays: int, workers: int) -> int:
-    """Rays per batch: about four batches per worker (load balance), 1 to 64 rays each."""
-    return max(1, min(64, math.ceil(n_rays / (4 * max(1, workers)))))
+    return rows_by_batch(rays, run, lambda ray, exc: _error_row(*ray, start, exc))
 
 
 # ---------------------------------------------------------------------- driver
@@ -826,8 +814,7 @@ def _run_rays(
     base = {"spec": uam.spec(), "settings": asdict(settings), "ee_start": ee_start}
     base["engine"] = str(engine)
     todo = [(i, a) for i, a in enumerate(angle_list) if i not in done]
-    size = batch_size(len(todo), n)
-    payloads = [dict(base, rays=todo[j : j + size]) for j in range(0, len(todo), size)]
+    payloads = [dict(base, rays=batch) for batch in batches(todo, n)]
     results: dict[int, RayResult] = dict(done)
     total = len(angle_list)
     t0 = time.perf_counter()
