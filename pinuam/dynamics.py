@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .linalg import cross
 from .model import UAM
 from .params import PaperParams
 
@@ -189,7 +190,6 @@ def arm_wrench_series(
     """
     Y = uam.model.inertias[UAM.BASE_JOINT_ID]
     m, c, Ic = Y.mass, np.asarray(Y.lever), np.asarray(Y.inertia)
-    cross = _cross_rows
 
     def times_inertia(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # Y * motion
         f = m * (x[:, :3] - cross(c, x[:, 3:]))
@@ -206,16 +206,6 @@ def arm_wrench_series(
     n_arm = n - cross(c, fg) - B_f_ctrl[:, 3:]
     n_arm -= cross(c, f_arm)  # moment about the UAV CoG
     return np.column_stack([f_arm, n_arm])
-
-
-def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``np.cross(a, b)`` of 3-vectors by rows ((3,) or (N, 3) each), the same products.
-
-    Written out because ``np.cross`` costs about 10 us of set-up per call.
-    """
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def arm_cog(uam: UAM, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

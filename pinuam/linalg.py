@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["matmul", "matvec"]
+__all__ = ["cross", "matmul", "matvec"]
 
 
 def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -33,3 +33,14 @@ def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
 def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B`` (m x k times k x n), summed over ``k`` in order (module docstring)."""
     return np.add.accumulate(A[:, :, None] * B[None, :, :], axis=1)[:, -1, :]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of 3-vectors, by rows for (N, 3) arrays: the same products.
+
+    Written out because ``np.cross`` costs about 10 us of set-up per call, a lot in a
+    loop step (the full plant's wind, the SE(3) controller) or a series of rows.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)

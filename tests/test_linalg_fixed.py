@@ -62,3 +62,15 @@ def test_three_row_closed_form_equals_the_lapack_solve(n, with_qd0, data) -> Non
     cond = np.linalg.cond(J @ J.T)
     assert np.allclose(got, ref, rtol=1e-13 * cond, atol=1e-13 * cond)
     assert np.allclose(J @ got, b, atol=1e-12 * cond)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(1, 5), st.data())
+def test_cross_is_numpys_cross_bit_for_bit(n, data) -> None:
+    from pinuam.linalg import cross
+
+    a = data.draw(arrays(np.float64, (n, 3), elements=FLOATS))
+    b = data.draw(arrays(np.float64, (n, 3), elements=FLOATS))
+    assert np.array_equal(cross(a, b), np.cross(a, b))
+    assert np.array_equal(cross(a[0], b), np.cross(a[0], b))
+    assert np.array_equal(cross(a[0], b[0]), np.cross(a[0], b[0]))

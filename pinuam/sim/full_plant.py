@@ -50,7 +50,7 @@ from ..control.se3 import GeometricController
 from ..control.uav import UAVController
 from ..enums import PlantKind, StopReason
 from ..errors import ParameterError, StopSimulation, require_positive
-from ..linalg import matvec
+from ..linalg import cross, matvec
 from ..violations import LimitSet
 from .disturbances import ModelMismatch, SensorNoise, Wind, WindProcess, perturbed_model
 from .plant import Plant
@@ -297,7 +297,7 @@ class FullPlant(Plant):
             R = pin.XYZQUATToSE3(q[:7]).rotation
             W_f = self.wind_proc.step() if advance_wind else self.wind_proc.current()
             B_f = matvec(R.T, W_f)  # wind at the UAV CoG
-            self._B_f_ext = np.concatenate([B_f, np.cross(self.uam.B_p_CoGbase, B_f)])
+            self._B_f_ext = np.concatenate([B_f, cross(self.uam.B_p_CoGbase, B_f)])
             self._B_f_applied = F_rotor + self._B_f_ext
         else:
             self._B_f_applied = F_rotor
