@@ -335,6 +335,7 @@ class Loop {
     qd_ = VecX::Zero(n_);
     qd0_ = VecX::Zero(n_);
     grad_ = VecX::Zero(n_);
+    q_next_ = VecX::Zero(nq_);
   }
 
   int nq() const { return nq_; }
@@ -591,7 +592,6 @@ class Loop {
     VecX& q = r.q;
     VecX& v = r.v;
     Vec6 a_first = Vec6::Zero();
-    VecX q_next(nq_);
     for (int s = 0; s < P.n_sub; ++s) {
       for (Eigen::Index i = 0; i < P.thrust.size(); ++i) {  // motor_step, held setpoint
         const double alpha = setpoint[i] > P.thrust[i] ? P.alpha_up[i] : P.alpha_down[i];
@@ -605,8 +605,8 @@ class Loop {
         a_first = a.head<6>();
       }
       v += a * P.h;
-      pin::integrate(P.dyn->model, q, v * P.h, q_next);
-      q = q_next;
+      pin::integrate(P.dyn->model, q, v * P.h, q_next_);
+      q.swap(q_next_);  // no allocation per step: the two buffers trade places
     }
     P.q_ref = P.q_ref + qd_cmd * r.dt;
     P.q_end = q;
@@ -897,9 +897,8 @@ class Loop {
       }
     }
     r.v.head<6>() += a_b * dt;
-    VecX q_next(nq_);
-    pin::integrate(model_, r.q, r.v * dt, q_next);
-    r.q = q_next;
+    pin::integrate(model_, r.q, r.v * dt, q_next_);
+    r.q.swap(q_next_);  // no allocation per step: the two buffers trade places
     return a_b;
   }
 
@@ -925,7 +924,7 @@ class Loop {
   Mat6X J_;
   Mat3X JG_, JG_fd_;
   MatX Jt_;
-  VecX qd_, qd0_, grad_, q_obs_, v_obs_;
+  VecX qd_, qd0_, grad_, q_obs_, v_obs_, q_next_;
   Vec3 ee_, pG_;
 };
 

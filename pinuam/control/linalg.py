@@ -100,14 +100,12 @@ def _min_norm_1(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None):
     a = _dot(r0, r0)
     if not a > SINGULAR_TOL * a:  # solve_gram's test for m = 1 (zero row)
         return None
-    b0 = float(b[0])
-    if qd0 is not None:
-        q0 = qd0.tolist()
-        b0 -= _dot(r0, q0)
-        y = b0 / a
-        return np.array([q + y * x for q, x in zip(q0, r0)])  # noqa: B905
-    y = b0 / a
-    return np.array([y * x for x in r0])
+    if qd0 is None:
+        y = float(b[0]) / a
+        return np.array([y * x for x in r0])
+    q0 = qd0.tolist()
+    y = (float(b[0]) - _dot(r0, q0)) / a
+    return np.array([q + y * x for q, x in zip(q0, r0)])  # noqa: B905
 
 
 def _min_norm_3(J: np.ndarray, b: np.ndarray, qd0: np.ndarray | None):
