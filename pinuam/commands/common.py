@@ -162,10 +162,14 @@ def parse_list(text: str, cast: Callable[[str], Any] = float, name: str = "value
     return out
 
 
-def add_engine_argument(p: argparse.ArgumentParser) -> None:
-    """``--engine auto|python|compiled`` (:class:`~pinuam.enums.Engine`)."""
-    from ..enums import Engine
+def add_loop_arguments(
+    p: argparse.ArgumentParser,
+    eq17_help: str = "eq. 17 variant (reproduction study; default the paper's)",
+) -> None:
+    """``--eq17`` (:class:`~pinuam.enums.Eq17Variant`) and ``--engine auto|python|compiled``."""
+    from ..enums import Engine, Eq17Variant
 
+    p.add_argument("--eq17", default="full", choices=Eq17Variant.values(), help=eq17_help)
     p.add_argument(
         "--engine",
         default="auto",

@@ -6,12 +6,12 @@ import argparse
 import sys
 import time
 
-from ..enums import Eq17Variant, PlantKind
+from ..enums import PlantKind
 from ..fileio import check_output_folder
 from ..paper import CASES, Case, format_plant_comparison, format_tables, report, run_cases
 from ..result import Result
 from .common import (
-    add_engine_argument,
+    add_loop_arguments,
     add_progress_arguments,
     print_json,
     progress_bar,
@@ -35,13 +35,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="full: also run the 12 cases under the full plant (rotors, servos, "
         "forward dynamics) and print Tables 4-7 side by side",
     )
-    p.add_argument(
-        "--eq17",
-        default="full",
-        choices=Eq17Variant.values(),
-        help="eq. 17 variant for every case (reproduction study, docs/reproduction.md)",
+    add_loop_arguments(
+        p, "eq. 17 variant for every case (reproduction study, docs/reproduction.md)"
     )
-    add_engine_argument(p)
     p.set_defaults(func=run)
 
 

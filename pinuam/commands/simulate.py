@@ -13,7 +13,7 @@ from ..control.base import IKController
 from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, make_objective
 from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
-from ..enums import Eq17Variant, GradientMode
+from ..enums import GradientMode
 from ..errors import ParameterError, TrajectoryError
 from ..fileio import check_output_path
 from ..model import UAM
@@ -22,7 +22,7 @@ from ..sim import simulate
 from ..sim.setup import build_controller
 from ..trajectories import PAPER_TA, TRAJECTORIES, Trajectory, Waypoints
 from .common import (
-    add_engine_argument,
+    add_loop_arguments,
     add_plant_arguments,
     add_robot_arguments,
     parse_list,
@@ -115,13 +115,7 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
         help=f"secondary objective: {', '.join(OBJECTIVES)}, or weighted, e.g. "
         "'cog:1,joint-limits:0.003' (default cog)",
     )
-    p.add_argument(
-        "--eq17",
-        default="full",
-        choices=Eq17Variant.values(),
-        help="eq. 17 variant (reproduction study; default the paper's)",
-    )
-    add_engine_argument(p)
+    add_loop_arguments(p)
 
 
 class _DefaultTrajectory(str):

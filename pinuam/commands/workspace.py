@@ -7,7 +7,6 @@ import math
 import sys
 
 from ..control.registry import CONTROLLERS
-from ..enums import Eq17Variant
 from ..fileio import FIGURE_SUFFIXES, check_output_path
 from ..workspace import (
     DEFAULT_T_CAP,
@@ -18,8 +17,8 @@ from ..workspace import (
     scan,
 )
 from .common import (
-    add_engine_argument,
     add_executor_arguments,
+    add_loop_arguments,
     add_robot_arguments,
     print_json,
     progress_bar,
@@ -102,13 +101,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=None,
         help="ray acceleration [m/s^2] (speed = acceleration * ta)",
     )
-    p.add_argument(
-        "--eq17",
-        default="full",
-        choices=Eq17Variant.values(),
-        help="eq. 17 variant (reproduction study; default the paper's)",
-    )
-    add_engine_argument(p)
+    add_loop_arguments(p)
     add_executor_arguments(p)
     _add_output_arguments(p)
     p.set_defaults(func=run)
