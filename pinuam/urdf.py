@@ -240,12 +240,27 @@ def planar_uam_urdf(params: PaperParams | None = None, n_dof: int | None = None)
     """
     robot = planar_uam_robot(params, n_dof)
     urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
+    tree = urdf.write_xml()
+    _round_rpy(tree)
     # yourdfpy 0.0.60's write_xml_string drops its keyword arguments: serialise the tree here
-    text = etree.tostring(
-        urdf.write_xml(), pretty_print=True, xml_declaration=True, encoding="UTF-8"
-    ).decode()
+    text = etree.tostring(tree, pretty_print=True, xml_declaration=True, encoding="UTF-8").decode()
     first, rest = text.split("\n", 1)
     return first + "\n" + _xml_comment(GENERATED_HEADER) + "\n" + rest
+
+
+def _round_rpy(tree: etree._ElementTree) -> None:
+    """Round every ``<origin rpy>`` to 12 decimals, as :func:`_origin` rounds the transforms.
+
+    yourdfpy writes an origin's roll-pitch-yaw as it recovers them from the 4x4 matrix
+    (``arctan2`` of its entries), to 17 significant digits. The last of those depend on the
+    CPU's libm, so without this the generated file (and the test that compares it with the
+    committed one) would differ from one x86-64 machine to another. 12 decimals are far
+    below any physical meaning (1e-12 rad) and far above libm's 1-ulp differences.
+    """
+    for origin in tree.iter("origin"):
+        rpy = origin.get("rpy")
+        if rpy is not None:
+            origin.set("rpy", " ".join(repr(round(float(a), 12) + 0.0) for a in rpy.split()))
 
 
 def _xml_comment(text: str) -> str:

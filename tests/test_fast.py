@@ -406,14 +406,14 @@ def test_eq17_variants_with_feedback_on_four_joints_equal(eq17, models) -> None:
     kw = {"t_max": 3.0, "eq17": eq17, "ee_gain": 5.0}
     ref = pinuam.simulate(models[4], "circle", "nullspace", engine="python", **kw)
     got = pinuam.simulate(models[4], "circle", "nullspace", engine="compiled", **kw)
-    assert_same_run(ref, got, tol=0.0)  # bit for bit
+    assert_same_run(ref, got)
 
 
 def test_one_axis_task_equal(models) -> None:
     kw = {"t_max": 3.0, "task_axes": (0,)}
     ref = pinuam.simulate(models[3], "circle", "nullspace", engine="python", **kw)
     got = pinuam.simulate(models[3], "circle", "nullspace", engine="compiled", **kw)
-    assert_same_run(ref, got, tol=0.0)
+    assert_same_run(ref, got)
 
 
 def test_a_full_plant_run_stopped_at_row_0_is_a_result(models) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -26,6 +27,24 @@ REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
 def test_committed_urdf_is_what_the_generator_writes(n):
     committed = (REPO / "urdf" / committed_urdf_name(n)).read_text()
     assert committed == planar_uam_urdf(n_dof=n), "run: pinuam urdf --dof N -o urdf/..."
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_generated_angles_do_not_carry_the_cpus_last_digits(n, monkeypatch):
+    # yourdfpy writes rpy from arctan2 to 17 digits, whose last ones depend on libm. A libm
+    # that is 1 ulp off on every angle must write the same file: the generator rounds them
+    text = planar_uam_urdf(n_dof=n)
+    assert all(
+        len(a.split(".")[1]) <= 12 for r in re.findall(r'rpy="([^"]*)"', text) for a in r.split()
+    )
+    exact = yourdfpy.urdf.tra.euler_from_matrix
+    for direction in (np.inf, -np.inf):
+        monkeypatch.setattr(
+            yourdfpy.urdf.tra,
+            "euler_from_matrix",
+            lambda m, *a, d=direction, **k: tuple(np.nextafter(x, d) for x in exact(m, *a, **k)),
+        )
+        assert planar_uam_urdf(n_dof=n) == text
 
 
 def test_cli_writes_the_same_file(tmp_path):

@@ -395,7 +395,13 @@ def test_full_plant_runs_get_thrust_arrows_proportional_to_the_thrust(uam3):
     # the shaft's y column (its length, three.js cylinders are along y) grows with thrust
     lengths = [np.linalg.norm(np.array(s["matrix"][4:7])) for s in shafts]
     f = r.extras["rotor_thrust"][-1]
-    assert np.argmax(lengths) == np.argmax(f) and min(lengths) > 0
+    assert min(lengths) > 0
+    # ordered as the thrusts, ties (a symmetric layout's equal thrusts) allowed either way
+    tol = 1e-9 * max(f)
+    for i in range(len(f)):
+        for j in range(len(f)):
+            if f[i] > f[j] + tol:
+                assert lengths[i] > lengths[j]
     # the paper plant has no rotor thrusts: no arrows
     plain = mv.offline_visualizer()
     mv.draw_strobe(plain, pinuam.simulate(uam3, "horizontal-line", "nullspace", t_max=0.5), uam3)

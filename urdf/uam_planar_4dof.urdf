@@ -3,7 +3,7 @@
 <robot name="uam_planar_4dof">
   <link name="uav">
     <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <mass value="4.2"/>
       <inertia ixx="0.4097" ixy="0.0" ixz="0.0" iyy="0.4097" iyz="0.0" izz="0.8194"/>
     </inertial>
@@ -11,125 +11,125 @@
       <geometry>
         <box size="0.36 0.36 0.08"/>
       </geometry>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_arm_1">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="0.230969883128 0.095670858091 0.0" rpy="-0.39269908169875095 1.5707963267948966 0.0"/>
+      <origin xyz="0.230969883128 0.095670858091 0.0" rpy="-0.392699081699 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_1">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="0.461939766256 0.191341716183 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.461939766256 0.191341716183 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_2">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="0.095670858091 0.230969883128 0.0" rpy="-1.1780972450961456 1.5707963267948966 0.0"/>
+      <origin xyz="0.095670858091 0.230969883128 0.0" rpy="-1.178097245096 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_2">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="0.191341716183 0.461939766256 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.191341716183 0.461939766256 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_3">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="-0.095670858091 0.230969883128 0.0" rpy="-1.9634954084936476 1.5707963267948966 0.0"/>
+      <origin xyz="-0.095670858091 0.230969883128 0.0" rpy="-1.963495408494 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_3">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="-0.191341716183 0.461939766256 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="-0.191341716183 0.461939766256 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_4">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="-0.230969883128 0.095670858091 0.0" rpy="-2.7488935718910423 1.5707963267948966 0.0"/>
+      <origin xyz="-0.230969883128 0.095670858091 0.0" rpy="-2.748893571891 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_4">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="-0.461939766256 0.191341716183 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="-0.461939766256 0.191341716183 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_5">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="-0.230969883128 -0.095670858091 0.0" rpy="2.7488935718910423 1.5707963267948966 0.0"/>
+      <origin xyz="-0.230969883128 -0.095670858091 0.0" rpy="2.748893571891 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_5">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="-0.461939766256 -0.191341716183 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="-0.461939766256 -0.191341716183 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_6">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="-0.095670858091 -0.230969883128 0.0" rpy="1.9634954084936476 1.5707963267948966 0.0"/>
+      <origin xyz="-0.095670858091 -0.230969883128 0.0" rpy="1.963495408494 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_6">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="-0.191341716183 -0.461939766256 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="-0.191341716183 -0.461939766256 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_7">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="0.095670858091 -0.230969883128 0.0" rpy="1.1780972450961456 1.5707963267948966 0.0"/>
+      <origin xyz="0.095670858091 -0.230969883128 0.0" rpy="1.178097245096 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_7">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="0.191341716183 -0.461939766256 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.191341716183 -0.461939766256 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
     <visual name="rotor_arm_8">
       <geometry>
         <cylinder radius="0.012" length="0.5"/>
       </geometry>
-      <origin xyz="0.230969883128 -0.095670858091 0.0" rpy="0.39269908169875095 1.5707963267948966 0.0"/>
+      <origin xyz="0.230969883128 -0.095670858091 0.0" rpy="0.392699081699 1.570796326795 0.0"/>
       <material name="uav_grey"/>
     </visual>
     <visual name="rotor_8">
       <geometry>
         <cylinder radius="0.17" length="0.005"/>
       </geometry>
-      <origin xyz="0.461939766256 -0.191341716183 0.03" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.461939766256 -0.191341716183 0.03" rpy="0.0 0.0 0.0"/>
       <material name="rotor_blue"/>
     </visual>
   </link>
   <link name="link_1">
     <inertial>
-      <origin xyz="0.0 0.0 -0.117" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.117" rpy="0.0 0.0 0.0"/>
       <mass value="0.625"/>
       <inertia ixx="0.000299" ixy="0.0" ixz="0.0" iyy="0.000299" iyz="0.0" izz="0.000125"/>
     </inertial>
@@ -137,20 +137,20 @@
       <geometry>
         <cylinder radius="0.015" length="0.13"/>
       </geometry>
-      <origin xyz="0.0 0.0 -0.065" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.065" rpy="0.0 0.0 0.0"/>
       <material name="link_blue"/>
     </visual>
     <visual name="link_1_motor">
       <geometry>
         <sphere radius="0.03"/>
       </geometry>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <material name="motor_black"/>
     </visual>
   </link>
   <link name="link_2">
     <inertial>
-      <origin xyz="0.0 0.0 -0.117" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.117" rpy="0.0 0.0 0.0"/>
       <mass value="0.625"/>
       <inertia ixx="0.000299" ixy="0.0" ixz="0.0" iyy="0.000299" iyz="0.0" izz="0.000125"/>
     </inertial>
@@ -158,20 +158,20 @@
       <geometry>
         <cylinder radius="0.015" length="0.13"/>
       </geometry>
-      <origin xyz="0.0 0.0 -0.065" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.065" rpy="0.0 0.0 0.0"/>
       <material name="link_blue"/>
     </visual>
     <visual name="link_2_motor">
       <geometry>
         <sphere radius="0.03"/>
       </geometry>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <material name="motor_black"/>
     </visual>
   </link>
   <link name="link_3">
     <inertial>
-      <origin xyz="0.0 0.0 -0.117" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.117" rpy="0.0 0.0 0.0"/>
       <mass value="0.625"/>
       <inertia ixx="0.000299" ixy="0.0" ixz="0.0" iyy="0.000299" iyz="0.0" izz="0.000125"/>
     </inertial>
@@ -179,20 +179,20 @@
       <geometry>
         <cylinder radius="0.015" length="0.13"/>
       </geometry>
-      <origin xyz="0.0 0.0 -0.065" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.065" rpy="0.0 0.0 0.0"/>
       <material name="link_blue"/>
     </visual>
     <visual name="link_3_motor">
       <geometry>
         <sphere radius="0.03"/>
       </geometry>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <material name="motor_black"/>
     </visual>
   </link>
   <link name="link_4">
     <inertial>
-      <origin xyz="0.0 0.0 -0.117" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.117" rpy="0.0 0.0 0.0"/>
       <mass value="0.625"/>
       <inertia ixx="0.000299" ixy="0.0" ixz="0.0" iyy="0.000299" iyz="0.0" izz="0.000125"/>
     </inertial>
@@ -200,14 +200,14 @@
       <geometry>
         <cylinder radius="0.015" length="0.13"/>
       </geometry>
-      <origin xyz="0.0 0.0 -0.065" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 -0.065" rpy="0.0 0.0 0.0"/>
       <material name="link_blue"/>
     </visual>
     <visual name="link_4_motor">
       <geometry>
         <sphere radius="0.03"/>
       </geometry>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <material name="motor_black"/>
     </visual>
   </link>
@@ -216,42 +216,42 @@
       <geometry>
         <sphere radius="0.02"/>
       </geometry>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <material name="ee_red"/>
     </visual>
   </link>
   <joint name="joint_1" type="revolute">
     <parent link="uav"/>
     <child link="link_1"/>
-    <origin xyz="0.0 0.0 -0.2" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.0 0.0 -0.2" rpy="0.0 0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
     <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
     <child link="link_2"/>
-    <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.0 0.0 -0.13" rpy="0.0 0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
     <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="joint_3" type="revolute">
     <parent link="link_2"/>
     <child link="link_3"/>
-    <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.0 0.0 -0.13" rpy="0.0 0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
     <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="joint_4" type="revolute">
     <parent link="link_3"/>
     <child link="link_4"/>
-    <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.0 0.0 -0.13" rpy="0.0 0.0 0.0"/>
     <axis xyz="0.0 1.0 0.0"/>
     <limit effort="100.0" velocity="10.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="ee_joint" type="fixed">
     <parent link="link_4"/>
     <child link="ee"/>
-    <origin xyz="0.0 0.0 -0.13" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.0 0.0 -0.13" rpy="0.0 0.0 0.0"/>
   </joint>
   <material name="uav_grey">
     <color rgba="0.55 0.57 0.6 1.0"/>
