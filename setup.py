@@ -61,6 +61,10 @@ class OptionalBuildExt(build_ext):
 
 
 def _skip(why: str) -> None:
+    if os.environ.get("PINUAM_REQUIRE_COMPILED", "") not in ("", "0"):
+        # CI and packagers: a compiled loop that fails to build is an error, never a
+        # silent fallback to the Python loop
+        raise SystemExit(f"pinuam: the compiled loop did not build ({why})")
     print(
         f"pinuam: the compiled loop is not built ({why}); pinuam will use its Python loop",
         file=sys.stderr,
@@ -80,7 +84,9 @@ def _extensions() -> list[Extension]:
         Extension(
             "pinuam._fastloop",
             sources=[SOURCE],
-            include_dirs=[*pybind, *includes],
+            depends=sorted(str(p) for p in Path("csrc").glob("*.hpp")),
+            # third-party headers as system headers: -Wall -Wextra judge pinuam's code only
+            include_dirs=[],
             language="c++",
             define_macros=[
                 ("NDEBUG", None),
@@ -90,16 +96,19 @@ def _extensions() -> list[Extension]:
                 ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
             ],
-            # no -march=native, -ffast-math or fused multiply-adds: the loop repeats the
-            # Python loop's arithmetic operation for operation; no debug information (-g0:
+            # -O3 (after Python's own flags, so it wins), no -march=native or -ffast-math:
+            # the wheel runs on any CPU of its architecture; no fused multiply-adds, so an
+            # aarch64 build rounds as an x86-64 one does; no debug information (-g0:
             # Python's own CFLAGS carry -g, which doubles the memory the compile needs)
             extra_compile_args=[
+                *(f for d in (*pybind, *includes) for f in ("-isystem", d)),
                 "-std=c++17",
-                "-O2",
+                "-O3",
                 "-g0",
                 "-ffp-contract=off",
                 "-fvisibility=hidden",
-                "-w",
+                "-Wall",
+                "-Wextra",
             ],
             optional=True,
         )

@@ -87,6 +87,13 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat3 = Eigen::Matrix3d;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 using CArray = py::array_t<double, py::array::c_style>;
+// the external forces of ABA, one per joint (Pinocchio 4 takes a plain std::vector)
+using ForceVector = std::vector<pin::Force>;
+
+#include "uav.hpp"
+using pinuam::Geometric;
+using pinuam::HoverPid;
+using pinuam::Pid;
 
 namespace {
 
@@ -107,10 +114,6 @@ const char* const REASON_NAMES[] = {"", "joint_speed", "uav_translation", "ee_er
                                     "singular", "diverged", "joint_limit"};
 
 enum Eq17 : int { EQ17_FULL = 0, EQ17_NO_OMEGA = 1, EQ17_NO_ROTATION = 2, EQ17_NO_BASE = 3 };
-
-struct Pid {
-  double kP = 0, kD = 0, kI = 0;
-};
 
 // A writable C-contiguous float64 array of the given shape, or an error naming it.
 double* rows_of(CArray& a, py::ssize_t rows, py::ssize_t cols, const char* name) {
@@ -219,7 +222,7 @@ struct Dynamics {
   // ABA with an external wrench on the base body (joint 1, LOCAL): for the self-check.
   VecX aba(const VecX& q, const VecX& v, const VecX& tau, const Vec6& B_f) const {
     Data data(model);
-    PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext(model.njoints, pin::Force::Zero());
+    ForceVector fext(model.njoints, pin::Force::Zero());
     fext[1] = pin::Force(B_f);
     return pin::aba(model, data, q, v, tau, fext);
   }
@@ -251,7 +254,7 @@ struct FullPlant {
   MatX M_eff, G_T;
   VecX h_m, tau_full;
   Vec6 h_b = Vec6::Zero();
-  PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext;
+  ForceVector fext;
 };
 
 // ------------------------------------------------------------------------------ one run
@@ -264,12 +267,10 @@ struct Run {
   int n_steps = 0;
   int end_reason = END;
   double dt = 0;
-  // hover PID (pinuam.control.uav.HoverController), its state and settings
-  bool planar_uav = true;
-  Pid z, pitch, roll, yaw;
-  double hover_thrust = 0, z_ref = 0;
-  double tau_trim[3] = {0, 0, 0};
-  double int_z = 0, int_roll = 0, int_pitch = 0, int_yaw = 0;
+  // the UAV controller (csrc/uav.hpp): the hover PID, or the SE(3) controller when se3
+  HoverPid pid;
+  bool se3 = false;
+  Geometric geometric;
   // stop thresholds (pinuam.sim.step.StopChecks)
   double cos_tilt = -1, max_joint_speed = INFINITY, max_ee_error = INFINITY,
          max_uav_translation = INFINITY;
@@ -285,6 +286,12 @@ struct Run {
   // the full plant (None: the paper's plant) and the sensor-noise callback
   std::shared_ptr<FullPlant> full;
   py::object observe = py::none();  // (q, v) -> (q_obs, v_obs)
+  // Python parts called back at each step k (None: the compiled part runs). They read
+  // the step's kinematics through Loop.views() (read-only arrays over the loop's own
+  // buffers, filled before each call):
+  py::object ik = py::none();         // k -> qd (n): a Python IKController
+  py::object objective = py::none();  // k -> k0 dw/dq (n): a Python Objective (null space)
+  py::object uav = py::none();        // k -> (U1, tau_x, tau_y, tau_z): a Python UAVController
 };
 
 // ------------------------------------------------------------------------------ the loop
@@ -336,6 +343,41 @@ class Loop {
     qd0_ = VecX::Zero(n_);
     grad_ = VecX::Zero(n_);
     q_next_ = VecX::Zero(nq_);
+    // allocated once: Loop.views() hands Python arrays over these buffers, so they must
+    // never be reallocated (every later assignment keeps their size)
+    q_obs_ = pin::neutral(model_);
+    v_obs_ = VecX::Zero(nv_);
+    R_ = Mat3::Identity();
+    bve_ = Vec3::Zero();
+    f_view_ = Vec6::Zero();
+  }
+
+  // Read-only numpy views of the buffers a Python part reads at each step (they keep
+  // this Loop alive): q, v (the observed state k-1), W_R_B, B_r_EE, B_J_full (6 x nv),
+  // B_p_G, B_J_G (3 x nv, the arm's columns from 6), B_v_e (eq. 17, 3), B_f_ctrl (6).
+  py::dict views(py::object self) {
+    auto view = [&self](double* data, py::ssize_t rows, py::ssize_t cols) {
+      py::array_t<double> a;
+      if (cols < 0) {
+        a = py::array_t<double>({rows}, {static_cast<py::ssize_t>(sizeof(double))}, data, self);
+      } else {  // Eigen's column-major layout
+        const auto e = static_cast<py::ssize_t>(sizeof(double));
+        a = py::array_t<double>({rows, cols}, {e, e * rows}, data, self);
+      }
+      a.attr("setflags")(py::arg("write") = false);
+      return a;
+    };
+    py::dict d;
+    d["q"] = view(q_obs_.data(), nq_, -1);
+    d["v"] = view(v_obs_.data(), nv_, -1);
+    d["W_R_B"] = view(R_.data(), 3, 3);
+    d["B_r_EE"] = view(ee_.data(), 3, -1);
+    d["B_J_full"] = view(J_.data(), 6, nv_);
+    d["B_p_G"] = view(pG_.data(), 3, -1);
+    d["B_J_G"] = view(JG_.data(), 3, nv_);
+    d["B_v_e"] = view(bve_.data(), 3, -1);
+    d["B_f_ctrl"] = view(f_view_.data(), 6, -1);
+    return d;
   }
 
   int nq() const { return nq_; }
@@ -496,11 +538,15 @@ class Loop {
 
   // One step k of Section 3.2 (pinuam.sim.loop._loop).
   int step(Run& r, int k) {
+    k_ = k;
     if (!r.observe.is_none()) {  // what the controllers see: the state with sensor noise
       py::gil_scoped_acquire gil;
       py::tuple obs = r.observe(r.q, r.v);
-      q_obs_ = obs[0].cast<VecX>();
-      v_obs_ = obs[1].cast<VecX>();
+      const VecX qo = obs[0].cast<VecX>(), vo = obs[1].cast<VecX>();
+      if (qo.size() != nq_ || vo.size() != nv_)
+        throw std::invalid_argument("the plant's observe() must return q (nq) and v (nv)");
+      q_obs_ = qo;  // copies into the buffers Loop.views() points at
+      v_obs_ = vo;
     } else {
       q_obs_ = r.q;
       v_obs_ = r.v;
@@ -531,8 +577,21 @@ class Loop {
         return stop(r, UAV_TRANSLATION, k - 1);
     }
     const Vec3 B_v_e = eq17(r, k, R, q, v);              // step 2
-    hover(r, q, v, R);                                    // step 4 -> f_ctrl[2:]
-    if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1);   // steps 1 and 3 -> qd_
+    if (r.ik.is_none() && r.objective.is_none() && r.uav.is_none()) {
+      hover(r, q, v, R);                                  // step 4 -> f_ctrl[2:]
+      if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1); // steps 1 and 3 -> qd_
+    } else {  // a Python part among them: its StopSimulation is a stop reason
+      R_ = R;
+      bve_ = B_v_e;
+      try {
+        const int code = mixed_control(r, k, B_v_e, q, v, R);
+        if (code != RUNNING) return stop(r, code, k - 1);
+      } catch (py::error_already_set& e) {
+        const int code = callback_stop(e);
+        if (code < 0) throw;
+        return stop(r, code, k - 1);
+      }
+    }
     Vec6 a_b;                                             // step 5
     if (r.full) {
       if (!r.f_ctrl.allFinite()) return stop(r, DIVERGED, k - 1);
@@ -553,6 +612,33 @@ class Loop {
     if (std::isfinite(r.max_joint_speed) &&
         std::max(std::abs(qd_.maxCoeff()), std::abs(qd_.minCoeff())) > r.max_joint_speed)
       return stop(r, JOINT_SPEED, k);
+    return RUNNING;
+  }
+
+  // Steps 4, 1 and 3 when a Python part is among the UAV controller, the IK controller
+  // and the objective: each compiled part runs in C++, each Python one is called back
+  // with the GIL held only around its call. RUNNING, or SINGULAR from the compiled IK.
+  int mixed_control(Run& r, int k, const Vec3& B_v_e, const VecX& q, const VecX& v,
+                    const Mat3& R) {
+    if (r.uav.is_none()) {
+      hover(r, q, v, R);
+    } else {
+      py::gil_scoped_acquire gil;
+      const VecX u = r.uav(k).cast<VecX>();
+      if (u.size() != 4)
+        throw std::invalid_argument("a UAV controller's command must have 4 entries");
+      r.f_ctrl.tail<4>() = u;
+    }
+    if (r.ik.is_none()) {
+      if (!r.objective.is_none()) f_view_ = r.f_ctrl;
+      return ik(B_v_e, q, &r) ? RUNNING : SINGULAR;
+    }
+    f_view_ = r.f_ctrl;
+    py::gil_scoped_acquire gil;
+    const VecX qd = r.ik(k).cast<VecX>();
+    if (qd.size() != n_)
+      throw std::invalid_argument("an IK controller's joint_velocity must have one rate per joint");
+    qd_ = qd;
     return RUNNING;
   }
 
@@ -709,35 +795,9 @@ class Loop {
     }
   }
 
-  // Eq. 4-5 (pinuam.control.uav.HoverController.command / update): f_ctrl[2:].
+  // Step 4: the compiled UAV controller (csrc/uav.hpp) -> f_ctrl[2:].
   void hover(Run& r, const VecX& q, const VecX& v, const Mat3& R) const {
-    const double dt = r.dt;
-    const double W_zdot = R(2, 0) * v[0] + R(2, 1) * v[1] + R(2, 2) * v[2];
-    const double ez = q[2] - r.z_ref;
-    r.int_z += ez * dt;
-    const double U1 = r.hover_thrust - r.z.kP * ez - r.z.kD * W_zdot - r.z.kI * r.int_z;
-    double tau_x, tau_y, tau_z;
-    if (r.planar_uav) {
-      const double pitch = std::atan2(R(0, 2), R(2, 2));
-      r.int_pitch += pitch * dt;
-      tau_y = r.tau_trim[1] - r.pitch.kP * pitch - r.pitch.kD * v[4] - r.pitch.kI * r.int_pitch;
-      tau_x = 0.0;
-      tau_z = 0.0;
-    } else {
-      const double pitch = std::asin(std::max(-1.0, std::min(1.0, -R(2, 0))));
-      const double roll = std::atan2(R(2, 1), R(2, 2));
-      const double yaw = std::atan2(R(1, 0), R(0, 0));
-      r.int_roll += roll * dt;
-      r.int_pitch += pitch * dt;
-      r.int_yaw += yaw * dt;
-      tau_y = r.tau_trim[1] - r.pitch.kP * pitch - r.pitch.kD * v[4] - r.pitch.kI * r.int_pitch;
-      tau_x = r.tau_trim[0] - r.roll.kP * roll - r.roll.kD * v[3] - r.roll.kI * r.int_roll;
-      tau_z = r.tau_trim[2] - r.yaw.kP * yaw - r.yaw.kD * v[5] - r.yaw.kI * r.int_yaw;
-    }
-    r.f_ctrl[2] = U1;
-    r.f_ctrl[3] = tau_x;
-    r.f_ctrl[4] = tau_y;
-    r.f_ctrl[5] = tau_z;
+    r.f_ctrl.tail<4>() = r.se3 ? r.geometric.command(q, v, R) : r.pid.command(q, v, R, r.dt);
   }
 
   // w of eq. 13 at a joint configuration (CogOffset._w, for eq. 15).
@@ -751,8 +811,17 @@ class Loop {
     return -s;
   }
 
-  // qd0 = k0 (dw/dq)^T of eq. 11 (CogOffset.scaled_gradient), into qd0_.
-  void secondary(const VecX& q) {
+  // qd0 = k0 (dw/dq)^T of eq. 11 (CogOffset.scaled_gradient, or a Python objective's
+  // scaled_gradient called back), into qd0_.
+  void secondary(const VecX& q, const Run* r) {
+    if (r != nullptr && !r->objective.is_none()) {
+      py::gil_scoped_acquire gil;
+      const VecX g = r->objective(k_).cast<VecX>();
+      if (g.size() != n_)
+        throw std::invalid_argument("an objective's gradient must have one entry per joint");
+      qd0_ = g;
+      return;
+    }
     if (fd_) {  // eq. 15: forward difference, one coordinate at a time
       const VecX q_arm = q.tail(n_);
       const double w0 = cog_value(q_arm);
@@ -780,9 +849,9 @@ class Loop {
 
   // Eq. 9 / eq. 10 as qd0 + J^T (J J^T)^{-1} (b - J qd0) (pinuam.control.linalg
   // min_norm_solution / solve_gram), into qd_. False when J J^T is singular.
-  bool ik(const Vec3& B_v_e, const VecX& q) {
+  bool ik(const Vec3& B_v_e, const VecX& q, const Run* r = nullptr) {
     for (int i = 0; i < m_; ++i) Jt_.row(i) = J_.row(rows_[i]).tail(n_);
-    if (nullspace_) secondary(q);
+    if (nullspace_) secondary(q, r);
     const bool with0 = nullspace_;
     if (m_ == 2) {  // the planar task: closed form in floats, as in Python
       double a00 = 0, a11 = 0, a01 = 0;
@@ -920,12 +989,15 @@ class Loop {
   double ee_gain_;
   double tol_;
   int nq_ = 0, nv_ = 0, n_ = 0, m_ = 0;
+  int k_ = 0;  // the step being taken (for the callbacks)
   VecX q_body_, q_fd_;
   Mat6X J_;
   Mat3X JG_, JG_fd_;
   MatX Jt_;
   VecX qd_, qd0_, grad_, q_obs_, v_obs_, q_next_;
-  Vec3 ee_, pG_;
+  Vec3 ee_, pG_, bve_;
+  Mat3 R_;
+  Vec6 f_view_;
 };
 
 PYBIND11_MODULE(_fastloop, m) {
@@ -934,6 +1006,17 @@ PYBIND11_MODULE(_fastloop, m) {
                             std::to_string(EIGEN_MAJOR_VERSION) + "." +
                             std::to_string(EIGEN_MINOR_VERSION);
   m.attr("PINOCCHIO_VERSION") = std::string(PINOCCHIO_VERSION);
+
+  // Python faces of the compiled UAV controllers (csrc/uav.hpp), one call each, for the
+  // tests' oracles (pinuam.control.se3.GeometricController, uav.HoverController)
+  m.def("geometric_command",
+        [](const Vec3& k_x, const Vec3& k_v, const Vec3& k_R, const Vec3& k_Omega, double mass,
+           double g, const Mat3& B_J, const Vec3& W_p_ref, const Vec3& b1d, const Vec3& tau_trim,
+           const VecX& q, const VecX& v, const Mat3& R) {
+          if (q.size() < 3 || v.size() < 6) throw std::invalid_argument("q (>= 3) and v (>= 6)");
+          const Geometric c{k_x, k_v, k_R, k_Omega, mass, g, B_J, W_p_ref, b1d, tau_trim};
+          return c.command(q, v, R);
+        });
 
   py::class_<Dynamics, std::shared_ptr<Dynamics>>(m, "Dynamics")
       .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
@@ -993,6 +1076,9 @@ PYBIND11_MODULE(_fastloop, m) {
       .def(py::init<>())
       .def_readwrite("full", &Run::full)
       .def_readwrite("observe", &Run::observe)
+      .def_readwrite("ik", &Run::ik)
+      .def_readwrite("objective", &Run::objective)
+      .def_readwrite("uav", &Run::uav)
       .def_readwrite("Q", &Run::Q)
       .def_readwrite("V", &Run::V)
       .def_readwrite("A", &Run::A)
@@ -1005,7 +1091,9 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("n_steps", &Run::n_steps)
       .def_readwrite("end_reason", &Run::end_reason)
       .def_readwrite("dt", &Run::dt)
-      .def_readwrite("planar_uav", &Run::planar_uav)
+      .def_property(
+          "planar_uav", [](const Run& r) { return r.pid.planar; },
+          [](Run& r, bool planar) { r.pid.planar = planar; })
       .def("set_gains",
            [](Run& r, const std::vector<double>& z, const std::vector<double>& pitch,
               const std::vector<double>& roll, const std::vector<double>& yaw) {
@@ -1013,23 +1101,35 @@ PYBIND11_MODULE(_fastloop, m) {
                if (g.size() != 3) throw std::invalid_argument("gains are (kP, kD, kI)");
                p = Pid{g[0], g[1], g[2]};
              };
-             set(r.z, z);
-             set(r.pitch, pitch);
-             set(r.roll, roll);
-             set(r.yaw, yaw);
+             set(r.pid.z, z);
+             set(r.pid.pitch, pitch);
+             set(r.pid.roll, roll);
+             set(r.pid.yaw, yaw);
            })
-      .def_readwrite("hover_thrust", &Run::hover_thrust)
-      .def_readwrite("z_ref", &Run::z_ref)
-      .def("set_trim",
-           [](Run& r, double x, double y, double z) {
-             r.tau_trim[0] = x;
-             r.tau_trim[1] = y;
-             r.tau_trim[2] = z;
+      .def("set_hover",
+           [](Run& r, double hover_thrust, double z_ref, const Vec3& trim) {
+             r.pid.hover_thrust = hover_thrust;
+             r.pid.z_ref = z_ref;
+             for (int i = 0; i < 3; ++i) r.pid.tau_trim[i] = trim[i];
            })
-      .def_readwrite("int_z", &Run::int_z)
-      .def_readwrite("int_roll", &Run::int_roll)
-      .def_readwrite("int_pitch", &Run::int_pitch)
-      .def_readwrite("int_yaw", &Run::int_yaw)
+      .def("set_integrators",
+           [](Run& r, double z, double roll, double pitch, double yaw) {
+             r.pid.int_z = z;
+             r.pid.int_roll = roll;
+             r.pid.int_pitch = pitch;
+             r.pid.int_yaw = yaw;
+           })
+      .def("integrators",
+           [](const Run& r) {
+             return py::make_tuple(r.pid.int_z, r.pid.int_roll, r.pid.int_pitch, r.pid.int_yaw);
+           })
+      .def("set_geometric",
+           [](Run& r, const Vec3& k_x, const Vec3& k_v, const Vec3& k_R, const Vec3& k_Omega,
+              double mass, double g, const Mat3& B_J, const Vec3& W_p_ref, const Vec3& b1d,
+              const Vec3& tau_trim) {
+             r.se3 = true;
+             r.geometric = Geometric{k_x, k_v, k_R, k_Omega, mass, g, B_J, W_p_ref, b1d, tau_trim};
+           })
       .def_readwrite("cos_tilt", &Run::cos_tilt)
       .def_readwrite("max_joint_speed", &Run::max_joint_speed)
       .def_readwrite("max_ee_error", &Run::max_ee_error)
@@ -1047,6 +1147,7 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_property_readonly("nq", &Loop::nq)
       .def_property_readonly("nv", &Loop::nv)
       .def("evaluate", &Loop::evaluate)
+      .def("views", [](py::object self) { return self.cast<Loop&>().views(self); })
       .def("set_stop_class", &Loop::set_stop_class)
       .def(
           "run_batch",

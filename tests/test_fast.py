@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 
 import numpy as np
 import pytest
@@ -21,6 +20,7 @@ import pinuam
 from pinuam.errors import ParameterError
 from pinuam.paper import CASES
 from pinuam.sim import Engine, SimOptions, StopCriteria, fast
+from pinuam.sim.plant import PaperPlant
 from pinuam.trajectories import Ray
 
 pytestmark = pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
@@ -54,15 +54,6 @@ def assert_same_run(
 @pytest.fixture(scope="module")
 def models() -> dict[int, pinuam.UAM]:
     return {d: pinuam.UAM.planar(d) for d in (3, 4)}
-
-
-def test_built_where_ci_requires_it() -> None:
-    """CI sets PINUAM_REQUIRE_COMPILED=1: there the extension must have been built."""
-    if os.environ.get("PINUAM_REQUIRE_COMPILED") == "1":
-        assert fast.available(), fast.unavailable_reason()
-    info = fast.build_info()
-    assert info["available"] is True
-    assert info["pinocchio_headers"].count(".") == 2
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.label() for c in CASES])
@@ -168,16 +159,17 @@ def test_batch_mixes_engines(models) -> None:
         assert_same_run(a, b)
 
 
+class _OwnPlant(PaperPlant):
+    """A user's plant: the compiled loop has no callback for plants yet."""
+
+
 def test_compiled_refuses_what_it_cannot_run(models) -> None:
-    hextilt = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
-    with pytest.raises(ParameterError, match="cannot run this: .*GeometricController"):
-        pinuam.simulate(hextilt, "circle", "nullspace", plant="full", engine="compiled")
-    with pytest.raises(ParameterError, match="no GeneralizedJacobian"):
-        pinuam.simulate(models[3], "circle", "generalized-jacobian", engine="compiled")
+    with pytest.raises(ParameterError, match="cannot run this: .*no plant _OwnPlant"):
+        pinuam.simulate(models[3], "circle", plant=_OwnPlant(), engine="compiled")
 
 
 def test_auto_falls_back_for_what_it_cannot_run(models) -> None:
-    res = pinuam.simulate(models[3], "circle", "generalized-jacobian", t_max=0.1)
+    res = pinuam.simulate(models[3], "circle", "nullspace", plant=_OwnPlant(), t_max=0.1)
     assert res.meta.engine == "python"
 
 

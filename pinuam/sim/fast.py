@@ -44,9 +44,11 @@ import pinocchio as pin
 from ..control.ik import NullSpace, Pseudoinverse
 from ..control.linalg import SINGULAR_TOL
 from ..control.objectives import CogOffset
+from ..control.se3 import GeometricController
 from ..control.uav import HoverController
 from ..enums import Engine, Eq17Variant, GradientMode, StopReason
 from ..errors import ParameterError, StopSimulation
+from ..kinematics import StepKinematics, rows_as_axes
 from .full_plant import FullPlant
 from .plant import PaperPlant
 
@@ -100,6 +102,7 @@ REASONS: tuple[StopReason | None, ...] = (
     StopReason.EE_ERROR,
     StopReason.SINGULAR,
     StopReason.DIVERGED,
+    StopReason.JOINT_LIMIT,
 )
 
 _EQ17 = {
@@ -172,14 +175,8 @@ def unsupported(
         )
     if type(plant) not in (PaperPlant, FullPlant):
         return f"the compiled loop has no plant {type(plant).__name__}"
-    if type(ctrl) not in (Pseudoinverse, NullSpace):
-        return f"the compiled loop has no {type(ctrl).__name__} controller"
-    if ctrl.limits is not None:
-        return "the compiled loop has no joint limits (SNS)"
-    if isinstance(ctrl, NullSpace) and type(ctrl.objective) is not CogOffset:
-        return f"the compiled loop has the CoG objective only (got {type(ctrl.objective).__name__})"
-    if type(uav) is not HoverController:
-        return f"the compiled loop flies the hover PID only (got {type(uav).__name__})"
+    # any IK controller, objective or UAV controller runs: those the loop does not compile
+    # (a user's own, the SE(3) controller, SNS limits, ...) are called back (_callbacks)
     if eq17 not in _EQ17:
         return f"the compiled loop has no eq. 17 variant {eq17}"
     model = uam.model
@@ -291,12 +288,13 @@ def compiled_loop(
     """
     if _fastloop is None:
         raise ParameterError(str(_WHY_NOT))
-    obj = ctrl.objective if isinstance(ctrl, NullSpace) else None
+    kind = _compiled_ik(ctrl)
+    obj = ctrl.objective if kind == 1 else None
     axes = tuple(int(a) for a in obj.axes) if isinstance(obj, CogOffset) else (0,)
     fd = isinstance(obj, CogOffset) and obj.mode is GradientMode.FINITE_DIFFERENCE
     eps = obj.epsilon if isinstance(obj, CogOffset) else 1e-6
-    k0 = float(ctrl.k0) if isinstance(ctrl, NullSpace) else 0.0
-    kind = 1 if isinstance(ctrl, NullSpace) else 0
+    k0 = float(ctrl.k0) if kind == 1 else 0.0
+    kind = max(kind, 0)  # a Python controller: the loop's own IK stays unused
     exported = _export(uam)
     c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
     rows = tuple(int(a) for a in task_axes)
@@ -327,6 +325,63 @@ def compiled_loop(
     return loop
 
 
+def _compiled_ik(ctrl: IKController) -> int:
+    """The compiled IK of ``ctrl``: 0 eq. 9, 1 eq. 10-11, or -1 (called back in Python)."""
+    if ctrl.limits is not None or type(ctrl) not in (Pseudoinverse, NullSpace):
+        return -1
+    return 1 if type(ctrl) is NullSpace else 0
+
+
+def _callbacks(loop: Any, r: Any, kin: StepKinematics, ctrl: IKController, uav: Any) -> None:
+    """Bind the Python parts of a run to its compiled twin ``r`` (module docstring).
+
+    Each callback takes the step ``k`` and reads the step's kinematics from ``kin``, a
+    :class:`~pinuam.kinematics.StepKinematics` whose arrays are read-only views of the
+    compiled loop's buffers (:meth:`Loop.views`): the loop fills them before each call,
+    so a callback costs one Python call, not a copy of the state.
+    """
+    views = loop.views()
+    rows = kin.task_rows
+    n = kin.uam.n_dof
+    live = StepKinematics(
+        uam=kin.uam,
+        dt=kin.dt,
+        task_rows=rows,
+        q=views["q"],
+        v=views["v"],
+        W_R_B=views["W_R_B"],
+        B_J_full=views["B_J_full"],
+        B_r_EE=views["B_r_EE"],
+        B_p_G=views["B_p_G"],
+        B_J_G=views["B_J_G"][:, 6:],
+        B_f_ctrl=views["B_f_ctrl"],
+    )
+    B_v_e, J = views["B_v_e"], views["B_J_full"]
+    sliced = isinstance(rows, slice)
+    if sliced:  # views of views: they follow the buffers
+        live.B_J_task = J[rows, 6:]
+    index = np.ix_(rows_as_axes(rows), range(6, 6 + n))
+
+    def at(k: int) -> StepKinematics:
+        live.k = k
+        if not sliced:
+            live.B_J_task = J[index]
+        return live
+
+    kind = _compiled_ik(ctrl)
+    if kind < 0:
+        task = B_v_e[rows] if sliced else None
+        r.ik = lambda k: ctrl.joint_velocity(at(k), B_v_e[rows] if task is None else task)
+    elif kind == 1 and type(ctrl.objective) is not CogOffset:
+        objective, k0 = ctrl.objective, float(ctrl.k0)
+        assert objective is not None
+        r.objective = lambda k: objective.scaled_gradient(at(k), k0)
+    if type(uav) not in (HoverController, GeometricController):
+        q_view, v_view, R_view = views["q"], views["v"], views["W_R_B"]
+        dt = float(kin.dt)
+        r.uav = lambda k: uav.command(q_view, v_view.tolist(), R_view.tolist(), dt)
+
+
 @dataclass
 class FastRun:
     """One run handed to the compiled loop: its parts and its compiled twin.
@@ -337,7 +392,7 @@ class FastRun:
 
     loop: Any
     native: Any
-    uav: HoverController
+    uav: UAVController
     plan: RunPlan
     plant: Plant
 
@@ -347,13 +402,19 @@ class FastRun:
         loop: Any,
         plan: RunPlan,
         rec: Recorder,
-        uav: HoverController,
+        uav: UAVController,
         stops: StopChecks,
         W_v_des: np.ndarray,
         W_p_des: np.ndarray,
         plant: Plant,
+        kin: StepKinematics,
+        ctrl: IKController,
     ) -> FastRun:
-        """Bind the recorder's rows, the desired EE path, the PID's state and gains, the plant."""
+        """Bind the recorder's rows, the desired EE path, the PID's state and gains, the plant.
+
+        The parts the loop does not compile (``ctrl``, its objective, ``uav``) are bound as
+        callbacks reading ``kin``'s model, step and task rows (:func:`_callbacks`).
+        """
         for name in ("Q", "V", "B_a_B", "B_f_ctrl", "B_r_EE", "B_p_G"):
             _check_rows(name, getattr(rec, name))
         r = _fastloop.Run()
@@ -368,12 +429,23 @@ class FastRun:
         r.W_v_des = np.ascontiguousarray(W_v_des, dtype=float)
         r.W_p_des = np.ascontiguousarray(W_p_des, dtype=float)
         r.n_steps, r.dt = int(plan.n_steps), float(plan.dt)
-        r.planar_uav = bool(uav.planar)
-        r.set_gains(*uav.pid_gains())
-        r.hover_thrust, r.z_ref = float(uav.hover_thrust), float(uav.z_ref)
-        r.set_trim(*uav.tau_trim)
-        r.int_z, r.int_roll = uav.int_z, uav.int_roll
-        r.int_pitch, r.int_yaw = uav.int_pitch, uav.int_yaw
+        if type(uav) is HoverController:
+            r.planar_uav = bool(uav.planar)
+            r.set_gains(*uav.pid_gains())
+            r.set_hover(float(uav.hover_thrust), float(uav.z_ref), np.array(uav.tau_trim))
+            r.set_integrators(uav.int_z, uav.int_roll, uav.int_pitch, uav.int_yaw)
+        elif type(uav) is GeometricController:
+            g = uav.gains
+            r.set_geometric(
+                *(np.array(x, dtype=float) for x in (g.k_x, g.k_v, g.k_R, g.k_Omega)),
+                uav.mass,
+                uav.g,
+                uav.J,
+                uav.W_p_ref,
+                uav.b1d,
+                np.array(uav.tau_trim, dtype=float),
+            )
+        _callbacks(loop, r, kin, ctrl, uav)
         r.cos_tilt = float(stops.cos_tilt)
         r.max_joint_speed = float(stops.max_joint_speed)
         r.max_ee_error = float(stops.max_ee_error)
@@ -383,12 +455,8 @@ class FastRun:
     def outcome(self) -> tuple[StopReason, int]:
         """The stop reason and the last recorded row; the PID's integrators written back."""
         r, uav = self.native, self.uav
-        uav.int_z, uav.int_roll, uav.int_pitch, uav.int_yaw = (
-            r.int_z,
-            r.int_roll,
-            r.int_pitch,
-            r.int_yaw,
-        )
+        if type(uav) is HoverController:
+            uav.int_z, uav.int_roll, uav.int_pitch, uav.int_yaw = r.integrators()
         if r.reason < 0:
             raise RuntimeError("FastRun.outcome() of a run that has not run (run_batch first)")
         if isinstance(self.plant, FullPlant) and r.full.touched:

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from .. import __version__
 from ..control.base import IKController, Objective
-from ..control.uav import HoverController, UAVController
+from ..control.uav import UAVController
 from ..enums import Engine, GradientMode, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
@@ -438,10 +438,18 @@ def _assemble(
 
 def _compiled(run: _Run, opts: SimOptions) -> fast.FastRun:
     """The run's twin for the compiled loop (:mod:`pinuam.sim.fast`), row 0 recorded."""
-    assert isinstance(run.uav, HoverController)
     loop = fast.compiled_loop(run.body.uam, run.plan.task_axes, run.ctrl, opts.eq17, opts.ee_gain)
     return fast.FastRun.make(
-        loop, run.plan, run.rec, run.uav, run.stops, run.W_v_des, run.W_p_des, run.plant
+        loop,
+        run.plan,
+        run.rec,
+        run.uav,
+        run.stops,
+        run.W_v_des,
+        run.W_p_des,
+        run.plant,
+        run.kin,
+        run.ctrl,
     )
 
 

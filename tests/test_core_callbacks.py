@@ -1,0 +1,229 @@
+"""Python parts inside the compiled loop: a user's IK controller, objective or UAV controller.
+
+The compiled loop runs its own kinematics, plant and stop checks and calls back each part
+it does not compile, with the GIL held only around the call. Whole runs are compared with
+the Python loop within a tolerance (never bit for bit); the compiled SE(3) controller is
+compared with its Python oracle one call at a time at random states.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pinuam
+from pinuam.control.base import IKController, Objective
+from pinuam.control.objectives import JointLimitDistance
+from pinuam.control.se3 import GeometricController, SE3Gains
+from pinuam.errors import JointLimitReached
+from pinuam.sim import fast
+
+pytestmark = pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
+
+FIELDS = ("W_p_B", "W_quat_B", "B_nu_B", "q", "qd", "W_p_EE", "B_p_G")
+
+
+def assert_close_runs(a: pinuam.Result, b: pinuam.Result, rel: float = 1e-9) -> None:
+    """Same stop and rows; every array within ``rel`` of its largest entry (at least 1)."""
+    assert str(a.stop_reason) == str(b.stop_reason)
+    assert a.n_steps == b.n_steps
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        scale = max(1.0, float(np.max(np.abs(x))))
+        assert float(np.max(np.abs(x - y))) <= rel * scale, name
+
+
+class GramIK(IKController):
+    """A user's minimum-norm IK (eq. 9) written in numpy: J^T (J J^T)^-1 b."""
+
+    name = "gram-ik"
+
+    def __init__(self) -> None:
+        self.calls = 0
+        self.ks: list[int] = []
+
+    def joint_velocity(self, kin, B_v_task):
+        self.calls += 1
+        self.ks.append(kin.k)
+        J = kin.B_J_task
+        return J.T @ np.linalg.solve(J @ J.T, B_v_task)
+
+
+@pytest.fixture(scope="module")
+def uam4() -> pinuam.UAM:
+    return pinuam.UAM.planar(4)
+
+
+@pytest.fixture(scope="module")
+def hextilt() -> pinuam.UAM:
+    return pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+
+
+def test_a_user_ik_controller_runs_in_the_compiled_loop(uam4) -> None:
+    ctrl = GramIK()
+    got = pinuam.simulate(uam4, "circle", ctrl, t_max=3.0, engine="compiled")
+    assert got.meta.engine == "compiled" and got.stop_reason == "time_cap"
+    # called once per step, with the step index, reading the state k-1
+    assert ctrl.calls == got.n_steps and ctrl.ks == list(range(1, got.n_steps + 1))
+    ref = pinuam.simulate(uam4, "circle", GramIK(), t_max=3.0, engine="python")
+    assert_close_runs(ref, got)
+    # it is the paper's pseudoinverse: the built-in gives the same run
+    assert_close_runs(pinuam.simulate(uam4, "circle", "pseudoinverse", t_max=3.0), got)
+
+
+def test_auto_takes_the_compiled_loop_for_user_parts(uam4) -> None:
+    assert pinuam.simulate(uam4, "circle", GramIK(), t_max=0.1).meta.engine == "compiled"
+
+
+class MidRange(Objective):
+    """A user's objective: -sum (q - 0.3)^2, its gradient by hand."""
+
+    name = "mid-range"
+
+    def value(self, kin):
+        return -float(np.sum((kin.q_arm - 0.3) ** 2))
+
+    def gradient(self, kin):
+        return -2.0 * (kin.q_arm - 0.3)
+
+
+@pytest.mark.parametrize("objective", [MidRange(), "joint-limits"], ids=["user", "builtin"])
+def test_a_python_objective_under_the_compiled_null_space(uam4, objective) -> None:
+    if objective == "joint-limits":
+        objective = JointLimitDistance(uam=uam4)
+    kw = {"t_max": 3.0, "k0": 50.0, "objective": objective}
+    ref = pinuam.simulate(uam4, "circle", "nullspace", engine="python", **kw)
+    got = pinuam.simulate(uam4, "circle", "nullspace", engine="compiled", **kw)
+    assert got.meta.engine == "compiled"
+    assert_close_runs(ref, got)
+    # the objective acts: the posture differs from the pseudoinverse's
+    pinv = pinuam.simulate(uam4, "circle", "pseudoinverse", t_max=3.0)
+    assert float(np.max(np.abs(pinv.q - got.q))) > 1e-3
+
+
+@pytest.mark.parametrize("controller", ["pseudoinverse", "generalized-jacobian"])
+def test_the_hextilt_on_the_full_plant_runs_compiled(hextilt, controller) -> None:
+    kw = {"plant": "full", "t_max": 2.0}
+    ref = pinuam.simulate(hextilt, "horizontal-line", controller, engine="python", **kw)
+    got = pinuam.simulate(hextilt, "horizontal-line", controller, engine="compiled", **kw)
+    assert got.meta.engine == "compiled"
+    assert_close_runs(ref, got)
+    for name in ("rotor_thrust", "joint_torque"):
+        x, y = ref.extras[name], got.extras[name]
+        assert float(np.max(np.abs(x - y))) <= 1e-9 * max(1.0, float(np.max(np.abs(x))))
+
+
+class StopsAtStep(GramIK):
+    def __init__(self, k_stop: int) -> None:
+        super().__init__()
+        self.k_stop = k_stop
+
+    def joint_velocity(self, kin, B_v_task):
+        if kin.k == self.k_stop:
+            raise JointLimitReached("the user's limit")
+        return super().joint_velocity(kin, B_v_task)
+
+
+def test_a_stop_raised_by_a_python_part_is_the_runs_stop_reason(uam4) -> None:
+    runs = [
+        pinuam.simulate(uam4, "circle", StopsAtStep(40), engine=e) for e in ("python", "compiled")
+    ]
+    for r in runs:
+        assert r.stop_reason == "joint_limit" and r.n_steps == 39
+    assert_close_runs(*runs)
+
+
+class Broken(GramIK):
+    def joint_velocity(self, kin, B_v_task):
+        if kin.k == 5:
+            raise ZeroDivisionError("a bug in the user's controller")
+        return super().joint_velocity(kin, B_v_task)
+
+
+def test_another_error_in_a_python_part_reaches_the_caller(uam4) -> None:
+    with pytest.raises(ZeroDivisionError, match="a bug in the user's controller"):
+        pinuam.simulate(uam4, "circle", Broken(), engine="compiled")
+
+
+class WrongSize(IKController):
+    name = "wrong-size"
+
+    def joint_velocity(self, kin, B_v_task):
+        return np.zeros(kin.uam.n_dof + 1)
+
+
+def test_a_wrong_sized_answer_is_one_line(uam4) -> None:
+    with pytest.raises(ValueError, match="one rate per joint"):
+        pinuam.simulate(uam4, "circle", WrongSize(), engine="compiled")
+
+
+class Writer(IKController):
+    name = "writer"
+
+    def joint_velocity(self, kin, B_v_task):
+        kin.B_J_full[0, 6] = 1.0  # the record is read-only: the loop owns these buffers
+        return np.zeros(kin.uam.n_dof)
+
+
+def test_the_kinematics_handed_to_python_are_read_only(uam4) -> None:
+    with pytest.raises(ValueError, match="read-only"):
+        pinuam.simulate(uam4, "circle", Writer(), engine="compiled")
+
+
+class OwnHover(GeometricController):
+    """A user's UAV controller (a subclass: the loop calls it back, it is not compiled)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.calls = 0
+
+    def command(self, q, v_l, R_l, dt):
+        self.calls += 1
+        return super().command(q, v_l, R_l, dt)
+
+
+def test_a_python_uav_controller_is_called_back(hextilt) -> None:
+    from pinuam.sim.full_plant import FullPlant
+
+    kw = {"plant": "full", "t_max": 0.5}
+    ref = pinuam.simulate(hextilt, "horizontal-line", "pseudoinverse", engine="python", **kw)
+    q = hextilt.configuration(np.array(ref.meta.q0))
+    own = FullPlant().uav_controller(hextilt, q, planar=False, trim=True)
+    assert type(own) is GeometricController
+    mine = OwnHover(own.mass, own.g, own.J, own.W_p_ref, gains=own.gains, B_tau_trim=own.tau_trim)
+    got = pinuam.simulate(hextilt, "horizontal-line", "pseudoinverse", uav=mine, **kw)
+    assert got.meta.engine == "compiled" and mine.calls == got.n_steps
+    assert_close_runs(ref, got)
+
+
+unit = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    p=st.lists(unit, min_size=3, max_size=3),
+    nu=st.lists(unit, min_size=6, max_size=6),
+    rv=st.lists(unit, min_size=3, max_size=3),
+    yaw=st.floats(-3.0, 3.0),
+)
+def test_the_compiled_se3_controller_against_its_python_oracle(p, nu, rv, yaw) -> None:
+    """Lee et al. 2010, one call at a time at random states, to 1e-12 relative."""
+    import pinocchio as pin
+
+    J = np.array([[0.3, 0.01, 0.0], [0.01, 0.35, 0.02], [0.0, 0.02, 0.5]])
+    gains = SE3Gains.from_bandwidth(4.0, np.diag(J))
+    ctrl = GeometricController(
+        4.0, 9.81, J, np.array([0.1, -0.2, 1.0]), yaw, gains, (0.01, -0.02, 0.0)
+    )
+    R = pin.exp3(np.array(rv))
+    q = np.concatenate([p, [0, 0, 0, 1.0]])
+    v = np.array(nu)
+    ref = np.array(ctrl.command(q, v.tolist(), R.tolist(), 2e-3))
+    g = ctrl.gains
+    got = fast._fastloop.geometric_command(
+        *(np.array(x, dtype=float) for x in (g.k_x, g.k_v, g.k_R, g.k_Omega)),
+        ctrl.mass, ctrl.g, ctrl.J, ctrl.W_p_ref, ctrl.b1d, np.array(ctrl.tau_trim), q, v, R,
+    )  # fmt: skip
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.max(np.abs(ref)))
