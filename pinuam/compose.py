@@ -52,6 +52,7 @@ import pinocchio as pin
 from .errors import ModelError, ParameterError
 from .params import GRAVITY
 from .robots import package_dirs, robots_dir
+from .validation import read_urdf_text, validate_urdf
 
 if TYPE_CHECKING:
     from .model import UAM
@@ -381,10 +382,13 @@ def compose_urdf(
         arm_dir: Folder of the arm URDF file.
 
     Raises:
-        ModelError: a URDF that is not a tree with one root, an unknown EE, a name
-            clash left after prefixing, or a bad mount.
+        ModelError: a URDF that breaks a rule of :func:`pinuam.validation.validate_urdf`
+            (the arm's root may be ``world``), is not a tree with one root, an unknown
+            EE, a name clash left after prefixing, or a bad mount.
     """
     M = mount_se3(mount)
+    validate_urdf(base_text, "base")
+    validate_urdf(arm_text, "arm", free_root=False)  # a fixed-base arm's world is mounted
     base, arm = _parse(base_text, "base"), _parse(arm_text, "arm")
     _, base_root = _tree(base, "base")
     _, arm_root = _tree(arm, "arm")
@@ -428,7 +432,7 @@ def _read(part: str | os.PathLike[str], kind: str) -> tuple[str, Path | None, st
     """URDF text, its folder (``None`` if generated) and a label of a base or arm.
 
     Raises:
-        ModelError: an unknown name or a missing file.
+        ModelError: an unknown name, a missing file or one that is not UTF-8 text.
     """
     registry: dict[str, str | None]
     registry = BASES if kind == "base" else {k: a.urdf for k, a in ARMS.items()}
@@ -440,12 +444,12 @@ def _read(part: str | os.PathLike[str], kind: str) -> tuple[str, Path | None, st
         path = robots_dir() / rel
         if not path.is_file():
             raise ModelError(f"{kind} {key!r}: {path} is missing from example-robot-data")
-        return path.read_text(), None, key  # package:// URIs resolve via package_dirs
+        return read_urdf_text(path), None, key  # package:// URIs resolve via package_dirs
     path = Path(part)
     if path.suffix.lower() in (".urdf", ".xml") or os.sep in key:
         if not path.is_file():
             raise ModelError(f"{kind} URDF not found: {path}")
-        return path.read_text(), path.parent, str(path)
+        return read_urdf_text(path), path.parent, str(path)
     raise ModelError(f"unknown {kind} {key!r}; known: {', '.join(sorted(registry))} or a URDF path")
 
 

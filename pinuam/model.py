@@ -33,6 +33,7 @@ from .errors import ModelError, ParameterError
 from .params import GRAVITY, PaperParams
 from .robots import package_dirs, robot_spec, robot_urdf_path
 from .urdf import planar_uam_urdf
+from .validation import check_robot, parse_urdf, read_urdf_text
 
 __all__ = ["UAM", "ModelKind", "ModelSpec"]
 
@@ -306,9 +307,7 @@ class UAM:
             ModelError: the URDF cannot be parsed or is not a UAM (see :class:`UAM`).
         """
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"URDF not found: {path}")
-        text = path.read_text()
+        text = read_urdf_text(path)
         model = _build_model(text, str(path))
         model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
         return cls(
@@ -334,7 +333,7 @@ class UAM:
         """
         spec = robot_spec(name)
         path = robot_urdf_path(name)
-        text = path.read_text()
+        text = read_urdf_text(path)
         model = _build_model(text, str(path))
         model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
         return cls(
@@ -525,15 +524,25 @@ def _arm_chain(
 
 
 def _check_body_masses(model: pin.Model, name: str) -> None:
-    """Check that every body's mass is finite and non-negative [kg].
+    """Check every body's mass (finite, >= 0 [kg]) and the base body's rotational inertia.
+
+    The base body (the UAV with everything fixed to it, as Pinocchio lumps it) must
+    have a positive-definite inertia: its rotation is a free flyer's.
 
     Raises:
-        ModelError: a body with a negative or non-finite mass.
+        ModelError: a body with a negative or non-finite mass, or a base body whose
+            inertia is singular.
     """
     for i in range(1, model.njoints):
         inertia = model.inertias[i]
         if not np.isfinite(inertia.mass) or inertia.mass < 0:
             raise ModelError(f"{name}: body of joint {model.names[i]!r} has mass {inertia.mass} kg")
+    moments = np.linalg.eigvalsh(np.asarray(model.inertias[1].inertia))
+    if model.inertias[1].mass > 0 and not moments[0] > 0:
+        raise ModelError(
+            f"{name}: the base body's inertia is not positive-definite (principal moments "
+            f"{', '.join(f'{m:.6g}' for m in moments)} kg m^2); a free flyer needs one"
+        )
 
 
 def _first_line(exc: BaseException) -> str:
@@ -543,14 +552,47 @@ def _first_line(exc: BaseException) -> str:
 
 
 def _build_model(urdf_text: str, label: str) -> pin.Model:
-    """Parse URDF text with a free-flyer root, turning parser errors into ModelError.
+    """Validate URDF text, then parse it with a free-flyer root; parser errors are ModelErrors.
+
+    :func:`pinuam.validation.check_robot` reads the XML first (masses, inertias,
+    origins, limits, the root link), so a value urdfdom would drop is still seen.
+    Text that is not well-formed XML goes to urdfdom all the same, whose message
+    (``XML_ERROR_PARSING`` ...) is the reason given.
+
+    Raises:
+        ModelError: the URDF breaks a rule of :mod:`pinuam.validation`, or urdfdom
+            reports an error.
+    """
+    try:
+        robot = parse_urdf(urdf_text, label)
+    except ModelError:
+        _parse_with_urdfdom(urdf_text, label)  # raises urdfdom's own reason
+        raise  # urdfdom accepted what the XML standard refuses: refuse it still
+    check_robot(robot, label)
+    return _parse_with_urdfdom(urdf_text, label)
+
+
+def _parse_with_urdfdom(urdf_text: str, label: str) -> pin.Model:
+    """Pinocchio's model of URDF text with a free-flyer root.
 
     urdfdom writes its parser messages on fd 2; they are captured (nothing reaches
-    the terminal) and the first one is the reason given in the error.
+    the terminal), and an ``Error:`` among them fails the load even when Pinocchio
+    returns a model (urdfdom skips an element it cannot read and carries on): the
+    first message is the reason given.
+
+    Raises:
+        ModelError: Pinocchio raises, or urdfdom reports an error.
     """
+    failure = ""
     with captured_stderr() as err:
         try:
-            return pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+            model = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as exc:
-            reason = _first_line(exc)
-    raise ModelError(f"cannot load URDF {label}: {first_message(err.text) or reason}")
+            failure = _first_line(exc)
+    errors = [line for line in err.text.splitlines() if line.strip().startswith("Error")]
+    parser = first_message("\n".join(errors))
+    if failure or parser:
+        raise ModelError(
+            f"cannot load URDF {label}: {parser or first_message(err.text) or failure}"
+        )
+    return model
