@@ -11,7 +11,8 @@ The rules (every way pinuam makes a model calls them, see
 :func:`pinuam.model._build_model`):
 
 * Numbers are decimal literals (``1``, ``-0.5``, ``2.5e-3``) and finite: no ``nan``,
-  ``inf``, empty or garbage text. Vectors (``xyz``, ``rpy``, ``axis``) hold three.
+  ``inf``, empty or garbage text, no spaces around a single number (urdfdom refuses
+  them). Vectors (``xyz``, ``rpy``, ``axis``) hold three.
 * An ``<inertial>`` has a ``<mass>`` and an ``<inertia>`` with all six components.
   Its mass ``m`` is ``> 0``, or exactly ``0`` with an all-zero tensor: a massless
   frame link, which real robots (example-robot-data's hextilt, Borinot, Panda, UR,
@@ -141,12 +142,11 @@ def _number(text: str | None, what: str, default: float | None = None) -> float:
         if default is None:
             raise ModelError(f"{what} is missing")
         return default
-    s = text.strip()
-    if _NONFINITE.fullmatch(s):
+    if _NONFINITE.fullmatch(text):
         raise ModelError(f"{what} = {_show(text)} is not finite")
-    if not _NUMBER.fullmatch(s):
+    if not _NUMBER.fullmatch(text):
         raise ModelError(f"{what} = {_show(text)} is not a number")
-    value = float(s)
+    value = float(text)
     if not math.isfinite(value):
         raise ModelError(f"{what} = {_show(text)} is not finite")
     return value
