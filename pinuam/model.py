@@ -524,19 +524,21 @@ def _arm_chain(
 
 
 def _check_body_masses(model: pin.Model, name: str) -> None:
-    """Check every body's mass (finite, >= 0 [kg]) and the base body's rotational inertia.
+    """Check every body's mass (finite, >= 0 [kg]), CoM and inertia, and the base body's.
 
     The base body (the UAV with everything fixed to it, as Pinocchio lumps it) must
     have a positive-definite inertia: its rotation is a free flyer's.
 
     Raises:
-        ModelError: a body with a negative or non-finite mass, or a base body whose
-            inertia is singular.
+        ModelError: a body with a negative or non-finite mass, a non-finite CoM or
+            inertia, or a base body whose inertia is singular.
     """
     for i in range(1, model.njoints):
         inertia = model.inertias[i]
         if not np.isfinite(inertia.mass) or inertia.mass < 0:
             raise ModelError(f"{name}: body of joint {model.names[i]!r} has mass {inertia.mass} kg")
+        if not (np.all(np.isfinite(inertia.lever)) and np.all(np.isfinite(inertia.inertia))):
+            raise ModelError(f"{name}: body of joint {model.names[i]!r} has a non-finite inertia")
     moments = np.linalg.eigvalsh(np.asarray(model.inertias[1].inertia))
     if model.inertias[1].mass > 0 and not moments[0] > 0:
         raise ModelError(

@@ -6,6 +6,7 @@ import math
 import re
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from pinuam import UAM, ModelError
@@ -171,3 +172,12 @@ def test_example_robot_data_robots_pass_validation(name):
 @pytest.mark.parametrize("arm", sorted(ARMS))
 def test_every_composable_arm_passes_validation(arm):
     validate_urdf((robots_dir() / ARMS[arm].urdf).read_text(), arm, free_root=False)
+
+
+def test_the_constructor_refuses_a_non_finite_pinocchio_inertia():
+    """A model built outside pinuam (no URDF check) is still checked body by body."""
+    text = _planar(2)
+    model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+    model.inertias[2] = pin.Inertia(0.625, np.array([0.0, 0.0, np.nan]), np.eye(3) * 1e-3)
+    with pytest.raises(ModelError, match="body of joint 'joint_1' has a non-finite inertia"):
+        UAM(model, text, "ee")
