@@ -108,6 +108,7 @@ nav:
       - pinuam.linalg: api/pinuam.linalg.md
       - pinuam.model: api/pinuam.model.md
       - pinuam.compose: api/pinuam.compose.md
+      - pinuam.validation: api/pinuam.validation.md
       - pinuam.params: api/pinuam.params.md
       - pinuam.enums: api/pinuam.enums.md
       - pinuam.errors: api/pinuam.errors.md

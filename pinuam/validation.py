@@ -7,8 +7,8 @@ limits. :func:`validate_urdf` reads the XML itself with the standard library, so
 every value is seen as written, and raises a one-line
 :class:`~pinuam.errors.ModelError` naming the link or joint and the value.
 
-The rules (every way pinuam makes a model calls them, see
-:func:`pinuam.model._build_model`):
+The rules (every way pinuam makes a model checks them: :class:`pinuam.model.UAM`'s
+constructors and :func:`pinuam.compose.compose_urdf`, for each part):
 
 * Numbers are decimal literals (``1``, ``-0.5``, ``2.5e-3``) and finite: no ``nan``,
   ``inf``, empty or garbage text, no spaces around a single number (urdfdom refuses
@@ -22,14 +22,20 @@ The rules (every way pinuam makes a model calls them, see
   (by construction: URDF gives six components) and either exactly zero (a point
   mass, e.g. the SO-101's 1e-9 kg ``gripper_frame_link``) or positive-definite with
   principal moments that satisfy the triangle inequality
-  ``I_k <= I_i + I_j`` (eq. 1; a rigid body's moments are ``I_k = ∫ (r_i² + r_j²) dm``,
+  ``I_k <= I_i + I_j`` (a rigid body's moments are ``I_k = ∫ (r_i² + r_j²) dm``,
   so ``I_i + I_j - I_k = 2 ∫ r_k² dm >= 0``), up to :data:`TRIANGLE_RTOL` of the
   trace (a thin rod or a flat plate reaches equality; its printed digits may not).
-* Joint origins and axes are finite, a moving joint's axis is not zero, a revolute or prismatic
-  joint has ``lower < upper`` (urdfdom reads a missing bound as 0), its velocity
-  and effort limits are ``>= 0``.
+* Joint origins and axes are finite, a moving joint's axis is not zero, a
+  revolute or prismatic joint has ``lower < upper`` (urdfdom reads a missing bound
+  as 0), its velocity and effort limits are ``>= 0``.
 * The root link is a free body: a root named ``world`` is the ground of a
   fixed-base arm, not a UAV.
+
+What these rules leave to urdfdom (names, the tree, visuals, collisions) it checks
+when Pinocchio parses the text; pinuam then fails the load on any ``Error:`` it
+reports, even when it returns a model. :class:`pinuam.model.UAM` adds the checks
+of the built model (a base body with mass and a positive-definite inertia, one
+serial arm).
 """
 
 from __future__ import annotations
@@ -178,7 +184,7 @@ def _check_link(link: ET.Element) -> None:
 
     Raises:
         ModelError: a missing or bad value, a negative mass, a tensor that is not
-            positive-definite or breaks the triangle inequality (eq. 1).
+            positive-definite or breaks the triangle inequality.
     """
     name = f"link {link.get('name')!r}"
     inertial = link.find("inertial")
@@ -203,7 +209,7 @@ def _check_link(link: ET.Element) -> None:
 
 
 def _check_tensor(inertia: np.ndarray, name: str) -> None:
-    """Check a rotational inertia for positive-definiteness and eq. 1's triangle inequality.
+    """Check a rotational inertia for positive-definiteness and the triangle inequality.
 
     Raises:
         ModelError: a principal moment ``<= 0``, or one larger than the sum of the others.

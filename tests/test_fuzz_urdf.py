@@ -226,12 +226,15 @@ class Mutator:
         return self.rng.sample(items, min(k, len(items)))
 
     def massive_links(self) -> list[str]:
-        return [
-            str(el.get("name"))
-            for el in self.robot.findall("link")
-            if el.find("inertial/mass") is not None
-            and float(el.find("inertial/mass").get("value")) > 0
-        ]
+        """The links with a mass and a non-zero inertia tensor (not point masses)."""
+        names = []
+        for el in self.robot.findall("link"):
+            mass, tensor = el.find("inertial/mass"), el.find("inertial/inertia")
+            if mass is None or float(mass.get("value")) <= 0:
+                continue
+            if any(float(v) for v in tensor.attrib.values()):
+                names.append(str(el.get("name")))
+        return names
 
     def movable_joints(self) -> list[str]:
         return [
