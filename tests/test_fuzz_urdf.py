@@ -206,6 +206,15 @@ def _tostring(robot: ET.Element) -> bytes:
     return ET.tostring(robot, encoding="utf-8")
 
 
+def _bomb(raw: bytes) -> bytes:
+    """``raw`` with a robot name of 10^9 characters through nested entities (a billion laughs)."""
+    ents = '<!ENTITY a0 "lol">' + "".join(
+        f'<!ENTITY a{i} "{f"&a{i - 1};" * 10}">' for i in range(1, 10)
+    )
+    body = raw.split(b"?>", 1)[-1].replace(b'<robot name="', b'<robot name="&a9;', 1)
+    return f'<?xml version="1.0"?><!DOCTYPE robot [{ents}]>'.encode() + body
+
+
 class Mutator:
     """Mutations of one base URDF, drawn with a seeded generator."""
 
@@ -411,6 +420,7 @@ class Mutator:
         yield self.case("0xff byte", raw[:at] + b"\xff\xfe" + raw[at:], REFUSE)
         yield self.case("latin-1 name", raw.replace(b'name="', b'name="\xe9', 1), REFUSE)
         yield self.case("NUL byte", raw[:at] + b"\x00" + raw[at:], REFUSE)
+        yield self.case("entity-expansion bomb", _bomb(raw), REFUSE)
         yield self.case("not a robot", b"<sdf>" + raw.split(b"?>", 1)[-1] + b"</sdf>", REFUSE)
         r = self.copy()
         r.insert(0, ET.Comment(" a comment "))
