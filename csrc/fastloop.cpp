@@ -292,6 +292,10 @@ struct Run {
   py::object ik = py::none();         // k -> qd (n): a Python IKController
   py::object objective = py::none();  // k -> k0 dw/dq (n): a Python Objective (null space)
   py::object uav = py::none();        // k -> (U1, tau_x, tau_y, tau_z): a Python UAVController
+  // the generalized Jacobian's previous step (its "previous-step" drift)
+  bool gj_have_prev = false;
+  Vec6 gj_nu_prev = Vec6::Zero();
+  VecX gj_qd_prev;
 };
 
 // ------------------------------------------------------------------------------ the loop
@@ -350,6 +354,41 @@ class Loop {
     R_ = Mat3::Identity();
     bve_ = Vec3::Zero();
     f_view_ = Vec6::Zero();
+    zero_nv_ = VecX::Zero(nv_);
+  }
+
+  // The IK is the generalized Jacobian (GeneralizedJacobian): its drift model (0 control,
+  // 1 previous step, 2 momentum), its second-order midpoint Jacobians, the step dt, and
+  // whether a secondary objective acts in its null space (k0 > 0).
+  void set_generalized(int drift, bool second_order, double dt, bool with_objective) {
+    if (drift < 0 || drift > 2) throw std::invalid_argument("drift: 0..2");
+    if (!(dt > 0)) throw std::invalid_argument("dt must be > 0");
+    gj_ = true;
+    gj_drift_ = drift;
+    gj_second_ = second_order;
+    gj_dt_ = dt;
+    nullspace_ = with_objective;
+  }
+
+  // The generalized Jacobian's task (J*, v*) at (q, v) with the control wrench f and the
+  // eq. 17 velocity B_v_e, for the tests' oracle (GeneralizedJacobian.task).
+  py::tuple generalized(const VecX& q, const VecX& v, const Vec6& f, const Vec3& B_v_e) {
+    if (!gj_) throw std::invalid_argument("this loop's IK is not the generalized Jacobian");
+    if (q.size() != nq_ || v.size() != nv_) throw std::invalid_argument("q (nq) and v (nv)");
+    MatX J;
+    VecX b;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      q_obs_ = q;
+      v_obs_ = v;
+      kinematics(q);
+      f_gj_ = f;
+      generalized_task(B_v_e, q, nullptr);
+      J = Jt_;
+      b = b_.head(m_);
+    }
+    return py::make_tuple(J, b);
   }
 
   // Read-only numpy views of the buffers a Python part reads at each step (they keep
@@ -481,6 +520,8 @@ class Loop {
     r.y0 = r.q[1];
     r.reason = RUNNING;
     r.last = 0;
+    r.gj_have_prev = false;
+    r.gj_qd_prev = VecX::Zero(n_);
     if (r.full) prepare_full(*r.full, rows);
   }
 
@@ -579,7 +620,8 @@ class Loop {
     const Vec3 B_v_e = eq17(r, k, R, q, v);              // step 2
     if (r.ik.is_none() && r.objective.is_none() && r.uav.is_none()) {
       hover(r, q, v, R);                                  // step 4 -> f_ctrl[2:]
-      if (!ik(B_v_e, q)) return stop(r, SINGULAR, k - 1); // steps 1 and 3 -> qd_
+      f_gj_ = r.f_ctrl;
+      if (!ik(B_v_e, q, &r)) return stop(r, SINGULAR, k - 1);  // steps 1 and 3 -> qd_
     } else {  // a Python part among them: its StopSimulation is a stop reason
       R_ = R;
       bve_ = B_v_e;
@@ -630,7 +672,8 @@ class Loop {
       r.f_ctrl.tail<4>() = u;
     }
     if (r.ik.is_none()) {
-      if (!r.objective.is_none()) f_view_ = r.f_ctrl;
+      f_view_ = r.f_ctrl;
+      f_gj_ = r.f_ctrl;
       return ik(B_v_e, q, &r) ? RUNNING : SINGULAR;
     }
     f_view_ = r.f_ctrl;
@@ -849,10 +892,20 @@ class Loop {
 
   // Eq. 9 / eq. 10 as qd0 + J^T (J J^T)^{-1} (b - J qd0) (pinuam.control.linalg
   // min_norm_solution / solve_gram), into qd_. False when J J^T is singular.
-  bool ik(const Vec3& B_v_e, const VecX& q, const Run* r = nullptr) {
-    for (int i = 0; i < m_; ++i) Jt_.row(i) = J_.row(rows_[i]).tail(n_);
+  bool ik(const Vec3& B_v_e, const VecX& q, Run* r = nullptr) {
+    if (gj_) {  // the base-aware task (J*, v*) of the generalized Jacobian
+      generalized_task(B_v_e, q, r);
+    } else {
+      for (int i = 0; i < m_; ++i) Jt_.row(i) = J_.row(rows_[i]).tail(n_);
+      for (int i = 0; i < m_; ++i) b_[i] = B_v_e[rows_[i]];
+    }
     if (nullspace_) secondary(q, r);
-    const bool with0 = nullspace_;
+    return min_norm(nullspace_);
+  }
+
+  // Eq. 9 / eq. 10 on the task (Jt_, b_) into qd_; qd0_ with `with0`. False when J J^T is
+  // singular (det(J J^T) <= tol (tr(J J^T)/m)^m).
+  bool min_norm(bool with0) {
     if (m_ == 2) {  // the planar task: closed form in floats, as in Python
       double a00 = 0, a11 = 0, a01 = 0;
       for (int j = 0; j < n_; ++j) a00 += Jt_(0, j) * Jt_(0, j);
@@ -861,7 +914,7 @@ class Loop {
       const double det = a00 * a11 - a01 * a01;
       const double tr = 0.5 * (a00 + a11);
       if (!(det > tol_ * tr * tr)) return false;
-      double b0 = B_v_e[rows_[0]], b1 = B_v_e[rows_[1]];
+      double b0 = b_[0], b1 = b_[1];
       if (with0) {
         double s0 = 0, s1 = 0;
         for (int j = 0; j < n_; ++j) s0 += Jt_(0, j) * qd0_[j];
@@ -877,10 +930,9 @@ class Loop {
                        : y0 * Jt_(0, j) + y1 * Jt_(1, j);
       return true;
     }
-    if (m_ == 3) return ik3(B_v_e, with0);  // linalg._min_norm_3, in floats
-    if (m_ == 1) return ik1(B_v_e, with0);  // linalg._min_norm_1
-    VecX b(m_);
-    for (int i = 0; i < m_; ++i) b[i] = B_v_e[rows_[i]];
+    if (m_ == 3) return ik3(with0);  // linalg._min_norm_3, in floats
+    if (m_ == 1) return ik1(with0);  // linalg._min_norm_1
+    VecX b = b_.head(m_);
     if (with0) b -= Jt_ * qd0_;
     const MatX A = Jt_ * Jt_.transpose();
     const double tr = A.trace() / m_;
@@ -892,12 +944,54 @@ class Loop {
     return true;
   }
 
+  // The generalized Jacobian's task (pinuam.control.generalized.GeneralizedJacobian.task)
+  // into Jt_ (m x n) and b_ (m), all in B and LOCAL base coordinates:
+  //   G = H_b^-1 H_bm (CRBA at the arm's angles, base at the identity; eq. 7, 16),
+  //   d = H_b^-1 (F_ctrl - c_b - g_b) (drift "control"), the previous step's drift
+  //   (nu - nu_prev + G (qd_prev - qd_prev_prev)) / dt, or none ("momentum"),
+  //   J* = (J_m - J_b G)[rows],  v* = B_v_e[rows] - (J_b (G qd_prev + dt d))[rows]
+  //   (+ (J_b - J_b0) nu with the second-order midpoint Jacobians at q + dt qd_prev / 2).
+  void generalized_task(const Vec3& B_v_e, const VecX& q, Run* r) {
+    const VecX& v = v_obs_;
+    pin::crba(model_, data_, q_body_, pin::Convention::LOCAL);  // q_body_: kinematics(q)
+    const Mat6 Hinv = data_.Ycrb[1].inverse();
+    const MatX G = Hinv * data_.M.topRightCorner(6, n_);
+    const Vec6 nu = v.head<6>();
+    const VecX qd_prev = v.tail(n_);
+    Vec6 dnu = G * qd_prev;
+    if (gj_drift_ == 0) {  // this step's control wrench, known before the IK (step 4)
+      const Vec6 rhs = f_gj_ - pin::rnea(model_, data_, q, v, zero_nv_).head<6>();
+      dnu += gj_dt_ * (Hinv * rhs);
+    } else if (gj_drift_ == 1 && r != nullptr) {  // the previous step's drift, exact
+      if (r->gj_have_prev) dnu += (nu - r->gj_nu_prev) + G * (qd_prev - r->gj_qd_prev);
+      r->gj_nu_prev = nu;
+      r->gj_qd_prev = qd_prev;
+      r->gj_have_prev = true;
+    }
+    const auto Jb0 = J_.topLeftCorner<3, 6>();
+    Mat6X Jmid;
+    if (gj_second_) {  // the Jacobians at the midpoint of the step
+      q_fd_.tail(n_) = q.tail(n_) + (0.5 * gj_dt_) * qd_prev;
+      Jmid = Mat6X::Zero(6, nv_);
+      pin::computeFrameJacobian(model_, data_fd_, q_fd_, fid_, pin::LOCAL_WORLD_ALIGNED, Jmid);
+    }
+    const Mat6X& Jsrc = gj_second_ ? Jmid : J_;
+    const Eigen::Matrix<double, 3, 6> Jb = Jsrc.topLeftCorner<3, 6>();
+    const Mat3X Jstar = Jsrc.block(0, 6, 3, n_) - Jb * G;
+    Vec3 corr = Jb * dnu;
+    if (gj_second_) corr += (Jb - Jb0) * nu;
+    for (int i = 0; i < m_; ++i) {
+      Jt_.row(i) = Jstar.row(rows_[i]);
+      b_[i] = B_v_e[rows_[i]] - corr[rows_[i]];
+    }
+  }
+
   // The 1-row task (pinuam.control.linalg._min_norm_1): y = b / (J J^T).
-  bool ik1(const Vec3& B_v_e, bool with0) {
+  bool ik1(bool with0) {
     double a = 0;
     for (int j = 0; j < n_; ++j) a += Jt_(0, j) * Jt_(0, j);
     if (!(a > tol_ * a)) return false;
-    double b = B_v_e[rows_[0]];
+    double b = b_[0];
     if (with0) {
       double s = 0;
       for (int j = 0; j < n_; ++j) s += Jt_(0, j) * qd0_[j];
@@ -909,7 +1003,7 @@ class Loop {
   }
 
   // The 3-row task by the adjugate of J J^T (pinuam.control.linalg._min_norm_3).
-  bool ik3(const Vec3& B_v_e, bool with0) {
+  bool ik3(bool with0) {
     auto dot = [this](int a, int b) {
       double s = 0;
       for (int j = 0; j < n_; ++j) s += Jt_(a, j) * Jt_(b, j);
@@ -926,7 +1020,7 @@ class Loop {
     const double det = a00 * c00 + a01 * c01 + a02 * c02;
     const double tr = (a00 + a11 + a22) / 3.0;
     if (!(det > tol_ * (tr * tr * tr))) return false;
-    double b[3] = {B_v_e[rows_[0]], B_v_e[rows_[1]], B_v_e[rows_[2]]};
+    double b[3] = {b_[0], b_[1], b_[2]};
     if (with0)
       for (int i = 0; i < 3; ++i) {
         double s = 0;
@@ -996,6 +1090,13 @@ class Loop {
   MatX Jt_;
   VecX qd_, qd0_, grad_, q_obs_, v_obs_, q_next_;
   Vec3 ee_, pG_, bve_;
+  Vec3 b_ = Vec3::Zero();  // the task's right-hand side (m entries used)
+  // the generalized Jacobian (set_generalized): drift 0 control, 1 previous step, 2 none
+  bool gj_ = false, gj_second_ = true;
+  int gj_drift_ = 0;
+  double gj_dt_ = 0;
+  Vec6 f_gj_ = Vec6::Zero();  // this step's control wrench, for the drift
+  VecX zero_nv_;
   Mat3 R_;
   Vec6 f_view_;
 };
@@ -1147,6 +1248,8 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_property_readonly("nq", &Loop::nq)
       .def_property_readonly("nv", &Loop::nv)
       .def("evaluate", &Loop::evaluate)
+      .def("set_generalized", &Loop::set_generalized)
+      .def("generalized", &Loop::generalized)
       .def("views", [](py::object self) { return self.cast<Loop&>().views(self); })
       .def("set_stop_class", &Loop::set_stop_class)
       .def(

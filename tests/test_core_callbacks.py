@@ -227,3 +227,36 @@ def test_the_compiled_se3_controller_against_its_python_oracle(p, nu, rv, yaw) -
         ctrl.mass, ctrl.g, ctrl.J, ctrl.W_p_ref, ctrl.b1d, np.array(ctrl.tau_trim), q, v, R,
     )  # fmt: skip
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("drift", ["control", "momentum"])
+@pytest.mark.parametrize("second_order", [True, False])
+@settings(max_examples=25, deadline=None)
+@given(data=st.data())
+def test_the_compiled_generalized_jacobian_against_its_python_oracle(
+    hextilt, drift, second_order, data
+) -> None:
+    """GeneralizedJacobian.task (J*, v*) one call at a time at random states, to 1e-12."""
+    import pinocchio as pin
+
+    from pinuam.control.generalized import GeneralizedJacobian
+    from pinuam.kinematics import BodyKinematics
+
+    ctrl = GeneralizedJacobian(drift=drift, second_order=second_order)
+    dt = 5e-4
+    loop = fast.compiled_loop(hextilt, (0, 1, 2), ctrl, pinuam.Eq17Variant.FULL, 0.0, dt)
+    n = hextilt.n_dof
+    draw = lambda k: np.array(data.draw(st.lists(unit, min_size=k, max_size=k)))  # noqa: E731
+    q_arm, qd, nu, f, b = draw(n), draw(n), draw(6), draw(6), draw(3)
+    R = pin.exp3(draw(3))
+    body = BodyKinematics(hextilt, (0, 1, 2))
+    kin = body.at(q_arm, W_R_B=R, W_p_B=draw(3), B_nu_B=nu, qd=qd, dt=dt)
+    kin.B_f_ctrl = 10.0 * f + np.array([0, 0, hextilt.m_total * 9.81, 0, 0, 0])
+    ctrl.reset(kin)
+    J_ref, v_ref = ctrl.task(kin, b)
+    J, v = loop.generalized(kin.q, kin.v, kin.B_f_ctrl, b)
+    scale = max(1.0, float(np.max(np.abs(J_ref))))
+    np.testing.assert_allclose(J, J_ref, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(
+        v, v_ref, rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(v_ref))))
+    )

@@ -213,7 +213,7 @@ def test_bad_arrays_are_refused(models) -> None:
     uam = models[3]
     from pinuam.control.ik import NullSpace
 
-    loop = fast.compiled_loop(uam, (0, 2), NullSpace(), pinuam.Eq17Variant.FULL, 0.0)
+    loop = fast.compiled_loop(uam, (0, 2), NullSpace(), pinuam.Eq17Variant.FULL, 0.0, 2e-3)
     r = _fastloop.Run()
     r.n_steps = 10
     r.Q = np.zeros((3, uam.model.nq))  # too few rows

@@ -41,12 +41,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..control.generalized import GeneralizedJacobian
 from ..control.ik import NullSpace, Pseudoinverse
 from ..control.linalg import SINGULAR_TOL
 from ..control.objectives import CogOffset
 from ..control.se3 import GeometricController
 from ..control.uav import HoverController
-from ..enums import Engine, Eq17Variant, GradientMode, StopReason
+from ..enums import DriftModel, Engine, Eq17Variant, GradientMode, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import StepKinematics, rows_as_axes
 from .full_plant import FullPlant
@@ -275,7 +276,12 @@ def _self_check(loop: Any, uam: UAM, q: np.ndarray) -> None:
 
 
 def compiled_loop(
-    uam: UAM, task_axes: Sequence[int], ctrl: IKController, eq17: Eq17Variant, ee_gain: float
+    uam: UAM,
+    task_axes: Sequence[int],
+    ctrl: IKController,
+    eq17: Eq17Variant,
+    ee_gain: float,
+    dt: float,
 ) -> Any:
     """The compiled loop of ``uam`` for one task and controller (built once, then cached).
 
@@ -289,17 +295,21 @@ def compiled_loop(
     if _fastloop is None:
         raise ParameterError(str(_WHY_NOT))
     kind = _compiled_ik(ctrl)
-    obj = ctrl.objective if kind == 1 else None
+    with_objective = _with_objective(ctrl, kind)
+    obj = ctrl.objective if with_objective else None
     axes = tuple(int(a) for a in obj.axes) if isinstance(obj, CogOffset) else (0,)
     fd = isinstance(obj, CogOffset) and obj.mode is GradientMode.FINITE_DIFFERENCE
     eps = obj.epsilon if isinstance(obj, CogOffset) else 1e-6
-    k0 = float(ctrl.k0) if kind == 1 else 0.0
-    kind = max(kind, 0)  # a Python controller: the loop's own IK stays unused
+    k0 = float(ctrl.k0) if with_objective else 0.0
+    gj = None
+    if isinstance(ctrl, GeneralizedJacobian) and kind == _GENERALIZED:
+        gj = (_DRIFT[ctrl.drift], bool(ctrl.second_order), float(dt))
+    kind = 1 if with_objective else 0  # a Python controller: the loop's own IK stays unused
     exported = _export(uam)
     c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
     rows = tuple(int(a) for a in task_axes)
     key = (
-        (rows, kind, k0, axes, fd, eps, _EQ17[eq17], ee_gain),
+        (rows, kind, k0, axes, fd, eps, _EQ17[eq17], ee_gain, gj),
         _fingerprint(exported, c_base, uam.arm_root_joint),  # a model edited since: new loop
     )
     per_uam = _LOOPS.setdefault(uam, {})
@@ -319,17 +329,38 @@ def compiled_loop(
             float(ee_gain),
             float(SINGULAR_TOL),
         )
+        if gj is not None:
+            loop.set_generalized(*gj, with_objective)
         _self_check(loop, uam, uam.configuration(np.full(uam.n_dof, 0.3)))
         loop.set_stop_class(StopSimulation)  # a callback's stop is a stop reason, as in Python
         per_uam[key] = loop
     return loop
 
 
+#: Codes of the compiled IK controllers (:func:`_compiled_ik`); -1: called back in Python.
+_PYTHON, _PSEUDOINVERSE, _NULLSPACE, _GENERALIZED = -1, 0, 1, 2
+_IK_CODES = {
+    Pseudoinverse: _PSEUDOINVERSE,
+    NullSpace: _NULLSPACE,
+    GeneralizedJacobian: _GENERALIZED,
+}
+
+#: The generalized Jacobian's drift models, as the compiled loop codes them. In the loop
+#: the control wrench is always known, so ``auto`` is ``control``.
+_DRIFT = {DriftModel.AUTO: 0, DriftModel.CONTROL: 0, DriftModel.PREVIOUS_STEP: 1,
+          DriftModel.MOMENTUM: 2}  # fmt: skip
+
+
 def _compiled_ik(ctrl: IKController) -> int:
-    """The compiled IK of ``ctrl``: 0 eq. 9, 1 eq. 10-11, or -1 (called back in Python)."""
-    if ctrl.limits is not None or type(ctrl) not in (Pseudoinverse, NullSpace):
-        return -1
-    return 1 if type(ctrl) is NullSpace else 0
+    """The compiled IK of ``ctrl`` (``_PSEUDOINVERSE``, ...), or ``_PYTHON`` (called back)."""
+    if ctrl.limits is not None:
+        return _PYTHON  # SNS limits: the whole controller runs in Python
+    return _IK_CODES.get(type(ctrl), _PYTHON)
+
+
+def _with_objective(ctrl: IKController, kind: int) -> bool:
+    """The compiled IK adds a secondary objective's rate (eq. 11) to its solution."""
+    return kind == _NULLSPACE or (kind == _GENERALIZED and ctrl.k0 > 0)
 
 
 def _callbacks(loop: Any, r: Any, kin: StepKinematics, ctrl: IKController, uav: Any) -> None:
@@ -369,10 +400,10 @@ def _callbacks(loop: Any, r: Any, kin: StepKinematics, ctrl: IKController, uav: 
         return live
 
     kind = _compiled_ik(ctrl)
-    if kind < 0:
+    if kind == _PYTHON:
         task = B_v_e[rows] if sliced else None
         r.ik = lambda k: ctrl.joint_velocity(at(k), B_v_e[rows] if task is None else task)
-    elif kind == 1 and type(ctrl.objective) is not CogOffset:
+    elif _with_objective(ctrl, kind) and type(ctrl.objective) is not CogOffset:
         objective, k0 = ctrl.objective, float(ctrl.k0)
         assert objective is not None
         r.objective = lambda k: objective.scaled_gradient(at(k), k0)

@@ -438,7 +438,9 @@ def _assemble(
 
 def _compiled(run: _Run, opts: SimOptions) -> fast.FastRun:
     """The run's twin for the compiled loop (:mod:`pinuam.sim.fast`), row 0 recorded."""
-    loop = fast.compiled_loop(run.body.uam, run.plan.task_axes, run.ctrl, opts.eq17, opts.ee_gain)
+    loop = fast.compiled_loop(
+        run.body.uam, run.plan.task_axes, run.ctrl, opts.eq17, opts.ee_gain, run.plan.dt
+    )
     return fast.FastRun.make(
         loop,
         run.plan,
