@@ -265,6 +265,7 @@ struct Run {
   CArray Q, V, A, F, EE, PG, W_v_des, W_p_des;
   CArray TAU;  // the paper plant's joint torques (N+1, n), or empty
   int n_steps = 0;
+  int k = 0;  // the last step taken (0 at begin)
   int end_reason = END;
   double dt = 0;
   // the UAV controller (csrc/uav.hpp): the hover PID, or the SE(3) controller when se3
@@ -448,39 +449,59 @@ class Loop {
   // plant's callbacks: the Python loop turns them into a stop reason, so must this one.
   void set_stop_class(py::object cls) { stop_class_ = std::move(cls); }
 
-  // Advance every run of the batch in lockstep, `block` steps at a time (runs advance
-  // together block by block; within a block one run's state stays in cache); a run that
-  // stops drops out.
-  void run_batch(std::vector<Run*>& runs, int block) {
+  // Start every run of the batch at its row 0 (binds its rows, clears its state).
+  void begin(std::vector<Run*>& runs) {
+    for (Run* r : runs) prepare(*r);
+  }
+
+  // Advance every run of the batch by up to `n` steps (to its end at most) in lockstep,
+  // `block` steps at a time (runs advance together block by block; within a block one
+  // run's state stays in cache); a run that stops drops out. A run resumes where the
+  // previous call left it (Run.k), so begin + advance(n) + advance(m) is the same run as
+  // begin + advance(n + m).
+  void advance(std::vector<Run*>& runs, long long n, int block) {
     if (block < 1) throw std::invalid_argument("block must be >= 1");
+    if (n < 0) throw std::invalid_argument("the number of steps must be >= 0");
     py::gil_scoped_release release;
     // one thread at a time: the Loop's Data and work arrays are shared by its runs
     // (taken without the GIL, so a thread waiting here never blocks one that needs it)
     std::lock_guard<std::mutex> lock(mutex_);
-    int n_max = 0;
-    {
-      py::gil_scoped_acquire gil;
-      for (Run* r : runs) {
-        prepare(*r);
-        n_max = std::max(n_max, r->n_steps);
-      }
+    std::vector<Run*> active;
+    std::vector<int> until;
+    for (Run* r : runs) {
+      if (r->pQ == nullptr) throw std::invalid_argument("advance() of a run not begun");
+      if (r->reason != RUNNING) continue;
+      active.push_back(r);
+      until.push_back(static_cast<int>(std::min<long long>(r->n_steps, r->k + n)));
     }
-    std::vector<Run*> active(runs.begin(), runs.end());
-    for (int k0 = 1; k0 <= n_max && !active.empty(); k0 += block) {
+    while (!active.empty()) {
       size_t keep = 0;
       for (size_t i = 0; i < active.size(); ++i) {
         Run& r = *active[i];
-        const int k_end = std::min(k0 + block - 1, r.n_steps);
+        const int k_end = std::min(r.k + block, until[i]);
         bool running = true;
-        for (int k = k0; k <= k_end && running; ++k) running = step(r, k) == RUNNING;
-        if (running && k_end == r.n_steps) {
+        while (running && r.k < k_end) {
+          running = step(r, r.k + 1) == RUNNING;
+          if (running) ++r.k;
+        }
+        if (running && r.k == r.n_steps) {
           finish(r);  // reached its last step
           running = false;
         }
-        if (running) active[keep++] = active[i];
+        if (running && r.k < until[i]) {
+          active[keep] = active[i];
+          until[keep++] = until[i];
+        }
       }
       active.resize(keep);
+      until.resize(keep);
     }
+  }
+
+  // Run every run of the batch from its row 0 to its end or its stop.
+  void run_batch(std::vector<Run*>& runs, int block) {
+    begin(runs);
+    advance(runs, std::numeric_limits<long long>::max(), block);
   }
 
  private:
@@ -520,6 +541,7 @@ class Loop {
     r.y0 = r.q[1];
     r.reason = RUNNING;
     r.last = 0;
+    r.k = 0;
     r.gj_have_prev = false;
     r.gj_qd_prev = VecX::Zero(n_);
     if (r.full) prepare_full(*r.full, rows);
@@ -1235,6 +1257,7 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("max_joint_speed", &Run::max_joint_speed)
       .def_readwrite("max_ee_error", &Run::max_ee_error)
       .def_readwrite("max_uav_translation", &Run::max_uav_translation)
+      .def_readonly("k", &Run::k)
       .def_readonly("reason", &Run::reason)
       .def_readonly("last", &Run::last);
 
@@ -1255,5 +1278,13 @@ PYBIND11_MODULE(_fastloop, m) {
       .def(
           "run_batch",
           [](Loop& loop, std::vector<Run*> runs, int block) { loop.run_batch(runs, block); },
-          py::arg("runs"), py::arg("block") = 32);
+          py::arg("runs"), py::arg("block") = 32)
+      .def(
+          "begin", [](Loop& loop, std::vector<Run*> runs) { loop.begin(runs); }, py::arg("runs"))
+      .def(
+          "advance",
+          [](Loop& loop, std::vector<Run*> runs, long long n, int block) {
+            loop.advance(runs, n, block);
+          },
+          py::arg("runs"), py::arg("n"), py::arg("block") = 32);
 }

@@ -1,26 +1,41 @@
 r"""A UAM run that advances one control period at a time (no Gymnasium import).
 
-The parts of :func:`pinuam.simulate` behind a ``step(qd_cmd)`` call: the paper plant
+The loop of :func:`pinuam.simulate` behind a ``step(qd_cmd)`` call, stepped through
+:func:`pinuam.sim.loop.start_run` (the compiled loop where it is built): the paper plant
 (:class:`~pinuam.sim.plant.PaperPlant`: prescribed joint rates, base by eq. 16), the
-trimmed hover PID (eq. 4-5, Table 3) and the body-frame kinematics, at the run's ``dt``
-with the command held over ``frame_skip`` steps.
+trimmed hover PID (eq. 4-5, Table 3) and the body-frame kinematics, at the run's ``dt``.
+The IK controller is the agent: :class:`HeldRates` returns the joint rates of its last
+action, held over ``frame_skip`` steps. No step of its own is kept here.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
-from ..control.uav import UAVController
+from ..control.base import IKController
+from ..enums import StopReason
 from ..kinematics import BodyKinematics, StepKinematics
 from ..model import UAM
 from ..posture import default_task_axes
+from ..sim.loop import RunState, start_run
 from ..sim.options import SimOptions
-from ..sim.plant import PaperPlant
-from ..sim.setup import build_uav, initial_posture, plan_run
+from ..sim.setup import initial_posture, plan_run
 from ..trajectories import Trajectory, get_trajectory
 
-__all__ = ["SteppedRun"]
+__all__ = ["HeldRates", "SteppedRun"]
+
+
+class HeldRates(IKController):
+    """The agent's joint rates (n) [rad/s], held until the next action (the IK of the loop)."""
+
+    name = "held-rates"
+
+    def __init__(self, n_dof: int) -> None:
+        self.qd = np.zeros(n_dof)
+
+    def joint_velocity(self, kin: StepKinematics, B_v_task: np.ndarray) -> np.ndarray:
+        """The held rates, whatever the task (the agent tracks it, not the loop)."""
+        return self.qd.copy()
 
 
 class SteppedRun:
@@ -45,7 +60,8 @@ class SteppedRun:
     ) -> None:
         self.uam = uam
         self.traj = get_trajectory(trajectory)
-        self.plan = plan_run(uam, self.traj, SimOptions(dt=dt, t_max=t_max))
+        self.options = SimOptions(dt=dt, t_max=t_max)
+        self.plan = plan_run(uam, self.traj, self.options)
         self.planar = self.plan.planar
         self.task_axes = self.plan.task_axes if uam.is_planar else tuple(default_task_axes(uam))
         self.q_arm0 = initial_posture(uam, q0, self.planar, self.task_axes)
@@ -63,23 +79,31 @@ class SteppedRun:
         """Steps of the whole run."""
         return self.plan.n_steps
 
+    @property
+    def k(self) -> int:
+        """Steps taken since the reset."""
+        return self.state.k
+
+    @property
+    def q(self) -> np.ndarray:
+        """Configuration now (``[W_p_B, quat xyzw, q_arm]``)."""
+        return self.state.q
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocity now (LOCAL base twist in B, joint rates)."""
+        return self.state.v
+
     def reset(self, q_arm: np.ndarray | None = None) -> None:
         """Back to hover at ``q_arm`` (default the initial posture), step 0."""
         q_arm = self.q_arm0 if q_arm is None else np.asarray(q_arm, float)
-        self.q = self.uam.configuration(q_arm)
-        self.v = np.zeros(self.uam.model.nv)
-        self.k = 0
-        self.uav: UAVController = build_uav(
-            self.uam, self.q, planar=self.planar, trim=None, gains=None, uav=None
+        self.held = HeldRates(self.uam.n_dof)
+        self.state: RunState = start_run(
+            self.uam, self.traj, self.held, options=self.options, plant="paper", q0=q_arm
         )
-        self.plant = PaperPlant()
-        self.plant.reset(self.uam, self.q, self.dt, self.n_steps)
-        self._step = self.plant.stepper()
-        self._f = np.zeros(6)
         self.kin = StepKinematics(
-            uam=self.uam, dt=self.dt, task_rows=self.body.rows, q=self.q, v=self.v,
-            B_f_ctrl=self._f,
-        )  # fmt: skip
+            uam=self.uam, dt=self.dt, task_rows=self.body.rows, q=self.q, v=self.v
+        )
         self.body.update(self.kin, self.q, 0)
         self.W_p_des = self.body.frame(q_arm).B_r_EE + self.W_dp_des  # base at the origin
 
@@ -87,22 +111,20 @@ class SteppedRun:
         """Hold the joint-rate command ``qd_cmd`` (n) [rad/s] for up to ``steps`` steps.
 
         Returns:
-            The steps taken (fewer at the end of the run or when the state is not finite).
+            The steps taken (fewer at the end of the run, or when it stops: the state is
+            not finite or the UAV tilted past the loop's limit).
         """
-        qd = np.asarray(qd_cmd, dtype=float)
-        taken = 0
-        for _ in range(steps):
-            if self.k >= self.n_steps or not np.all(np.isfinite(self.q)):
-                break
-            k = self.k + 1
-            R_l = pin.XYZQUATToSE3(self.q[:7]).rotation.tolist()
-            self._f[2:] = self.uav.command(self.q, self.v.tolist(), R_l, self.dt)
-            self.q, _ = self._step(k, self.q, self.v, qd.copy(), self._f)
-            self.k = k
-            taken += 1
+        self.held.qd = np.array(qd_cmd, dtype=float).reshape(self.uam.n_dof)
+        taken = self.state.advance(steps)
         self.body.update(self.kin, self.q, self.k)
         self.kin.v = self.v
         return taken
+
+    @property
+    def failed(self) -> bool:
+        """The loop stopped the run before its end (diverged, tilted past its limit, ...)."""
+        reason = self.state.stop_reason
+        return reason is not None and reason not in (StopReason.COMPLETED, StopReason.TIME_CAP)
 
     @property
     def W_p_EE(self) -> np.ndarray:

@@ -139,7 +139,7 @@ class UAMTrackingEnv(gym.Env):
         info = self._info()
         w_ee, w_base, w_tilt = self.weights
         finite = bool(np.all(np.isfinite(self.run.q)))
-        failed = not finite or info["tilt_rad"] > self.max_tilt
+        failed = not finite or self.run.failed or info["tilt_rad"] > self.max_tilt
         failed = failed or info["ee_error_m"] > self.max_ee_error
         cost = w_ee * info["ee_error_m"] ** 2 + w_base * info["base_translation_m"] ** 2
         cost += w_tilt * info["tilt_rad"] ** 2

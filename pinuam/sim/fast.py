@@ -11,14 +11,19 @@ Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
 of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and semi-implicit
 Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos and
 ABA, and the stop checks; small products in the order of :mod:`pinuam.linalg`. The
-tests (``tests/test_fast.py``) hold the two equal to 1e-12; they agree bit for bit.
+tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold the two within
+1e-12 on the paper's runs and compare the compiled parts with their Python versions one
+call at a time; no test asks for the same bits.
 
 It applies to the paper's plant and the full plant (its wind, sensor noise and
-saturated allocation call back into Python, the same functions), the ``pseudoinverse``
-or ``nullspace`` controller without joint limits and with the CoG objective (analytic
-or eq. 15's finite differences), the hover PID, and an arm of 1-DoF joints. Anything
-else (:func:`unsupported` says why) runs in Python; :class:`~pinuam.enums.Engine`
-chooses.
+saturated allocation call back into Python, the same functions) and an arm of 1-DoF
+joints. The parts it compiles are the ``pseudoinverse``, ``nullspace`` and
+``generalized-jacobian`` controllers without joint limits, the CoG objective (analytic or
+eq. 15's finite differences), the hover PID and the SE(3) controller
+(``csrc/uav.hpp``). Any other IK controller, objective or UAV controller, a user's own
+included, is a Python object that the loop calls back once per step (:func:`_callbacks`),
+holding the GIL only around the call. A plant of the user's own (:func:`unsupported`
+says why) runs the Python loop; :class:`~pinuam.enums.Engine` chooses.
 
 The extension is built by ``pip install`` where a C++ compiler exists. Without it the
 package works the same on the Python loop and says so once, in one line on stderr.
@@ -482,6 +487,20 @@ class FastRun:
         r.max_ee_error = float(stops.max_ee_error)
         r.max_uav_translation = float(stops.max_uav_translation)
         return cls(loop, r, uav, plan, plant)
+
+    def begin(self) -> None:
+        """Start the run at its row 0 (then :meth:`advance` it)."""
+        self.loop.begin([self.native])
+
+    def advance(self, n: int) -> int:
+        """Take up to ``n`` more steps (fewer at the run's end or stop); the last step taken."""
+        self.loop.advance([self.native], int(n), BLOCK)
+        return int(self.native.k)
+
+    @property
+    def running(self) -> bool:
+        """The run has begun and has neither stopped nor reached its end."""
+        return int(self.native.reason) < 0
 
     def outcome(self) -> tuple[StopReason, int]:
         """The stop reason and the last recorded row; the PID's integrators written back."""

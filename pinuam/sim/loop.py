@@ -56,7 +56,7 @@ from .setup import (
 )
 from .step import Eq17Fn, StopChecks, make_eq17
 
-__all__ = ["RunSpec", "simulate", "simulate_batch", "simulate_runs"]
+__all__ = ["RunSpec", "RunState", "simulate", "simulate_batch", "simulate_runs", "start_run"]
 
 
 @dataclass
@@ -78,7 +78,19 @@ class _Run:
 
 def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     """Steps 1..N of Section 3.2 from ``q`` at rest; returns the stop reason and the last row."""
-    v = run.kin.v  # the true velocity, advanced in place by the plant
+    reason, last = _steps(run, q, run.kin.v, 1, run.plan.n_steps)
+    assert reason is not None
+    return reason, last
+
+
+def _steps(
+    run: _Run, q: np.ndarray, v: np.ndarray, first: int, until: int
+) -> tuple[StopReason | None, int]:
+    """Steps ``first..until`` of Section 3.2 from the state ``(q, v)`` of row ``first - 1``.
+
+    ``v`` is the true velocity, advanced in place by the plant. Returns the stop reason
+    and the last row, or ``(None, until)`` when the run goes on past ``until``.
+    """
     observe = run.plant.observe if run.plant.adds_noise else None
     update, plant_step = run.body.updater(), run.plant.stepper()
     kin, ctrl, uav, rec = run.kin, run.ctrl, run.uav, run.rec
@@ -88,7 +100,7 @@ def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
     f_ctrl = kin.B_f_ctrl
     assert f_ctrl is not None
     check_speed, thresholds, cos_tilt = stops.check_speed, stops.thresholds, stops.cos_tilt
-    for k in range(1, run.plan.n_steps + 1):
+    for k in range(first, min(until, run.plan.n_steps) + 1):
         # what the controllers see: the state, or with the plant's sensor noise
         q_obs, v_obs = (q, v) if observe is None else observe(q, v)
         update(kin, q_obs, k)  # kinematics of the state k-1, in B
@@ -115,6 +127,8 @@ def _loop(run: _Run, q: np.ndarray) -> tuple[StopReason, int]:
         F[k] = f_ctrl
         if check_speed and stops.joint_speed_exceeded(qd):
             return StopReason.JOINT_SPEED, k
+    if until < run.plan.n_steps:
+        return None, until
     last = run.plan.n_steps
     x, y = Q[last, 3], Q[last, 4]  # the final state passes the same tilt check (R_22)
     ok = np.all(np.isfinite(Q[last])) and 1.0 - 2.0 * (x * x + y * y) > cos_tilt
@@ -262,6 +276,88 @@ def _prepare(
     run = _assemble(uam, traj, plan, opts, ctrl, hover, the_plant, q, python)
     compiled = None if python else _compiled(run, opts)
     return _Prepared(uam, traj, opts, q_arm0, engine, run, compiled)
+
+
+class RunState:
+    """A run advanced from outside, a few steps at a time (:func:`start_run`).
+
+    The same loop as :func:`simulate` (the compiled one where :func:`simulate` would take
+    it), resumed where the previous :meth:`advance` left it: advancing by ``n`` then by
+    ``m`` steps gives the run that advancing by ``n + m`` gives. The Gymnasium
+    environment steps through it.
+
+    Attributes:
+        k: The last step taken (0 at the start); row ``k`` holds the current state.
+        stop_reason: Why the run ended, or ``None`` while it goes on.
+    """
+
+    def __init__(self, prepared: _Prepared) -> None:
+        self._p = prepared
+        self._v = prepared.run.kin.v  # the true velocity, which the plant advances
+        self.k = 0
+        self.stop_reason: StopReason | None = None
+        if prepared.compiled is not None:
+            prepared.compiled.begin()
+
+    @property
+    def plan(self) -> RunPlan:
+        """The run's time grid and task."""
+        return self._p.run.plan
+
+    @property
+    def q(self) -> np.ndarray:
+        """Configuration of row :attr:`k` (``[W_p_B, quat xyzw, q_arm]``), read-only view."""
+        return _readonly(self._p.run.rec.Q[self.k])
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocity of row :attr:`k` (LOCAL base twist in B, joint rates), read-only view."""
+        return _readonly(self._p.run.rec.V[self.k])
+
+    def advance(self, n: int = 1) -> int:
+        """Take up to ``n`` steps (fewer when the run stops or ends); the steps taken."""
+        if self.stop_reason is not None or n <= 0:
+            return 0
+        p, k0 = self._p, self.k
+        if p.compiled is not None:
+            self.k = p.compiled.advance(n)
+            if not p.compiled.running:
+                self.stop_reason, self.k = p.compiled.outcome()
+        else:
+            q = p.run.rec.Q[k0].copy()
+            self.stop_reason, self.k = _steps(p.run, q, self._v, k0 + 1, k0 + int(n))
+        return self.k - k0
+
+    def result(self) -> Result:
+        """The :class:`Result` of the rows so far (stop reason ``time_cap`` if still going)."""
+        reason = StopReason.TIME_CAP if self.stop_reason is None else self.stop_reason
+        return _finish(self._p, reason, self.k, 0.0)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+def start_run(
+    uam: UAM,
+    trajectory: str | Trajectory,
+    controller: str | IKController,
+    *,
+    options: SimOptions | None = None,
+    plant: Plant | str | None = None,
+    q0: ArrayLike | None = None,
+) -> RunState:
+    """Set up a run as :func:`simulate` does and return it at step 0, to :meth:`~RunState.advance`.
+
+    Raises:
+        ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
+    """
+    opts = _options(options, {})
+    return RunState(
+        _prepare(uam, trajectory, controller, opts, plant, q0, None, None, None, None, None)
+    )
 
 
 def _finish(p: _Prepared, reason: StopReason, last: int, wall: float) -> Result:
