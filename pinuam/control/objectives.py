@@ -23,7 +23,6 @@ differentiates any objective numerically.
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -52,22 +51,29 @@ __all__ = [
     "step_kinematics",
 ]
 
-_BODY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Attribute of a :class:`~pinuam.model.UAM` that holds its :func:`body_kinematics`.
+_BODY_ATTR = "_pinuam_body_kinematics"
 
 
 def body_kinematics(uam: UAM, task_axes: tuple[int, ...] = (0, 1, 2)) -> BodyKinematics:
     """A :class:`~pinuam.kinematics.BodyKinematics` of ``uam`` kept for objectives and tests.
 
     One per model and task (never the loop's own): objectives that re-evaluate the
-    kinematics at perturbed angles (finite differences) share it.
+    kinematics at perturbed angles (finite differences) share it. The evaluators live
+    on the model itself, so they go with it: a module-level table keyed by the model
+    would keep every model alive, since each evaluator holds its model (a weak key
+    whose value refers to it is never dropped).
     """
-    per_uam = _BODY.get(uam)
-    if per_uam is None:
-        per_uam = _BODY[uam] = {}
+    per_uam: dict[tuple[int, ...], BodyKinematics] | None = vars(uam).get(_BODY_ATTR)
     key = tuple(int(a) for a in task_axes)
-    if key not in per_uam:
-        per_uam[key] = BodyKinematics(uam, key)
-    return per_uam[key]
+    body = per_uam.get(key) if per_uam is not None else None
+    if body is not None and body.uam is uam:
+        return body
+    if per_uam is None or any(b.uam is not uam for b in per_uam.values()):
+        per_uam = {}  # none yet, or a shallow copy's: this model's own
+        setattr(uam, _BODY_ATTR, per_uam)
+    body = per_uam[key] = BodyKinematics(uam, key)
+    return body
 
 
 def _gradient_mode(gradient: str | GradientMode) -> GradientMode:
