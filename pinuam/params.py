@@ -1,6 +1,12 @@
-"""Model and controller parameters of the paper (Table 1 and Table 3).
+"""Model and controller parameters of the paper (Table 1 and Table 3), and pinuam's bounds.
 
 All quantities are SI: kg, m, kg·m², N/m, N·s/m, N/(m·s), N·m/rad, ...
+
+The bounds (:data:`MAX_DOF`, :data:`MAX_STEPS`, :data:`MAX_RUN_BYTES`,
+:data:`MAX_MEMORY_FRACTION`, :data:`MAX_RAYS`, :data:`MAX_JOINT_ANGLE`) are checked at the
+boundary, before any work, each with a one-line :class:`~pinuam.errors.ParameterError`
+that names the limit. They are read when checked, so a user who means it raises one
+for the process: ``pinuam.params.MAX_DOF = 200``.
 """
 
 from __future__ import annotations
@@ -9,17 +15,31 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from .errors import ParameterError, require_nonnegative, require_positive
 
 __all__ = [
     "DERIVED_INERTIAS",
     "GRAVITY",
     "LINK_RADIUS",
+    "MAX_DOF",
+    "MAX_JOINT_ANGLE",
+    "MAX_MEMORY_FRACTION",
+    "MAX_RAYS",
+    "MAX_RUN_BYTES",
+    "MAX_STEPS",
     "PAPER_DT",
     "PAPER_K0",
     "HoverGains",
     "PIDGains",
     "PaperParams",
+    "available_memory",
+    "check_dof",
+    "check_joint_angles",
+    "check_rays",
+    "check_run_memory",
+    "check_steps",
 ]
 
 #: Standard gravity used throughout [m/s²].
@@ -63,7 +83,7 @@ class PaperParams:
     themselves are always plain floats (:meth:`to_dict`).
 
     Attributes:
-        n_dof: Number of arm joints (>= 2).
+        n_dof: Number of arm joints, 2 to :data:`MAX_DOF`.
         m_uav: Mass of the UAV base [kg] (Table 1: 4.2).
         I_uav_yy: UAV moment of inertia about the body y axis [kg·m²] (Table 1: 0.4097).
         I_uav_xx: UAV moment of inertia about body x [kg·m²]; not in the paper: the
@@ -114,8 +134,7 @@ class PaperParams:
             ParameterError: With a one-line message naming the offending field.
         """
         self._derive_inertias()
-        if isinstance(self.n_dof, bool) or not isinstance(self.n_dof, int) or self.n_dof < 2:
-            raise ParameterError(f"n_dof must be an integer >= 2, got {self.n_dof!r}")
+        check_dof(self.n_dof)
         require_positive("m_uav", self.m_uav, "kg")
         require_positive("m_link", self.m_link, "kg")
         for name in ("I_uav_yy", "I_uav_xx", "I_uav_zz", "I_link_yy", "I_link_xx", "I_link_zz"):
@@ -246,3 +265,124 @@ class HoverGains:
 #: Simulation settings of Section 4.1.
 PAPER_DT = 2e-3
 PAPER_K0 = 2e3
+
+
+# ----------------------------------------------------------------------------- bounds
+#: Most arm joints of a model pinuam builds or simulates (the generated ``planar-Ndof``
+#: and ``--dof``, or any model given to ``simulate``). Measured on one core: a 100-joint
+#: planar UAM builds in 0.3 s and its first 25 steps take 1.2 s; the cost grows as n³
+#: (400 joints: 14 s to build, 91 s for 25 steps; 1,000 ran out of memory).
+MAX_DOF = 100
+
+#: Most steps of one run: ``t_max / dt`` control steps, or the full plant's physics
+#: steps where those are more (a million: 2,000 s at the paper's 2 ms).
+MAX_STEPS = 1_000_000
+
+#: Most bytes the arrays of one run may take at their peak (its rows times the columns
+#: :func:`pinuam.sim.setup.run_columns` estimates times 8 bytes): 2 GiB.
+MAX_RUN_BYTES = 2 * 2**30
+
+#: Largest share of the memory the system reports available that one run may take.
+MAX_MEMORY_FRACTION = 0.5
+
+#: Most rays of one workspace scan (the paper's 720 is 0.5°; 100,000 is 0.0036°).
+MAX_RAYS = 100_000
+
+#: Largest ``|q0_i|`` of an initial joint angle [rad]: one turn either way holds every
+#: posture, and an angle past it is a unit mistake (degrees) or a garbage value.
+MAX_JOINT_ANGLE = 2 * math.pi
+
+
+def check_dof(n_dof: Any, name: str = "n_dof", minimum: int = 2) -> int:
+    """``n_dof`` as an int, or a :class:`ParameterError` unless in ``minimum``..:data:`MAX_DOF`.
+
+    Args:
+        n_dof: Number of arm joints.
+        name: What is counted, for the message.
+        minimum: Fewest joints allowed (the generated planar UAM needs 2).
+    """
+    if isinstance(n_dof, bool) or not isinstance(n_dof, int) or not minimum <= n_dof <= MAX_DOF:
+        raise ParameterError(
+            f"{name} must be an integer >= {minimum} and <= {MAX_DOF} (pinuam.params.MAX_DOF), "
+            f"got {n_dof!r}"
+        )
+    return int(n_dof)
+
+
+def check_steps(steps: float, what: str = "T / dt") -> None:
+    """Raise :class:`ParameterError` unless ``steps`` is finite and at most :data:`MAX_STEPS`.
+
+    Args:
+        steps: Steps of the run, as the float ``T / dt`` (so an overflow is caught too).
+        what: How the steps were counted, for the message.
+    """
+    if not math.isfinite(steps) or steps > MAX_STEPS:
+        raise ParameterError(
+            f"{what} gives {steps:.3g} steps, over the limit of {MAX_STEPS} "
+            "(pinuam.params.MAX_STEPS); use a longer dt or a shorter t_max"
+        )
+
+
+def available_memory() -> int | None:
+    """The memory the system reports available [bytes] (Linux ``MemAvailable``), or ``None``."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def check_run_memory(rows: int, columns: int) -> None:
+    """Raise :class:`ParameterError` when ``rows x columns`` float64 values exceed the cap.
+
+    The cap is :data:`MAX_RUN_BYTES`, and no more than :data:`MAX_MEMORY_FRACTION` of
+    :func:`available_memory` where the system tells it.
+    """
+    need = int(rows) * int(columns) * 8
+    avail = available_memory()
+    cap, limit = MAX_RUN_BYTES, f"{MAX_RUN_BYTES / 2**20:.0f} MiB (pinuam.params.MAX_RUN_BYTES)"
+    if avail is not None and MAX_MEMORY_FRACTION * avail < cap:
+        cap = int(MAX_MEMORY_FRACTION * avail)
+        limit = (
+            f"{cap / 2**20:.0f} MiB, {MAX_MEMORY_FRACTION:g} of the memory available "
+            "(pinuam.params.MAX_MEMORY_FRACTION)"
+        )
+    if need > cap:
+        raise ParameterError(
+            f"the run's arrays ({rows} rows x {columns} columns) need {need / 2**20:.0f} MiB, "
+            f"over the limit of {limit}; use a longer dt or a shorter t_max"
+        )
+
+
+def check_rays(rays: Any) -> int:
+    """``rays`` as an int, or a :class:`ParameterError` unless it is in 1..:data:`MAX_RAYS`."""
+    if isinstance(rays, bool) or not isinstance(rays, int) or not 1 <= rays <= MAX_RAYS:
+        raise ParameterError(
+            f"rays must be a positive integer, at most {MAX_RAYS} (pinuam.params.MAX_RAYS), "
+            f"got {rays!r}"
+        )
+    return int(rays)
+
+
+def check_joint_angles(q: Any, n: int, name: str = "q0") -> np.ndarray:
+    """``q`` as a float array of ``n`` finite angles within :data:`MAX_JOINT_ANGLE` [rad].
+
+    Raises:
+        ParameterError: not numbers, the wrong count, non-finite or absurd values.
+    """
+    try:
+        arr = np.asarray(q, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be {n} joint angles [rad], got {q!r}") from None
+    if arr.size != n or not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must hold {n} finite joint angles [rad], got {q!r}")
+    worst = float(np.max(np.abs(arr))) if arr.size else 0.0
+    if worst > MAX_JOINT_ANGLE:
+        raise ParameterError(
+            f"{name} has an angle of {worst:.6g} rad, beyond ±{MAX_JOINT_ANGLE:.6g} rad "
+            "(pinuam.params.MAX_JOINT_ANGLE: one turn either way; degrees given?)"
+        )
+    return arr

@@ -100,6 +100,11 @@ def test_open_ended_trajectory_needs_t_max(uam3):
         ({"dt": -1e-3}, ParameterError, "dt"),
         ({"k0": -1.0}, ParameterError, "k0"),
         ({"q0": [0.1, 0.2]}, ParameterError, "q0"),
+        ({"q0": [1e300, 0.0, 0.0]}, ParameterError, "MAX_JOINT_ANGLE"),
+        ({"q0": [90.0, -45.0, 0.0]}, ParameterError, "degrees"),
+        ({"q0": [np.nan, 0.0, 0.0]}, ParameterError, "finite"),
+        ({"q0": [np.inf, 0.0, 0.0]}, ParameterError, "finite"),
+        ({"q0": ["a", 0.0, 0.0]}, ParameterError, "q0"),
         ({"eq17": "wrong"}, ParameterError, "eq17"),
         ({"task_axes": (0, 0)}, ParameterError, "task_axes"),
     ],
@@ -344,3 +349,35 @@ def test_user_hover_controller_with_preset_integrators(uam3):
     assert uav.int_z != -0.01  # updated in place
     with pytest.raises(ControllerError, match="UAVController"):
         pinuam.simulate(uam3, STILL, "nullspace", t_max=0.1, uav="pid")
+
+
+@pytest.mark.parametrize(
+    "uam, word",
+    [
+        (None, "got NoneType; build one with UAM.planar"),
+        ("planar-4dof", r"UAM\.planar\(4\)"),
+        ("hextilt_flying_arm_5", r"UAM\.from_example_robot_data\('hextilt_flying_arm_5'\)"),
+        (42, "got int"),
+    ],
+)
+def test_simulate_needs_a_model_not_a_name(uam, word):
+    """A name is refused with the call that builds its model (the caller keeps the model)."""
+    for run in (
+        lambda: pinuam.simulate(uam),
+        lambda: pinuam.simulate_batch(uam, ["circle"]),
+    ):
+        with pytest.raises(pinuam.ModelError, match=word) as info:
+            run()
+        assert "\n" not in str(info.value)
+
+
+def test_a_q0_within_one_turn_is_taken(uam3):
+    q0 = [2 * math.pi, -2 * math.pi, 0.5]
+    r = pinuam.simulate(uam3, "circle", "pseudoinverse", q0=q0, t_max=0.01)
+    assert r.meta.q0 == pytest.approx(tuple(q0))
+
+
+def test_cli_refuses_an_absurd_q0_in_one_line(capsys):
+    assert main(["simulate", "--q0=1e300,0,0,0", "--t-max", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "MAX_JOINT_ANGLE" in err

@@ -11,6 +11,7 @@ from typing import Any, TextIO
 
 from ..errors import ParameterError
 from ..model import UAM
+from ..params import check_dof
 
 __all__ = [
     "add_plant_arguments",
@@ -122,7 +123,9 @@ def uam_from_args(args: argparse.Namespace) -> UAM:
         return UAM.from_example_robot_data(robot, args.ee)
     if getattr(args, "ee", None):
         raise ParameterError("--ee goes with --robot or --urdf")
-    return UAM.planar(dof if dof is not None else getattr(args, "default_dof", 4))
+    if dof is not None:
+        return UAM.planar(check_dof(dof, "--dof"))
+    return UAM.planar(getattr(args, "default_dof", 4))
 
 
 def json_safe(obj: Any) -> Any:

@@ -8,6 +8,7 @@ import sys
 
 from ..control.registry import CONTROLLERS
 from ..fileio import FIGURE_SUFFIXES, check_output_path
+from ..params import check_rays
 from ..workspace import (
     DEFAULT_T_CAP,
     PAPER_RAYS,
@@ -131,6 +132,7 @@ def _add_output_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the workspace scan from the parsed arguments and print its summary; 0 on success."""
     # before a long scan, not after it
+    check_rays(args.rays)  # pinuam.params.MAX_RAYS
     if args.output is not None:
         check_output_path(args.output, "--output", (".csv",))
     if args.plot is not None:

@@ -51,6 +51,7 @@ from .setup import (
     build_uav,
     check_redundancy,
     check_task_rank,
+    check_uam,
     initial_posture,
     plan_run,
 )
@@ -244,9 +245,10 @@ def _prepare(
     uav: UAVController | None,
 ) -> _Prepared:
     """Resolve, check and reset every part of a run (all errors raised here, before work)."""
+    check_uam(uam)
     the_plant = make_plant(plant)
     traj = get_trajectory(trajectory)
-    plan = plan_run(uam, traj, opts, the_plant.default_dt(uam))
+    plan = plan_run(uam, traj, opts, the_plant.default_dt(uam), the_plant)
     ctrl = build_controller(
         uam, controller, planar=plan.planar, k0=k0, objective=objective, gradient=gradient
     )

@@ -20,15 +20,24 @@ from ..control.limits import JointLimits
 from ..control.objectives import CogOffset
 from ..control.registry import USES_OBJECTIVE, canonical_controller, make_controller
 from ..control.uav import HoverController, UAVController
-from ..enums import GradientMode, StopReason, parse_enum
-from ..errors import ControllerError, ParameterError
+from ..enums import GradientMode, PlantKind, StopReason, parse_enum
+from ..errors import ControllerError, ModelError, ParameterError
 from ..kinematics import BodyKinematics
 from ..model import UAM
-from ..params import PAPER_DT, PAPER_K0, HoverGains
+from ..params import (
+    PAPER_DT,
+    PAPER_K0,
+    HoverGains,
+    check_dof,
+    check_joint_angles,
+    check_run_memory,
+    check_steps,
+)
 from ..posture import balanced_posture, default_task_axes, paper_posture
 from ..robots import spec_of
 from ..trajectories import Trajectory
 from .options import SimOptions
+from .plant import Plant
 
 __all__ = [
     "RunPlan",
@@ -36,10 +45,38 @@ __all__ = [
     "build_uav",
     "check_redundancy",
     "check_task_rank",
+    "check_uam",
     "default_dt",
     "initial_posture",
     "plan_run",
+    "run_columns",
 ]
+
+
+#: How to build the model :func:`check_uam` asks for.
+_BUILD_HINT = "UAM.planar(n), UAM.from_example_robot_data(name) or UAM.from_urdf(path, ee_frame)"
+
+
+def check_uam(uam: object) -> None:
+    """Raise :class:`~pinuam.errors.ModelError` unless ``uam`` is a :class:`UAM`.
+
+    A robot name is refused, not resolved: the caller keeps the model it ran (plots,
+    replays and limit checks take it), and a name would build a new one every call.
+    The message names the call that builds the model the name means.
+    """
+    if isinstance(uam, UAM):
+        return
+    if isinstance(uam, str):
+        low = uam.strip().lower()
+        digits = low[len("planar-") : -len("dof")]
+        if low.startswith("planar-") and low.endswith("dof") and digits.isdigit():
+            call = f"UAM.planar({int(digits)})"
+        else:
+            call = f"UAM.from_example_robot_data({uam!r})"
+        raise ModelError(f"simulate needs a UAM, not the name {uam!r}: build it with {call}")
+    raise ModelError(
+        f"simulate needs a UAM, got {type(uam).__name__}; build one with {_BUILD_HINT}"
+    )
 
 
 def default_dt(uam: UAM) -> float:
@@ -74,21 +111,62 @@ class RunPlan:
     end_reason: StopReason
 
 
+def run_columns(uam: UAM, full_plant: bool = False) -> int:
+    """Estimated float64 values one row of a run takes at its peak, for its memory bound.
+
+    Measured with :mod:`tracemalloc` (the growth of the peak per row of a run): the
+    paper plant ``6 n + 101`` (the recorder, the result's series and the limit checks'
+    generalized forces), the full plant ``12 n + 171`` with 4 rotors and about 14 more
+    per rotor (its own rows), and 20 more for the Python loop's eq. 17 series. The
+    estimate keeps a margin (other library versions allocate otherwise) and allows up to
+    8 rotors: ``8 n + 136`` and ``14 n + 256``.
+
+    Args:
+        uam: The model (``n`` arm joints).
+        full_plant: The full plant runs (:class:`~pinuam.sim.full_plant.FullPlant`).
+    """
+    n = uam.n_dof
+    return 14 * n + 256 if full_plant else 8 * n + 136
+
+
+def _check_size(uam: UAM, T: float, dt: float, plant: Plant | None) -> None:
+    """Refuse a run over the bounds of :mod:`pinuam.params` before anything is allocated.
+
+    Its joints (:data:`~pinuam.params.MAX_DOF`), its control and physics steps
+    (:data:`~pinuam.params.MAX_STEPS`) and its arrays' memory (:func:`run_columns`).
+    """
+    check_dof(uam.n_dof, f"{uam.name}: the number of arm joints", minimum=1)
+    steps = T / dt
+    check_steps(steps, f"{T:g} s / dt = {dt:g} s")
+    physics_dt = getattr(plant, "physics_dt", None)
+    if physics_dt is not None and physics_dt < dt:
+        check_steps(T / physics_dt, f"{T:g} s / physics_dt = {physics_dt:g} s")
+    full = plant is not None and plant.kind is PlantKind.FULL
+    check_run_memory(int(math.floor(steps + 1e-9)) + 1, run_columns(uam, full))
+
+
 def plan_run(
-    uam: UAM, traj: Trajectory, options: SimOptions, plant_dt: float | None = None
+    uam: UAM,
+    traj: Trajectory,
+    options: SimOptions,
+    plant_dt: float | None = None,
+    plant: Plant | None = None,
 ) -> RunPlan:
     """Resolve the robot defaults of ``options`` for ``uam`` and ``traj``.
 
     The time step is ``options.dt``, else the plant's (``plant_dt``), else the robot's.
+    ``plant`` is what runs it (its physics steps and rows are bounded too).
 
     Raises:
-        ParameterError: open-ended trajectory without ``t_max``, or ``dt`` longer than
-            the time to simulate.
+        ParameterError: open-ended trajectory without ``t_max``, ``dt`` longer than
+            the time to simulate, or a run over the bounds of :mod:`pinuam.params`
+            (joints, steps, memory).
     """
     dt = float(options.dt) if options.dt is not None else plant_dt or default_dt(uam)
     T = traj.duration if options.t_max is None else min(traj.duration, options.t_max)
     if not math.isfinite(T):
         raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
+    _check_size(uam, T, dt, plant)
     # whole steps within T (never past a time cap; 1e-9: T a multiple of dt up to round-off)
     n_steps = int(math.floor(T / dt + 1e-9))
     if n_steps < 1:
@@ -194,16 +272,14 @@ def initial_posture(
     """The initial joint angles [rad]: ``q0``, else the paper's or a balanced posture.
 
     Raises:
-        ParameterError: ``q0`` has the wrong size or is not finite.
+        ParameterError: ``q0`` has the wrong size, is not finite, or has an angle beyond
+            :data:`~pinuam.params.MAX_JOINT_ANGLE`.
     """
     if q0 is None:
         if uam.params is not None:
             return paper_posture(uam)
         return balanced_posture(uam, task_axes=task_axes, cog_axes=(0,) if planar else None)
-    q_arm0 = np.asarray(q0, dtype=float).reshape(-1)
-    if q_arm0.size != uam.n_dof or not np.all(np.isfinite(q_arm0)):
-        raise ParameterError(f"q0 must hold {uam.n_dof} finite joint angles, got {q0!r}")
-    return q_arm0
+    return check_joint_angles(q0, uam.n_dof)
 
 
 def build_uav(
