@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, SupportsFloat, cast
+from typing import Any
 
 import numpy as np
 
@@ -257,6 +257,32 @@ class Circle(Trajectory):
         return [(i * T, (i + 1) * T) for i in range(self.n_stages)]
 
 
+def _ray_unit(d: Any) -> np.ndarray:
+    """The unit vector in W of a ray direction: an xz-plane angle [rad] or a 2- or 3-vector.
+
+    Raises:
+        TrajectoryError: not numbers, a non-finite angle or component, or a zero vector.
+    """
+    try:
+        u = np.asarray(d, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        u = np.array([np.nan])
+    if np.ndim(d) == 0:
+        a = float(u[0])
+        if not math.isfinite(a):
+            raise TrajectoryError(f"ray direction angle must be a finite number [rad], got {d!r}")
+        return np.array([math.cos(a), 0.0, math.sin(a)])
+    if u.size == 2:
+        u = np.array([u[0], 0.0, u[1]])
+    with np.errstate(over="ignore"):  # a norm past the largest float is refused below
+        n = float(np.linalg.norm(u)) if u.size == 3 and np.all(np.isfinite(u)) else 0.0
+    if not n > 0 or not math.isfinite(n):
+        raise TrajectoryError(
+            f"ray direction must be an angle [rad] or a finite, non-zero 2- or 3-vector, got {d!r}"
+        )
+    return u / n
+
+
 @dataclass
 class Ray(Trajectory):
     """Workspace ray of Section 5: constant acceleration, then constant speed, no end.
@@ -276,19 +302,7 @@ class Ray(Trajectory):
     duration: float = math.inf
 
     def __post_init__(self) -> None:
-        d = self.direction
-        if np.ndim(d) == 0:
-            a = float(cast(SupportsFloat, d))
-            u = np.array([math.cos(a), 0.0, math.sin(a)])
-        else:
-            u = np.asarray(d, dtype=float).reshape(-1)
-            if u.size == 2:
-                u = np.array([u[0], 0.0, u[1]])
-            n = np.linalg.norm(u)
-            if u.size != 3 or not n > 0:
-                raise TrajectoryError(f"ray direction must be a non-zero 3-vector, got {d!r}")
-            u = u / n
-        self.unit = u
+        self.unit = _ray_unit(self.direction)
         self.ta = require_positive("ta", self.ta, "s")
         self.speed = require_positive("speed", self.speed, "m/s")
 

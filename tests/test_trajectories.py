@@ -92,8 +92,27 @@ def test_waypoints_2d_and_3d():
         (lambda: Waypoints(np.array([[np.nan, 0, 0]]), (3.0,)), "finite"),
         (lambda: Circle(diameter=-1), "diameter"),
         (lambda: Ray(direction=[0, 0, 0]), "non-zero"),
+        (lambda: Ray(direction=np.nan), "finite"),
+        (lambda: Ray(direction=np.inf), "finite"),
+        (lambda: Ray(direction="up"), "finite"),
+        (lambda: Ray(direction=[np.nan, 0, 1]), "finite"),
+        (lambda: Ray(direction=[1e308, 1e308, 0]), "finite"),
+        (lambda: Ray(direction=[1, 0, 0, 0]), "3-vector"),
     ],
 )
 def test_bad_trajectories(make, word):
     with pytest.raises(TrajectoryError if word != "diameter" else ValueError, match=word):
         make()
+
+
+def test_a_ray_direction_is_a_unit_vector_in_w():
+    assert np.allclose(Ray(direction=0.0).unit, [1, 0, 0])
+    assert np.allclose(Ray(direction=[0, 2]).unit, [0, 0, 1])  # x, z
+    assert np.allclose(Ray(direction=[0, 3, 4]).unit, [0, 0.6, 0.8])
+
+
+def test_a_ray_with_a_non_finite_angle_never_reaches_the_loop(uam3):
+    from pinuam import simulate
+
+    with pytest.raises(TrajectoryError, match="finite"):
+        simulate(uam3, Ray(direction=float("nan")), t_max=0.1)
