@@ -115,6 +115,13 @@ def test_bad_input_is_refused_in_one_line(uam3, kwargs, exc, word):
     assert "\n" not in str(info.value)
 
 
+@pytest.mark.parametrize("q0", [["a", 0.0, 0.0], [1e300, 0.0, 0.0], [np.nan, 0, 0], [0.1]])
+def test_simulate_batch_checks_q0_like_simulate(uam3, q0):
+    with pytest.raises(ParameterError, match="q0") as info:
+        pinuam.simulate_batch(uam3, ["circle"], q0=q0)
+    assert "\n" not in str(info.value)
+
+
 def test_nullspace_needs_redundancy():
     u = pinuam.UAM.planar(2)
     with pytest.raises(ControllerError, match="redundant"):

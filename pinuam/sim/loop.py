@@ -36,7 +36,7 @@ from ..enums import Engine, GradientMode, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
 from ..model import UAM
-from ..params import HoverGains
+from ..params import HoverGains, check_joint_angles
 from ..result import Result, RunMeta
 from ..trajectories import Trajectory, get_trajectory
 from ..violations import check_run
@@ -314,7 +314,8 @@ def simulate_batch(
         ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
     """
     opts = _options(options, {})
-    q0_t = None if q0 is None else tuple(float(x) for x in np.asarray(q0, float).reshape(-1))
+    check_uam(uam)
+    q0_t = None if q0 is None else tuple(check_joint_angles(q0, uam.n_dof).tolist())
     specs = [
         RunSpec(
             trajectory=t,
