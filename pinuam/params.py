@@ -335,11 +335,12 @@ def available_memory() -> int | None:
     return None
 
 
-def check_run_memory(rows: int, columns: int) -> None:
+def check_run_memory(rows: int, columns: int, runs: int = 1) -> None:
     """Raise :class:`ParameterError` when ``rows x columns`` float64 values exceed the cap.
 
     The cap is :data:`MAX_RUN_BYTES`, and no more than :data:`MAX_MEMORY_FRACTION` of
-    :func:`available_memory` where the system tells it.
+    :func:`available_memory` where the system tells it. It holds for one run, and for
+    the ``runs`` runs of a batch that advance together (their rows summed).
     """
     need = int(rows) * int(columns) * 8
     avail = available_memory()
@@ -351,9 +352,11 @@ def check_run_memory(rows: int, columns: int) -> None:
             "(pinuam.params.MAX_MEMORY_FRACTION)"
         )
     if need > cap:
+        who = "the run's arrays" if runs == 1 else f"the arrays of a batch of {runs} runs"
+        fewer = "" if runs == 1 else " or fewer runs"
         raise ParameterError(
-            f"the run's arrays ({rows} rows x {columns} columns) need {need / 2**20:.0f} MiB, "
-            f"over the limit of {limit}; use a longer dt or a shorter t_max"
+            f"{who} ({rows} rows x {columns} columns) need {need / 2**20:.0f} MiB, over the "
+            f"limit of {limit}; use a longer dt or a shorter t_max{fewer}"
         )
 
 

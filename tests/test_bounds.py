@@ -135,3 +135,18 @@ def test_check_rays():
 
 def test_cli_rays_bound(capsys):
     _one_line_cli_error(capsys, ["workspace", "--rays", "100000000", "--quiet"], "MAX_RAYS")
+
+
+def test_a_batch_is_bounded_as_one_run(uam3, monkeypatch):
+    """The runs of a batch advance together, so their arrays are summed."""
+    from pinuam import SimOptions, simulate_batch
+
+    rows = 500 + 1  # 1 s at 2 ms
+    one = rows * run_columns(uam3) * 8
+    monkeypatch.setattr(bounds, "available_memory", lambda: None)
+    monkeypatch.setattr(bounds, "MAX_RUN_BYTES", int(1.5 * one))
+    opts = SimOptions(t_max=1.0)
+    assert len(simulate_batch(uam3, ["circle"], options=opts)) == 1
+    with pytest.raises(ParameterError, match="batch of 2 runs.*fewer runs") as info:
+        simulate_batch(uam3, ["circle"] * 3, options=opts)
+    assert "\n" not in str(info.value)

@@ -32,11 +32,11 @@ from numpy.typing import ArrayLike
 from .. import __version__
 from ..control.base import IKController, Objective
 from ..control.uav import HoverController, UAVController
-from ..enums import Engine, GradientMode, StopReason
+from ..enums import Engine, GradientMode, PlantKind, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
 from ..model import UAM
-from ..params import HoverGains, check_joint_angles
+from ..params import HoverGains, check_joint_angles, check_run_memory
 from ..result import Result, RunMeta
 from ..trajectories import Trajectory, get_trajectory
 from ..violations import check_run
@@ -54,6 +54,7 @@ from .setup import (
     check_uam,
     initial_posture,
     plan_run,
+    run_columns,
 )
 from .step import Eq17Fn, StopChecks, make_eq17
 
@@ -397,14 +398,17 @@ def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
     Raises:
         ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
     """
-    prepared = []
+    prepared: list[_Prepared] = []
+    rows, columns = 0, 0  # the batch's, bounded as one run's (pinuam.params.MAX_RUN_BYTES)
     for sp in specs:  # RunSpec validated its options and plant when it was made
         if not isinstance(sp, RunSpec):
             raise ParameterError(f"simulate_runs takes RunSpec records, got {type(sp).__name__}")
-        prepared.append(
-            _prepare(uam, sp.trajectory, sp.controller, sp.options, sp.make_plant(), sp.q0,
-                     sp.k0, None, sp.gradient, sp.gains, None)
-        )  # fmt: skip
+        p = _prepare(uam, sp.trajectory, sp.controller, sp.options, sp.make_plant(), sp.q0,
+                     sp.k0, None, sp.gradient, sp.gains, None)  # fmt: skip
+        prepared.append(p)
+        rows += p.run.plan.n_steps + 1
+        columns = max(columns, run_columns(uam, p.run.plant.kind is PlantKind.FULL))
+        check_run_memory(rows, columns, len(prepared))
     return _execute(prepared)
 
 
