@@ -150,3 +150,14 @@ def test_a_batch_is_bounded_as_one_run(uam3, monkeypatch):
     with pytest.raises(ParameterError, match="batch of 2 runs.*fewer runs") as info:
         simulate_batch(uam3, ["circle"] * 3, options=opts)
     assert "\n" not in str(info.value)
+
+
+def test_check_run_size_lets_a_caller_check_its_own_runs_up_front(uam3):
+    from pinuam.sim.setup import check_run_size
+
+    check_run_size(uam3, 15.0, 2e-3)
+    check_run_size(uam3, 15.0, 2e-3, FullPlant())
+    with pytest.raises(ParameterError, match="MAX_STEPS"):
+        check_run_size(uam3, 1e9, 2e-3)  # a workspace ray's time cap of 1e9 s
+    with pytest.raises(ParameterError, match="physics_dt"):
+        check_run_size(uam3, 15.0, 2e-3, FullPlant(physics_dt=1e-8))

@@ -44,6 +44,7 @@ __all__ = [
     "build_controller",
     "build_uav",
     "check_redundancy",
+    "check_run_size",
     "check_task_rank",
     "check_uam",
     "default_dt",
@@ -129,11 +130,22 @@ def run_columns(uam: UAM, full_plant: bool = False) -> int:
     return 14 * n + 256 if full_plant else 8 * n + 136
 
 
-def _check_size(uam: UAM, T: float, dt: float, plant: Plant | None) -> None:
+def check_run_size(uam: UAM, T: float, dt: float, plant: Plant | None = None) -> None:
     """Refuse a run over the bounds of :mod:`pinuam.params` before anything is allocated.
 
     Its joints (:data:`~pinuam.params.MAX_DOF`), its control and physics steps
     (:data:`~pinuam.params.MAX_STEPS`) and its arrays' memory (:func:`run_columns`).
+    :func:`plan_run` calls it; a caller that plans runs of its own (a scan's time cap)
+    can check them up front.
+
+    Args:
+        uam: The model.
+        T: Simulated time [s].
+        dt: Control step [s].
+        plant: What runs it (its physics step and rows), default the paper plant.
+
+    Raises:
+        ParameterError: over a bound, naming it.
     """
     check_dof(uam.n_dof, f"{uam.name}: the number of arm joints", minimum=1)
     steps = T / dt
@@ -166,7 +178,7 @@ def plan_run(
     T = traj.duration if options.t_max is None else min(traj.duration, options.t_max)
     if not math.isfinite(T):
         raise ParameterError(f"trajectory {traj.name!r} is open-ended: give t_max")
-    _check_size(uam, T, dt, plant)
+    check_run_size(uam, T, dt, plant)
     # whole steps within T (never past a time cap; 1e-9: T a multiple of dt up to round-off)
     n_steps = int(math.floor(T / dt + 1e-9))
     if n_steps < 1:
