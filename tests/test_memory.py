@@ -84,3 +84,23 @@ def test_many_models_in_one_process_do_not_grow_memory():
     gc.collect()
     assert sum(r() is not None for r in refs) == 0
     assert _rss_mib() - before < 25.0
+
+
+def test_the_per_model_tables_drop_a_model_they_outlive():
+    """The weak-key tables of the posture, rotors and limit checks let their model go."""
+    from pinuam.actuation.rotors import _DEFAULT_ROTORS, default_rotors
+    from pinuam.posture import _PAPER_POSTURES, paper_posture
+    from pinuam.violations import _POOLS, step_generalized_forces
+
+    uam = UAM.planar(4)
+    result = simulate(uam, t_max=T_MAX)
+    paper_posture(uam)
+    default_rotors(uam)
+    step_generalized_forces(uam, result)
+    assert uam in _PAPER_POSTURES and uam in _DEFAULT_ROTORS and uam.model in _POOLS
+    sizes = len(_PAPER_POSTURES), len(_DEFAULT_ROTORS), len(_POOLS)
+    refs = [weakref.ref(uam), weakref.ref(uam.model)]
+    del uam, result
+    gc.collect()
+    assert all(r() is None for r in refs)
+    assert (len(_PAPER_POSTURES), len(_DEFAULT_ROTORS), len(_POOLS)) == tuple(n - 1 for n in sizes)
