@@ -3,7 +3,8 @@
 All quantities are SI: kg, m, kg·m², N/m, N·s/m, N/(m·s), N·m/rad, ...
 
 The bounds (:data:`MAX_DOF`, :data:`MAX_STEPS`, :data:`MAX_RUN_BYTES`,
-:data:`MAX_MEMORY_FRACTION`, :data:`MAX_RAYS`, :data:`MAX_JOINT_ANGLE`) are checked at the
+:data:`MAX_MEMORY_FRACTION`, :data:`MAX_RAYS`, :data:`MAX_JOINT_ANGLE`,
+:data:`MAX_MAGNITUDE`) are checked at the
 boundary, before any work, each with a one-line :class:`~pinuam.errors.ParameterError`
 that names the limit. They are read when checked, so a user who means it raises one
 for the process: ``pinuam.params.MAX_DOF = 200``.
@@ -12,7 +13,7 @@ for the process: ``pinuam.params.MAX_DOF = 200``.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,7 @@ __all__ = [
     "LINK_RADIUS",
     "MAX_DOF",
     "MAX_JOINT_ANGLE",
+    "MAX_MAGNITUDE",
     "MAX_MEMORY_FRACTION",
     "MAX_RAYS",
     "MAX_RUN_BYTES",
@@ -37,6 +39,7 @@ __all__ = [
     "available_memory",
     "check_dof",
     "check_joint_angles",
+    "check_magnitude",
     "check_rays",
     "check_run_memory",
     "check_steps",
@@ -155,6 +158,9 @@ class PaperParams:
                 raise ParameterError(f"{name} must be a finite number [m], got {v!r}")
         require_positive("joint_limit", self.joint_limit, "rad")
         require_positive("joint_velocity_limit", self.joint_velocity_limit, "rad/s")
+        for f in fields(self):
+            if f.name != "n_dof":
+                check_magnitude(f.name, getattr(self, f.name))
         self._check_triangle_inequality()
 
     def _derive_inertias(self) -> None:
@@ -241,7 +247,7 @@ class PIDGains:
 
     def __post_init__(self) -> None:
         for name in ("kP", "kD", "kI"):
-            require_nonnegative(name, getattr(self, name))
+            check_magnitude(name, require_nonnegative(name, getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -291,6 +297,34 @@ MAX_RAYS = 100_000
 #: Largest ``|q0_i|`` of an initial joint angle [rad]: one turn either way holds every
 #: posture, and an angle past it is a unit mistake (degrees) or a garbage value.
 MAX_JOINT_ANGLE = 2 * math.pi
+
+
+#: Largest magnitude of a scalar parameter in SI units (a length, time, speed, mass,
+#: inertia, gain or weight): 1e12, room for a deliberately extreme weight (``k0 = 1e12``
+#: to make a run diverge). Past it a value is a unit mistake or garbage (a ray's
+#: ``ta = 1e300`` overflowed ``ta**2``; ``k0 = 1e300`` ran and "diverged").
+MAX_MAGNITUDE = 1e12
+
+
+def check_magnitude(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a float, or a :class:`ParameterError` beyond ±:data:`MAX_MAGNITUDE`.
+
+    Args:
+        name: The parameter, for the message.
+        value: A number (already checked finite, or refused here).
+        unit: Its SI unit, for the message.
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not abs(v) <= MAX_MAGNITUDE:
+        suffix = f" {unit}" if unit else ""
+        raise ParameterError(
+            f"{name} must be a finite number within ±{MAX_MAGNITUDE:g}{suffix} "
+            f"(pinuam.params.MAX_MAGNITUDE; a unit mistake?), got {v:g}"
+        )
+    return v
 
 
 def check_dof(n_dof: Any, name: str = "n_dof", minimum: int = 2) -> int:

@@ -27,6 +27,7 @@ import numpy as np
 
 from .enums import normalize_name
 from .errors import TrajectoryError, require_positive
+from .params import check_magnitude
 
 __all__ = [
     "PAPER_STAGES",
@@ -123,6 +124,7 @@ class Waypoints(Trajectory):
         pts = np.asarray(self.points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] not in (2, 3) or not np.all(np.isfinite(pts)):
             raise TrajectoryError("waypoints must be a finite (m, 2) or (m, 3) array of metres")
+        check_magnitude("a waypoint coordinate", float(np.max(np.abs(pts), initial=0.0)), "m")
         if pts.shape[1] == 2:
             pts = np.column_stack([pts[:, 0], np.zeros(len(pts)), pts[:, 1]])
         if not np.allclose(pts[0], 0.0):
@@ -134,9 +136,9 @@ class Waypoints(Trajectory):
             raise TrajectoryError(
                 f"{len(pts) - 1} stages need {len(pts) - 1} durations, got {len(durs)}"
             )
-        self.ta = require_positive("ta", self.ta, "s")
+        self.ta = check_magnitude("ta", require_positive("ta", self.ta, "s"), "s")
         for d in durs:
-            require_positive("stage duration", d, "s")
+            check_magnitude("stage duration", require_positive("stage duration", d, "s"), "s")
             if d <= 2 * self.ta:
                 raise TrajectoryError(
                     f"stage duration {d} s must exceed twice the acceleration time ({self.ta} s)"
@@ -213,13 +215,13 @@ class Circle(Trajectory):
     name: str = "circle"
 
     def __post_init__(self) -> None:
-        require_positive("diameter", self.diameter, "m")
-        require_positive("duration", self.duration, "s")
-        require_positive("turns", self.turns)
+        check_magnitude("diameter", require_positive("diameter", self.diameter, "m"), "m")
+        check_magnitude("duration", require_positive("duration", self.duration, "s"), "s")
+        check_magnitude("turns", require_positive("turns", self.turns))
         if int(self.n_stages) != self.n_stages or self.n_stages < 1:
             raise TrajectoryError(f"n_stages must be a positive integer, got {self.n_stages}")
         self.n_stages = int(self.n_stages)
-        self.ta = require_positive("ta", self.ta, "s")
+        self.ta = check_magnitude("ta", require_positive("ta", self.ta, "s"), "s")
         if self.duration / self.n_stages <= 2 * self.ta:
             raise TrajectoryError("each circle stage must last more than twice ta")
 
@@ -303,8 +305,8 @@ class Ray(Trajectory):
 
     def __post_init__(self) -> None:
         self.unit = _ray_unit(self.direction)
-        self.ta = require_positive("ta", self.ta, "s")
-        self.speed = require_positive("speed", self.speed, "m/s")
+        self.ta = check_magnitude("ta", require_positive("ta", self.ta, "s"), "s")
+        self.speed = check_magnitude("speed", require_positive("speed", self.speed, "m/s"), "m/s")
 
     @property
     def acceleration(self) -> float:

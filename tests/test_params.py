@@ -86,3 +86,31 @@ def test_params_stay_frozen():
     p = PaperParams(I_uav_yy=0.25)
     with pytest.raises(AttributeError):
         p.I_uav_xx = 1.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"m_uav": 1e300}, {"l_link": 2e12, "a_link_cog": 0.1}, {"x0": -1e13}, {"I_uav_yy": 1e13}],
+)
+def test_absurd_magnitudes_are_refused(kwargs):
+    with pytest.raises(ParameterError, match="MAX_MAGNITUDE") as info:
+        PaperParams(**kwargs)
+    assert "\n" not in str(info.value) and next(iter(kwargs)) in str(info.value)
+
+
+def test_absurd_gains_are_refused():
+    from pinuam import PIDGains
+
+    assert PIDGains(1e6, 0.0, 0.0).kP == 1e6
+    with pytest.raises(ParameterError, match="kD.*MAX_MAGNITUDE"):
+        PIDGains(1.0, 1e300, 0.0)
+
+
+def test_the_magnitude_bound_is_read_when_checked(monkeypatch):
+    from pinuam import params
+
+    monkeypatch.setattr(params, "MAX_MAGNITUDE", 4.0)
+    with pytest.raises(ParameterError, match="m_uav"):
+        PaperParams()  # 4.2 kg
+    monkeypatch.setattr(params, "MAX_MAGNITUDE", 1e12)
+    assert PaperParams().m_uav == 4.2

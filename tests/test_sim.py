@@ -99,6 +99,8 @@ def test_open_ended_trajectory_needs_t_max(uam3):
         ({"dt": 0.0}, ParameterError, "dt"),
         ({"dt": -1e-3}, ParameterError, "dt"),
         ({"k0": -1.0}, ParameterError, "k0"),
+        ({"k0": 1e300}, ParameterError, "k0.*MAX_MAGNITUDE"),
+        ({"ee_gain": 1e300}, ParameterError, "ee_gain.*MAX_MAGNITUDE"),
         ({"q0": [0.1, 0.2]}, ParameterError, "q0"),
         ({"q0": [1e300, 0.0, 0.0]}, ParameterError, "MAX_JOINT_ANGLE"),
         ({"q0": [90.0, -45.0, 0.0]}, ParameterError, "degrees"),

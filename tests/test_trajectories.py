@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pinuam import TrajectoryError
+from pinuam import ParameterError, TrajectoryError
 from pinuam.trajectories import (
     PAPER_STAGES,
     PAPER_TA,
@@ -98,11 +98,18 @@ def test_waypoints_2d_and_3d():
         (lambda: Ray(direction=[np.nan, 0, 1]), "finite"),
         (lambda: Ray(direction=[1e308, 1e308, 0]), "finite"),
         (lambda: Ray(direction=[1, 0, 0, 0]), "3-vector"),
+        (lambda: Ray(ta=1e300), "MAX_MAGNITUDE"),  # overflowed ta**2 in sample()
+        (lambda: Ray(speed=1e300), "MAX_MAGNITUDE"),
+        (lambda: Circle(diameter=1e300), "MAX_MAGNITUDE"),
+        (lambda: Waypoints(np.array([[1e300, 0.0]]), (3.0,)), "MAX_MAGNITUDE"),
+        (lambda: Waypoints(np.array([[0.1, 0.0]]), (3e12,)), "MAX_MAGNITUDE"),
     ],
 )
 def test_bad_trajectories(make, word):
-    with pytest.raises(TrajectoryError if word != "diameter" else ValueError, match=word):
+    exc = {"diameter": ValueError, "MAX_MAGNITUDE": ParameterError}.get(word, TrajectoryError)
+    with pytest.raises(exc, match=word) as info:
         make()
+    assert "\n" not in str(info.value)
 
 
 def test_a_ray_direction_is_a_unit_vector_in_w():

@@ -14,6 +14,7 @@ from typing import Any
 
 from ..enums import Engine, Eq17Variant, StopReason, parse_enum
 from ..errors import ParameterError, require_nonnegative, require_positive
+from ..params import check_magnitude
 
 __all__ = ["Engine", "Eq17Variant", "SimOptions", "StopCriteria", "StopReason"]
 
@@ -123,7 +124,11 @@ class SimOptions:
         if not isinstance(self.stop, StopCriteria):
             raise ParameterError(f"stop must be a StopCriteria, got {type(self.stop).__name__}")
         set_(self, "eq17", parse_enum(Eq17Variant, self.eq17, "eq17 variant"))
-        set_(self, "ee_gain", require_nonnegative("ee_gain", self.ee_gain))
+        set_(
+            self,
+            "ee_gain",
+            check_magnitude("ee_gain", require_nonnegative("ee_gain", self.ee_gain)),
+        )
         set_(self, "engine", parse_enum(Engine, self.engine, "engine"))
         if self.trim is not None:
             set_(self, "trim", bool(self.trim))

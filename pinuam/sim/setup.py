@@ -30,6 +30,7 @@ from ..params import (
     HoverGains,
     check_dof,
     check_joint_angles,
+    check_magnitude,
     check_run_memory,
     check_steps,
 )
@@ -222,6 +223,8 @@ def build_controller(
             )
         return controller
     key = canonical_controller(controller)
+    if k0 is not None:
+        check_magnitude("k0", k0)
     if objective is not None and gradient is not None:
         raise ControllerError("gradient given beside an objective; set it on the objective")
     extra = [
