@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+import numpy as np
+
 from ..enums import Engine, Eq17Variant, StopReason, parse_enum
 from ..errors import ParameterError, require_nonnegative, require_positive
 from ..params import check_magnitude
@@ -63,6 +65,13 @@ class StopCriteria:
             f.name: (None if math.isinf(getattr(self, f.name)) else getattr(self, f.name))
             for f in fields(self)
         }
+
+
+def _flag(name: str, value: Any) -> bool:
+    """``value`` as a bool; anything but ``True``/``False`` (``"no"`` was true) is refused."""
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    raise ParameterError(f"{name} must be True, False or None, got {value!r}")
 
 
 def _task_axes(axes: Any) -> tuple[int, ...]:
@@ -130,10 +139,9 @@ class SimOptions:
             check_magnitude("ee_gain", require_nonnegative("ee_gain", self.ee_gain)),
         )
         set_(self, "engine", parse_enum(Engine, self.engine, "engine"))
-        if self.trim is not None:
-            set_(self, "trim", bool(self.trim))
-        if self.planar is not None:
-            set_(self, "planar", bool(self.planar))
+        for name in ("trim", "planar"):
+            if getattr(self, name) is not None:
+                set_(self, name, _flag(name, getattr(self, name)))
         if self.task_axes is not None:
             set_(self, "task_axes", _task_axes(self.task_axes))
 

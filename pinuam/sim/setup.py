@@ -210,8 +210,9 @@ def build_controller(
     Raises:
         ControllerError: ``k0``, ``objective``, ``gradient`` or ``limits`` beside a
             controller instance (configure the instance instead), ``gradient`` beside an
-            objective, or ``k0``/``objective``/``gradient`` for a controller without a
-            null-space term.
+            objective, ``k0``/``objective``/``gradient`` for a controller without a
+            null-space term, or an ``objective`` that is not an :class:`Objective`.
+        ParameterError: ``k0`` beyond :data:`~pinuam.params.MAX_MAGNITUDE`.
     """
     if isinstance(controller, IKController):
         named = (("k0", k0), ("objective", objective), ("gradient", gradient), ("limits", limits))
@@ -225,6 +226,10 @@ def build_controller(
     key = canonical_controller(controller)
     if k0 is not None:
         check_magnitude("k0", k0)
+    if objective is not None and not isinstance(objective, Objective):
+        raise ControllerError(
+            f"objective must be an Objective (pinuam.control), got {type(objective).__name__}"
+        )
     if objective is not None and gradient is not None:
         raise ControllerError("gradient given beside an objective; set it on the objective")
     extra = [
@@ -317,6 +322,7 @@ def build_uav(
     Raises:
         ControllerError: ``uav`` is not a UAVController, or ``gains``/``trim`` are
             given beside it (a ready-made controller is used as given).
+        ParameterError: ``gains`` is not a :class:`~pinuam.params.HoverGains`.
 
     ``own`` is the plant's controller (the SE(3) controller of the full plant for a 3D
     robot), used when neither ``uav`` nor ``gains`` (the PID's) is given.
@@ -331,6 +337,8 @@ def build_uav(
                 "on the instance"
             )
         return uav
+    if gains is not None and not isinstance(gains, HoverGains):
+        raise ParameterError(f"gains must be a HoverGains, got {type(gains).__name__}")
     if own is not None:
         return own
     g_b0 = pin.computeGeneralizedGravity(uam.model, uam.model.createData(), q)[:6]
