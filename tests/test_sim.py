@@ -394,3 +394,20 @@ def test_cli_refuses_an_absurd_q0_in_one_line(capsys):
     assert main(["simulate", "--q0=1e300,0,0,0", "--t-max", "0.1"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "MAX_JOINT_ANGLE" in err
+
+
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["--objective", "cog:1e300"], "objective weight.*MAX_MAGNITUDE"),
+        (["--k0", "1e300"], "k0.*MAX_MAGNITUDE"),
+        (["--waypoints", "0.1,0;0,0", "--durations", "3,3", "--ta", "1e300"], "ta.*MAX_MAG"),
+    ],
+)
+def test_cli_refuses_absurd_parameters_in_one_line(capsys, argv, word):
+    """Each ran (and "diverged"), or overflowed deep in the loop, before the bound."""
+    import re
+
+    assert main(["simulate", "--t-max", "0.1", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.search(word, err), err

@@ -31,6 +31,7 @@ import numpy as np
 from ..enums import GradientMode, normalize_name, parse_enum
 from ..errors import ControllerError
 from ..kinematics import BodyKinematics, StepKinematics, rows_as_axes
+from ..params import check_magnitude
 from .base import Objective
 
 if TYPE_CHECKING:
@@ -438,6 +439,7 @@ class WeightedSum(Objective):
     Raises:
         ControllerError: empty, non-finite weight, or an item that is not an
             :class:`~pinuam.control.base.Objective`.
+        ParameterError: a weight beyond :data:`~pinuam.params.MAX_MAGNITUDE`.
     """
 
     def __init__(self, terms: Sequence[tuple[float, Objective]]) -> None:
@@ -448,6 +450,7 @@ class WeightedSum(Objective):
         for c, o in pairs:
             if not math.isfinite(c):
                 raise ControllerError(f"objective weight must be finite, got {c}")
+            check_magnitude("objective weight", c)
             if not isinstance(o, Objective):
                 raise ControllerError(
                     f"{o!r} is not an Objective (subclass pinuam.control.Objective)"
