@@ -404,8 +404,15 @@ def check_rays(rays: Any) -> int:
     return int(rays)
 
 
-def check_joint_angles(q: Any, n: int, name: str = "q0") -> np.ndarray:
+def check_joint_angles(q: Any, n: int, name: str = "q0", limits: Any = None) -> np.ndarray:
     """``q`` as a float array of ``n`` finite angles within :data:`MAX_JOINT_ANGLE` [rad].
+
+    Args:
+        q: The angles.
+        n: How many there must be.
+        name: What they are, for the message.
+        limits: Joint position limits (each joint's finite ``|lower|``, ``|upper|``) that
+            widen the bound of that joint where they reach past it [rad].
 
     Raises:
         ParameterError: not numbers, the wrong count, non-finite or absurd values.
@@ -416,10 +423,16 @@ def check_joint_angles(q: Any, n: int, name: str = "q0") -> np.ndarray:
         raise ParameterError(f"{name} must be {n} joint angles [rad], got {q!r}") from None
     if arr.size != n or not np.all(np.isfinite(arr)):
         raise ParameterError(f"{name} must hold {n} finite joint angles [rad], got {q!r}")
-    worst = float(np.max(np.abs(arr))) if arr.size else 0.0
-    if worst > MAX_JOINT_ANGLE:
+    bound = np.full(n, MAX_JOINT_ANGLE)
+    for lim in () if limits is None else limits:
+        a = np.abs(np.asarray(lim, dtype=float).reshape(-1))
+        bound = np.maximum(bound, np.where(np.isfinite(a), a, 0.0))
+    over = np.abs(arr) > bound
+    if np.any(over):
+        i = int(np.argmax(over))
         raise ParameterError(
-            f"{name} has an angle of {worst:.6g} rad, beyond ±{MAX_JOINT_ANGLE:.6g} rad "
-            "(pinuam.params.MAX_JOINT_ANGLE: one turn either way; degrees given?)"
+            f"{name}[{i}] = {arr[i]:.6g} rad is beyond ±{bound[i]:.6g} rad "
+            "(pinuam.params.MAX_JOINT_ANGLE, one turn either way, or the joint's limits; "
+            "degrees given?)"
         )
     return arr

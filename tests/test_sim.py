@@ -411,3 +411,12 @@ def test_cli_refuses_absurd_parameters_in_one_line(capsys, argv, word):
     assert main(["simulate", "--t-max", "0.1", *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and re.search(word, err), err
+
+
+def test_joint_limits_past_one_turn_widen_the_q0_bound(uam3):
+    wide = pinuam.UAM.planar(params=pinuam.PaperParams(n_dof=3, joint_limit=3 * math.pi))
+    q0 = [7.0, -1.0, 0.5]  # past one turn, within the joint's 3 pi
+    r = pinuam.simulate(wide, "circle", "pseudoinverse", q0=q0, t_max=0.01)
+    assert r.meta.q0 == pytest.approx(tuple(q0))
+    with pytest.raises(ParameterError, match=r"q0\[0\] = 7 rad"):
+        pinuam.simulate(uam3, "circle", "pseudoinverse", q0=q0, t_max=0.01)  # limits 2 pi

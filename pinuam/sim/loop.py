@@ -316,7 +316,8 @@ def simulate_batch(
     """
     opts = _options(options, {})
     check_uam(uam)
-    q0_t = None if q0 is None else tuple(check_joint_angles(q0, uam.n_dof).tolist())
+    limits = (uam.q_lower, uam.q_upper)
+    q0_t = None if q0 is None else tuple(check_joint_angles(q0, uam.n_dof, limits=limits).tolist())
     specs = [
         RunSpec(
             trajectory=t,

@@ -293,13 +293,13 @@ def initial_posture(
 
     Raises:
         ParameterError: ``q0`` has the wrong size, is not finite, or has an angle beyond
-            :data:`~pinuam.params.MAX_JOINT_ANGLE`.
+            :data:`~pinuam.params.MAX_JOINT_ANGLE` and the joint's position limits.
     """
     if q0 is None:
         if uam.params is not None:
             return paper_posture(uam)
         return balanced_posture(uam, task_axes=task_axes, cog_axes=(0,) if planar else None)
-    return check_joint_angles(q0, uam.n_dof)
+    return check_joint_angles(q0, uam.n_dof, limits=(uam.q_lower, uam.q_upper))
 
 
 def build_uav(
