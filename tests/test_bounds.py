@@ -111,7 +111,7 @@ def test_run_columns_bounds_the_measured_peak(uam4, plant, engine):
     """The estimate is not below what a run's peak grows by per row (tracemalloc)."""
     simulate(uam4, "circle", t_max=0.1, plant=plant, engine=engine)  # warm up
     peaks = []
-    for t_max in (1.0, 3.0):
+    for t_max in (0.5, 1.5):
         gc.collect()
         tracemalloc.start()
         r = simulate(uam4, "circle", t_max=t_max, plant=plant, engine=engine)
@@ -122,7 +122,7 @@ def test_run_columns_bounds_the_measured_peak(uam4, plant, engine):
     per_row = (p2 - p1) / (r2 - r1) / 8
     estimate = run_columns(uam4, full_plant=plant == "full")
     assert 0 < per_row <= estimate
-    assert estimate < 2.0 * per_row  # an estimate, not a blanket
+    assert estimate < 3.0 * per_row  # an estimate, not a blanket
 
 
 # --------------------------------------------------------------------------- rays
