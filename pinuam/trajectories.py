@@ -21,12 +21,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, SupportsFloat, cast
+from typing import Any
 
 import numpy as np
 
 from .enums import normalize_name
 from .errors import TrajectoryError, require_positive
+from .params import check_magnitude
 
 __all__ = [
     "PAPER_STAGES",
@@ -123,6 +124,7 @@ class Waypoints(Trajectory):
         pts = np.asarray(self.points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] not in (2, 3) or not np.all(np.isfinite(pts)):
             raise TrajectoryError("waypoints must be a finite (m, 2) or (m, 3) array of metres")
+        check_magnitude("a waypoint coordinate", float(np.max(np.abs(pts), initial=0.0)), "m")
         if pts.shape[1] == 2:
             pts = np.column_stack([pts[:, 0], np.zeros(len(pts)), pts[:, 1]])
         if not np.allclose(pts[0], 0.0):
@@ -134,9 +136,9 @@ class Waypoints(Trajectory):
             raise TrajectoryError(
                 f"{len(pts) - 1} stages need {len(pts) - 1} durations, got {len(durs)}"
             )
-        self.ta = require_positive("ta", self.ta, "s")
+        self.ta = check_magnitude("ta", require_positive("ta", self.ta, "s"), "s")
         for d in durs:
-            require_positive("stage duration", d, "s")
+            check_magnitude("stage duration", require_positive("stage duration", d, "s"), "s")
             if d <= 2 * self.ta:
                 raise TrajectoryError(
                     f"stage duration {d} s must exceed twice the acceleration time ({self.ta} s)"
@@ -213,13 +215,13 @@ class Circle(Trajectory):
     name: str = "circle"
 
     def __post_init__(self) -> None:
-        require_positive("diameter", self.diameter, "m")
-        require_positive("duration", self.duration, "s")
-        require_positive("turns", self.turns)
+        check_magnitude("diameter", require_positive("diameter", self.diameter, "m"), "m")
+        check_magnitude("duration", require_positive("duration", self.duration, "s"), "s")
+        check_magnitude("turns", require_positive("turns", self.turns))
         if int(self.n_stages) != self.n_stages or self.n_stages < 1:
             raise TrajectoryError(f"n_stages must be a positive integer, got {self.n_stages}")
         self.n_stages = int(self.n_stages)
-        self.ta = require_positive("ta", self.ta, "s")
+        self.ta = check_magnitude("ta", require_positive("ta", self.ta, "s"), "s")
         if self.duration / self.n_stages <= 2 * self.ta:
             raise TrajectoryError("each circle stage must last more than twice ta")
 
@@ -257,6 +259,32 @@ class Circle(Trajectory):
         return [(i * T, (i + 1) * T) for i in range(self.n_stages)]
 
 
+def _ray_unit(d: Any) -> np.ndarray:
+    """The unit vector in W of a ray direction: an xz-plane angle [rad] or a 2- or 3-vector.
+
+    Raises:
+        TrajectoryError: not numbers, a non-finite angle or component, or a zero vector.
+    """
+    try:
+        u = np.asarray(d, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        u = np.array([np.nan])
+    if np.ndim(d) == 0:
+        a = float(u[0])
+        if not math.isfinite(a):
+            raise TrajectoryError(f"ray direction angle must be a finite number [rad], got {d!r}")
+        return np.array([math.cos(a), 0.0, math.sin(a)])
+    if u.size == 2:
+        u = np.array([u[0], 0.0, u[1]])
+    with np.errstate(over="ignore"):  # a norm past the largest float is refused below
+        n = float(np.linalg.norm(u)) if u.size == 3 and np.all(np.isfinite(u)) else 0.0
+    if not n > 0 or not math.isfinite(n):
+        raise TrajectoryError(
+            f"ray direction must be an angle [rad] or a finite, non-zero 2- or 3-vector, got {d!r}"
+        )
+    return u / n
+
+
 @dataclass
 class Ray(Trajectory):
     """Workspace ray of Section 5: constant acceleration, then constant speed, no end.
@@ -276,21 +304,9 @@ class Ray(Trajectory):
     duration: float = math.inf
 
     def __post_init__(self) -> None:
-        d = self.direction
-        if np.ndim(d) == 0:
-            a = float(cast(SupportsFloat, d))
-            u = np.array([math.cos(a), 0.0, math.sin(a)])
-        else:
-            u = np.asarray(d, dtype=float).reshape(-1)
-            if u.size == 2:
-                u = np.array([u[0], 0.0, u[1]])
-            n = np.linalg.norm(u)
-            if u.size != 3 or not n > 0:
-                raise TrajectoryError(f"ray direction must be a non-zero 3-vector, got {d!r}")
-            u = u / n
-        self.unit = u
-        self.ta = require_positive("ta", self.ta, "s")
-        self.speed = require_positive("speed", self.speed, "m/s")
+        self.unit = _ray_unit(self.direction)
+        self.ta = check_magnitude("ta", require_positive("ta", self.ta, "s"), "s")
+        self.speed = check_magnitude("speed", require_positive("speed", self.speed, "m/s"), "m/s")
 
     @property
     def acceleration(self) -> float:

@@ -99,7 +99,18 @@ def test_open_ended_trajectory_needs_t_max(uam3):
         ({"dt": 0.0}, ParameterError, "dt"),
         ({"dt": -1e-3}, ParameterError, "dt"),
         ({"k0": -1.0}, ParameterError, "k0"),
+        ({"k0": 1e300}, ParameterError, "k0.*MAX_MAGNITUDE"),
+        ({"ee_gain": 1e300}, ParameterError, "ee_gain.*MAX_MAGNITUDE"),
+        ({"objective": "cog"}, ControllerError, "objective must be an Objective"),
+        ({"gains": 37.0}, ParameterError, "gains must be a HoverGains"),
+        ({"planar": "no"}, ParameterError, "planar must be True, False or None"),
+        ({"trim": 0}, ParameterError, "trim must be True, False or None"),
         ({"q0": [0.1, 0.2]}, ParameterError, "q0"),
+        ({"q0": [1e300, 0.0, 0.0]}, ParameterError, "MAX_JOINT_ANGLE"),
+        ({"q0": [90.0, -45.0, 0.0]}, ParameterError, "degrees"),
+        ({"q0": [np.nan, 0.0, 0.0]}, ParameterError, "finite"),
+        ({"q0": [np.inf, 0.0, 0.0]}, ParameterError, "finite"),
+        ({"q0": ["a", 0.0, 0.0]}, ParameterError, "q0"),
         ({"eq17": "wrong"}, ParameterError, "eq17"),
         ({"task_axes": (0, 0)}, ParameterError, "task_axes"),
     ],
@@ -107,6 +118,13 @@ def test_open_ended_trajectory_needs_t_max(uam3):
 def test_bad_input_is_refused_in_one_line(uam3, kwargs, exc, word):
     with pytest.raises(exc, match=word) as info:
         pinuam.simulate(uam3, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("q0", [["a", 0.0, 0.0], [1e300, 0.0, 0.0], [np.nan, 0, 0], [0.1]])
+def test_simulate_batch_checks_q0_like_simulate(uam3, q0):
+    with pytest.raises(ParameterError, match="q0") as info:
+        pinuam.simulate_batch(uam3, ["circle"], q0=q0)
     assert "\n" not in str(info.value)
 
 
@@ -344,3 +362,61 @@ def test_user_hover_controller_with_preset_integrators(uam3):
     assert uav.int_z != -0.01  # updated in place
     with pytest.raises(ControllerError, match="UAVController"):
         pinuam.simulate(uam3, STILL, "nullspace", t_max=0.1, uav="pid")
+
+
+@pytest.mark.parametrize(
+    "uam, word",
+    [
+        (None, "got NoneType; build one with UAM.planar"),
+        ("planar-4dof", r"UAM\.planar\(4\)"),
+        ("hextilt_flying_arm_5", r"UAM\.from_example_robot_data\('hextilt_flying_arm_5'\)"),
+        (42, "got int"),
+    ],
+)
+def test_simulate_needs_a_model_not_a_name(uam, word):
+    """A name is refused with the call that builds its model (the caller keeps the model)."""
+    for run in (
+        lambda: pinuam.simulate(uam),
+        lambda: pinuam.simulate_batch(uam, ["circle"]),
+    ):
+        with pytest.raises(pinuam.ModelError, match=word) as info:
+            run()
+        assert "\n" not in str(info.value)
+
+
+def test_a_q0_within_one_turn_is_taken(uam3):
+    q0 = [2 * math.pi, -2 * math.pi, 0.5]
+    r = pinuam.simulate(uam3, "circle", "pseudoinverse", q0=q0, t_max=0.01)
+    assert r.meta.q0 == pytest.approx(tuple(q0))
+
+
+def test_cli_refuses_an_absurd_q0_in_one_line(capsys):
+    assert main(["simulate", "--q0=1e300,0,0,0", "--t-max", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "MAX_JOINT_ANGLE" in err
+
+
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["--objective", "cog:1e300"], "objective weight.*MAX_MAGNITUDE"),
+        (["--k0", "1e300"], "k0.*MAX_MAGNITUDE"),
+        (["--waypoints", "0.1,0;0,0", "--durations", "3,3", "--ta", "1e300"], "ta.*MAX_MAG"),
+    ],
+)
+def test_cli_refuses_absurd_parameters_in_one_line(capsys, argv, word):
+    """Each ran (and "diverged"), or overflowed deep in the loop, before the bound."""
+    import re
+
+    assert main(["simulate", "--t-max", "0.1", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.search(word, err), err
+
+
+def test_joint_limits_past_one_turn_widen_the_q0_bound(uam3):
+    wide = pinuam.UAM.planar(params=pinuam.PaperParams(n_dof=3, joint_limit=3 * math.pi))
+    q0 = [7.0, -1.0, 0.5]  # past one turn, within the joint's 3 pi
+    r = pinuam.simulate(wide, "circle", "pseudoinverse", q0=q0, t_max=0.01)
+    assert r.meta.q0 == pytest.approx(tuple(q0))
+    with pytest.raises(ParameterError, match=r"q0\[0\] = 7 rad"):
+        pinuam.simulate(uam3, "circle", "pseudoinverse", q0=q0, t_max=0.01)  # limits 2 pi

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pinuam import TrajectoryError
+from pinuam import ParameterError, TrajectoryError
 from pinuam.trajectories import (
     PAPER_STAGES,
     PAPER_TA,
@@ -92,8 +92,34 @@ def test_waypoints_2d_and_3d():
         (lambda: Waypoints(np.array([[np.nan, 0, 0]]), (3.0,)), "finite"),
         (lambda: Circle(diameter=-1), "diameter"),
         (lambda: Ray(direction=[0, 0, 0]), "non-zero"),
+        (lambda: Ray(direction=np.nan), "finite"),
+        (lambda: Ray(direction=np.inf), "finite"),
+        (lambda: Ray(direction="up"), "finite"),
+        (lambda: Ray(direction=[np.nan, 0, 1]), "finite"),
+        (lambda: Ray(direction=[1e308, 1e308, 0]), "finite"),
+        (lambda: Ray(direction=[1, 0, 0, 0]), "3-vector"),
+        (lambda: Ray(ta=1e300), "MAX_MAGNITUDE"),  # overflowed ta**2 in sample()
+        (lambda: Ray(speed=1e300), "MAX_MAGNITUDE"),
+        (lambda: Circle(diameter=1e300), "MAX_MAGNITUDE"),
+        (lambda: Waypoints(np.array([[1e300, 0.0]]), (3.0,)), "MAX_MAGNITUDE"),
+        (lambda: Waypoints(np.array([[0.1, 0.0]]), (3e12,)), "MAX_MAGNITUDE"),
     ],
 )
 def test_bad_trajectories(make, word):
-    with pytest.raises(TrajectoryError if word != "diameter" else ValueError, match=word):
+    exc = {"diameter": ValueError, "MAX_MAGNITUDE": ParameterError}.get(word, TrajectoryError)
+    with pytest.raises(exc, match=word) as info:
         make()
+    assert "\n" not in str(info.value)
+
+
+def test_a_ray_direction_is_a_unit_vector_in_w():
+    assert np.allclose(Ray(direction=0.0).unit, [1, 0, 0])
+    assert np.allclose(Ray(direction=[0, 2]).unit, [0, 0, 1])  # x, z
+    assert np.allclose(Ray(direction=[0, 3, 4]).unit, [0, 0.6, 0.8])
+
+
+def test_a_ray_with_a_non_finite_angle_never_reaches_the_loop(uam3):
+    from pinuam import simulate
+
+    with pytest.raises(TrajectoryError, match="finite"):
+        simulate(uam3, Ray(direction=float("nan")), t_max=0.1)

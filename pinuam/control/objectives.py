@@ -23,7 +23,6 @@ differentiates any objective numerically.
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -32,6 +31,7 @@ import numpy as np
 from ..enums import GradientMode, normalize_name, parse_enum
 from ..errors import ControllerError
 from ..kinematics import BodyKinematics, StepKinematics, rows_as_axes
+from ..params import check_magnitude
 from .base import Objective
 
 if TYPE_CHECKING:
@@ -52,22 +52,29 @@ __all__ = [
     "step_kinematics",
 ]
 
-_BODY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Attribute of a :class:`~pinuam.model.UAM` that holds its :func:`body_kinematics`.
+_BODY_ATTR = "_pinuam_body_kinematics"
 
 
 def body_kinematics(uam: UAM, task_axes: tuple[int, ...] = (0, 1, 2)) -> BodyKinematics:
     """A :class:`~pinuam.kinematics.BodyKinematics` of ``uam`` kept for objectives and tests.
 
     One per model and task (never the loop's own): objectives that re-evaluate the
-    kinematics at perturbed angles (finite differences) share it.
+    kinematics at perturbed angles (finite differences) share it. The evaluators live
+    on the model itself, so they go with it: a module-level table keyed by the model
+    would keep every model alive, since each evaluator holds its model (a weak key
+    whose value refers to it is never dropped).
     """
-    per_uam = _BODY.get(uam)
-    if per_uam is None:
-        per_uam = _BODY[uam] = {}
+    per_uam: dict[tuple[int, ...], BodyKinematics] | None = vars(uam).get(_BODY_ATTR)
     key = tuple(int(a) for a in task_axes)
-    if key not in per_uam:
-        per_uam[key] = BodyKinematics(uam, key)
-    return per_uam[key]
+    body = per_uam.get(key) if per_uam is not None else None
+    if body is not None and body.uam is uam:
+        return body
+    if per_uam is None or any(b.uam is not uam for b in per_uam.values()):
+        per_uam = {}  # none yet, or a shallow copy's: this model's own
+        setattr(uam, _BODY_ATTR, per_uam)
+    body = per_uam[key] = BodyKinematics(uam, key)
+    return body
 
 
 def _gradient_mode(gradient: str | GradientMode) -> GradientMode:
@@ -432,6 +439,7 @@ class WeightedSum(Objective):
     Raises:
         ControllerError: empty, non-finite weight, or an item that is not an
             :class:`~pinuam.control.base.Objective`.
+        ParameterError: a weight beyond :data:`~pinuam.params.MAX_MAGNITUDE`.
     """
 
     def __init__(self, terms: Sequence[tuple[float, Objective]]) -> None:
@@ -442,6 +450,7 @@ class WeightedSum(Objective):
         for c, o in pairs:
             if not math.isfinite(c):
                 raise ControllerError(f"objective weight must be finite, got {c}")
+            check_magnitude("objective weight", c)
             if not isinstance(o, Objective):
                 raise ControllerError(
                     f"{o!r} is not an Objective (subclass pinuam.control.Objective)"

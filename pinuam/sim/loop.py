@@ -32,11 +32,11 @@ from numpy.typing import ArrayLike
 from .. import __version__
 from ..control.base import IKController, Objective
 from ..control.uav import UAVController
-from ..enums import Engine, GradientMode, StopReason
+from ..enums import Engine, GradientMode, PlantKind, StopReason
 from ..errors import ParameterError, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
 from ..model import UAM
-from ..params import HoverGains
+from ..params import HoverGains, check_joint_angles, check_run_memory
 from ..result import Result, RunMeta
 from ..trajectories import Trajectory, get_trajectory
 from ..violations import check_run
@@ -51,8 +51,10 @@ from .setup import (
     build_uav,
     check_redundancy,
     check_task_rank,
+    check_uam,
     initial_posture,
     plan_run,
+    run_columns,
 )
 from .step import Eq17Fn, StopChecks, make_eq17
 
@@ -258,9 +260,10 @@ def _prepare(
     uav: UAVController | None,
 ) -> _Prepared:
     """Resolve, check and reset every part of a run (all errors raised here, before work)."""
+    check_uam(uam)
     the_plant = make_plant(plant)
     traj = get_trajectory(trajectory)
-    plan = plan_run(uam, traj, opts, the_plant.default_dt(uam))
+    plan = plan_run(uam, traj, opts, the_plant.default_dt(uam), the_plant)
     ctrl = build_controller(
         uam, controller, planar=plan.planar, k0=k0, objective=objective, gradient=gradient
     )
@@ -408,7 +411,9 @@ def simulate_batch(
         ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
     """
     opts = _options(options, {})
-    q0_t = None if q0 is None else tuple(float(x) for x in np.asarray(q0, float).reshape(-1))
+    check_uam(uam)
+    limits = (uam.q_lower, uam.q_upper)
+    q0_t = None if q0 is None else tuple(check_joint_angles(q0, uam.n_dof, limits=limits).tolist())
     specs = [
         RunSpec(
             trajectory=t,
@@ -490,14 +495,17 @@ def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
     Raises:
         ParameterError, ControllerError, TrajectoryError: as :func:`simulate`.
     """
-    prepared = []
+    prepared: list[_Prepared] = []
+    rows, columns = 0, 0  # the batch's, bounded as one run's (pinuam.params.MAX_RUN_BYTES)
     for sp in specs:  # RunSpec validated its options and plant when it was made
         if not isinstance(sp, RunSpec):
             raise ParameterError(f"simulate_runs takes RunSpec records, got {type(sp).__name__}")
-        prepared.append(
-            _prepare(uam, sp.trajectory, sp.controller, sp.options, sp.make_plant(), sp.q0,
-                     sp.k0, None, sp.gradient, sp.gains, None)
-        )  # fmt: skip
+        p = _prepare(uam, sp.trajectory, sp.controller, sp.options, sp.make_plant(), sp.q0,
+                     sp.k0, None, sp.gradient, sp.gains, None)  # fmt: skip
+        prepared.append(p)
+        rows += p.run.plan.n_steps + 1
+        columns = max(columns, run_columns(uam, p.run.plant.kind is PlantKind.FULL))
+        check_run_memory(rows, columns, len(prepared))
     return _execute(prepared)
 
 
