@@ -114,8 +114,27 @@ def _raise_terminated(signum: int, frame: FrameType | None) -> NoReturn:  # noqa
     raise Terminated(signum)
 
 
+def _asks_version(argv: list[str]) -> bool:
+    """Whether ``argv`` is ``--version`` before any subcommand (``pinuam -v --version``).
+
+    Answered before :func:`build_parser`, which imports every subcommand (and with them
+    Pinocchio): ``pinuam --version`` then imports nothing but this module. Abbreviations
+    argparse accepts (``--vers``) count; an argument after the subcommand does not.
+    """
+    for token in argv:
+        if not token.startswith("-") or token == "--":
+            return False  # the subcommand (or the end of the options) comes first
+        if len(token) > len("--ver") and "--version".startswith(token):
+            return True
+    return False
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``pinuam`` command on ``argv`` (default ``sys.argv[1:]``); the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if _asks_version(argv):
+        print(f"pinuam {__version__}")
+        return 0
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

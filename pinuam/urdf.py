@@ -18,13 +18,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
 from lxml import etree
 
 from .fileio import write_text_atomic
 from .params import PaperParams
+
+if TYPE_CHECKING:  # yourdfpy imports trimesh and scipy (~0.5 s): imported where it is used
+    import yourdfpy
 
 __all__ = [
     "GENERATED_HEADER",
@@ -74,6 +77,8 @@ def _origin(
 
 def _material(name: str, rgba: Sequence[float]) -> yourdfpy.Material:
     """A named URDF material of colour ``rgba`` (components in [0, 1])."""
+    import yourdfpy
+
     return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.asarray(rgba, float)))
 
 
@@ -81,6 +86,8 @@ def _inertial(
     mass: float, com: Sequence[float], ixx: float, iyy: float, izz: float
 ) -> yourdfpy.Inertial:
     """Mass [kg] at ``com`` [m] in the link frame, principal inertias [kg·m²] on its axes."""
+    import yourdfpy
+
     # yourdfpy turns an Inertial without a tensor into zero inertia: always give it.
     return yourdfpy.Inertial(
         origin=_origin(com), mass=float(mass), inertia=np.diag([ixx, iyy, izz]).astype(float)
@@ -89,6 +96,8 @@ def _inertial(
 
 def _uav_visuals() -> list[yourdfpy.Visual]:
     """The octocopter's visuals: body box, 8 rotor arms and 8 rotor discs."""
+    import yourdfpy
+
     body = yourdfpy.Material(name="uav_grey")
     visuals = [
         yourdfpy.Visual(
@@ -129,6 +138,8 @@ def _uav_visuals() -> list[yourdfpy.Visual]:
 
 def _link_visuals(i: int, p: PaperParams) -> list[yourdfpy.Visual]:
     """The visuals of link ``i``: a tube along -z and the joint motor."""
+    import yourdfpy
+
     return [
         yourdfpy.Visual(
             name=f"link_{i}_tube",
@@ -158,6 +169,8 @@ def planar_uam_robot(params: PaperParams | None = None, n_dof: int | None = None
         The robot description: links ``uav, link_1..link_n, ee``, joints
         ``joint_1..joint_n`` (revolute, axis +y) and ``ee_joint`` (fixed).
     """
+    import yourdfpy
+
     p = params or PaperParams()
     if n_dof is not None:
         p = p.with_(n_dof=n_dof)
@@ -238,6 +251,8 @@ def planar_uam_urdf(params: PaperParams | None = None, n_dof: int | None = None)
         The XML declaration, the :data:`GENERATED_HEADER` comment and the robot of
         :func:`planar_uam_robot`, parseable by any XML parser.
     """
+    import yourdfpy
+
     robot = planar_uam_robot(params, n_dof)
     urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
     tree = urdf.write_xml()
