@@ -111,3 +111,21 @@ def test_mkdocs_build_strict(tmp_path):
     api = (tmp_path / "site" / "api" / "pinuam.dynamics" / "index.html").read_text()
     assert '<div class="arithmatex">' in api  # the docstrings' .. math:: blocks
     assert ".. math::" not in api and ":math:`" not in api
+
+
+def test_citation_cff_carries_the_publication_record():
+    """CITATION.cff: the paper's journal, year, volume, issue, article number and DOI, and no
+    invented or placeholder author (CFF requires one: the authors named after the DOI)."""
+    yaml = pytest.importorskip("yaml")
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    assert cff["cff-version"] == "1.2.0"
+    for key in ("authors", "title", "message"):  # the root's required keys
+        assert cff[key]
+    paper = cff["preferred-citation"]
+    assert (paper["type"], paper["journal"], paper["year"]) == ("article", "Robotics", 2023)
+    assert (paper["volume"], paper["issue"], paper["start"]) == (12, 2, 31)
+    assert paper["doi"] == "10.3390/robotics12020031"
+    assert str(paper["date-published"]) == "2023-02-21"
+    assert paper["title"].startswith("Null-Space Minimization of Center of Gravity")
+    assert [a["name"] for a in paper["authors"]] == ["The authors of doi:10.3390/robotics12020031"]
+    assert "not named" not in (ROOT / "CITATION.cff").read_text()
