@@ -12,9 +12,11 @@ Parts:
 * The arm is an example-robot-data name of :data:`ARMS` (``so101``, ``so100`` alias
   ``so_arm100``, ``panda``, ``ur3``/``ur5``/``ur10``, ``z1``, ``xarm7``, ``kinova``)
   or a URDF path.
-* The base is a name of :data:`BASES` or a URDF path. example-robot-data 6 ships one
-  standalone multirotor, ``iris`` (``iris_description/robots/iris_simple.urdf``:
-  PX4's Iris quadrotor, 1.535 kg with its IMU and four rotor discs on fixed joints).
+* The base is a name of :data:`BASES` or a URDF path. example-robot-data 6 ships two
+  standalone multirotors: ``iris`` (``iris_description/robots/iris_simple.urdf``:
+  PX4's Iris quadrotor, 1.535 kg with its IMU and four rotor discs on fixed joints) and
+  ``hector`` (``hector_description/robots/quadrotor_base.urdf``: the Hector quadrotor,
+  one 1.477 kg body link, no rotor links).
   ``box`` is a generated body (:func:`box_base_urdf`: a 0.4 x 0.4 x 0.1 m box of
   1.5 kg, the inertia of a solid box). The hextilt and Borinot URDFs carry their arms
   and are not offered as bases.
@@ -119,6 +121,7 @@ ARMS: dict[str, ArmSpec] = {
 #: The multirotor bases :func:`compose` knows by name (``None``: generated).
 BASES: dict[str, str | None] = {
     "iris": "iris_description/robots/iris_simple.urdf",
+    "hector": "hector_description/robots/quadrotor_base.urdf",
     "box": None,
 }
 

@@ -44,3 +44,37 @@ def test_listed_names_load_in_an_experiment(capsys):
     for row in doc["robots"][:8]:
         uam = parse_experiment({"robot": row["name"]}).robot.build()
         assert uam.n_dof == row["dof"]
+
+
+def test_hector_is_a_base_and_loads(capsys):
+    """example-robot-data's Hector quadrotor is offered as a base (it ships two multirotors)."""
+    from pinuam.experiment import COMPOSE_MOUNT
+    from pinuam.model import UAM
+
+    assert "hector" in BASES
+    uam = UAM.compose("hector", "so101", COMPOSE_MOUNT)
+    assert uam.n_dof == 5
+    assert uam.m_base == pytest.approx(1.477, abs=0.2)  # the Hector body, the arm's base link
+    main(["robots", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert "hector" in doc["bases"]
+    assert "hector+so101" in {r["name"] for r in doc["robots"]}
+
+
+def test_composed_robots_show_their_bases_rotor_count(capsys):
+    """The rotors column: a composed UAM gets its base's rotors (never the word 'give')."""
+    from pinuam.commands.robots import BASE_ROTORS
+
+    assert set(BASE_ROTORS) == set(BASES)
+    main(["robots", "--json"])
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["robots"]}
+    assert rows["iris+so101"]["rotors"] == 4 and rows["hector+ur5"]["rotors"] == 4
+    assert rows["box+so101"]["rotors"] is None
+    assert (
+        rows["hextilt_flying_arm_5"]["rotors"] == rows["hextilt_flying_arm_5"]["full_plant_rotors"]
+    )
+    main(["robots"])
+    lines = capsys.readouterr().out.splitlines()
+    cells = {line.split()[0]: line.split()[6] for line in lines[1:] if "composed" in line}
+    assert cells["iris+so101"] == "4*" and cells["box+ur3"] == "-"
+    assert not any(" give " in f" {line} " for line in lines[:-4])

@@ -18,10 +18,17 @@ from ..model import UAM
 from ..robots import ROBOTS
 from .common import print_json
 
-__all__ = ["catalogue", "register", "run"]
+__all__ = ["BASE_ROTORS", "catalogue", "register", "run"]
 
 #: Generated planar arms listed with numbers (any n >= 2 loads).
 _PLANAR_SHOWN = (2, 3, 4, 5)
+
+#: Rotors of each :data:`~pinuam.compose.BASES` entry, which a composed UAM gets: ``iris``
+#: has four rotor links (``iris__rotor_0..3``), ``hector`` is the Hector quadrotor (one
+#: body link, four rotors in its mesh), ``box`` is a bare generated body. Their
+#: arm lengths and thrusts are not recorded: the full plant takes them from
+#: ``[plant] rotors``.
+BASE_ROTORS: dict[str, int | None] = {"iris": 4, "hector": 4, "box": None}
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -37,8 +44,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=run)
 
 
-def _row(name: str, kind: str, uam: UAM, use: str) -> dict[str, Any]:
-    """One robot's numbers."""
+def _row(
+    name: str, kind: str, uam: UAM, use: str, base_rotors: int | None = None
+) -> dict[str, Any]:
+    """One robot's numbers; ``base_rotors``: the rotor count of a composed UAM's base."""
     rotors = default_rotors(uam)
     return {
         "name": name,
@@ -49,6 +58,7 @@ def _row(name: str, kind: str, uam: UAM, use: str) -> dict[str, Any]:
         "m_total_kg": round(uam.m_total, 4),
         "ee_frame": uam.ee_frame,
         "full_plant_rotors": None if rotors is None else len(rotors),
+        "rotors": base_rotors if rotors is None else len(rotors),
         "source": uam.source,
         "use": use,
     }
@@ -69,7 +79,8 @@ def catalogue() -> dict[str, Any]:
             if spec.description.startswith("alias of"):
                 continue
             uam = UAM.compose(base, arm, COMPOSE_MOUNT)
-            rows.append(_row(f"{base}+{arm}", "composed", uam, f'robot = "{base}+{arm}"'))
+            use = f'robot = "{base}+{arm}"'
+            rows.append(_row(f"{base}+{arm}", "composed", uam, use, BASE_ROTORS.get(base)))
     return {
         "robots": rows,
         "planar": "planar-<n>dof (any n >= 2): Table 1, 4.2 kg base, n x 0.625 kg links",
@@ -79,12 +90,19 @@ def catalogue() -> dict[str, Any]:
     }
 
 
+def _rotors_cell(row: dict[str, Any]) -> str:
+    """``6`` (the full plant's default rotors), ``4*`` (a composed UAM's base) or ``-``."""
+    if row["full_plant_rotors"] is not None:
+        return str(row["full_plant_rotors"])
+    return "-" if row["rotors"] is None else f"{row['rotors']}*"
+
+
 def _format(cat: dict[str, Any]) -> str:
     """The catalogue as aligned text."""
     head = ("name", "kind", "DOF", "base [kg]", "arm [kg]", "total [kg]", "rotors", "source")
     rows = [head] + [
         (r["name"], r["kind"], str(r["dof"]), f"{r['m_base_kg']:.3f}", f"{r['m_arm_kg']:.3f}",
-         f"{r['m_total_kg']:.3f}", str(r["full_plant_rotors"] or "give"), r["source"])
+         f"{r['m_total_kg']:.3f}", _rotors_cell(r), r["source"])
         for r in cat["robots"]
     ]  # fmt: skip
     widths = [max(len(row[i]) for row in rows) for i in range(len(head))]
@@ -97,7 +115,9 @@ def _format(cat: dict[str, Any]) -> str:
         "",
         cat["planar"],
         "composed: BASE+ARM, the arm 0.1 m below the base, z down (rpy = pi, 0, 0); "
-        "rotors 'give': the full plant needs [plant] rotors = {...}",
+        "rotors 'N*': the base's N rotors, whose layout and thrust the full plant takes "
+        "from [plant] rotors = {layout = ..., arm_length = ..., thrust_max = ...}; "
+        "'-': a base without rotors",
         "  bases: " + ", ".join(f"{k} ({v})" for k, v in cat["bases"].items()),
         "  arms:  " + ", ".join(f"{k} ({v})" for k, v in cat["arms"].items()),
     ]
