@@ -3,10 +3,15 @@
 Each subcommand lives in ``pinuam/commands/<name>.py`` and exposes
 ``register(subparsers)``, which adds its parser and sets ``func``.
 
-``-v`` / ``-vv`` (before the subcommand) set the level of the ``pinuam`` logger
-to INFO / DEBUG (default WARNING); log records go to stderr as
+``-v`` / ``-vv`` (before or after the subcommand) set the level of the ``pinuam``
+logger to INFO / DEBUG (default WARNING); log records go to stderr as
 ``pinuam: LEVEL: message`` lines, written through ``tqdm`` so that they don't
-break a progress bar.
+break a progress bar. At INFO the command says what it runs (the robot, the
+controller, plant, engine and trajectory, how many rays or workers, where its
+output goes), which files it wrote and how long it took; the library adds its own
+records (the executor and its task count, a resumed scan). DEBUG adds every
+argument, the versions of Python, pinuam, Pinocchio and NumPy, whether the
+compiled loop is built, and the start-up time.
 """
 
 from __future__ import annotations
@@ -14,9 +19,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import signal
 import sys
 import threading
+import time
 from types import FrameType
 from typing import Any, NoReturn
 
@@ -24,6 +31,17 @@ from . import __version__
 from .errors import PinuamError
 
 __all__ = ["COMMANDS", "Terminated", "build_parser", "configure_logging", "main"]
+
+_log = logging.getLogger("pinuam.cli")
+
+#: Arguments that name a file or folder the command writes, with their option.
+_OUTPUTS = {"output": "--output", "out": "--out", "figures": "--figures", "plot": "--plot",
+            "html": "--html", "png": "--png"}  # fmt: skip
+
+#: Arguments reported as they are (dest: label), when the command has them.
+_CHOICES = {"controller": "controller", "plant": "plant", "engine": "engine",
+            "trajectory": "trajectory", "rays": "rays", "workers": "workers",
+            "scheduler": "scheduler"}  # fmt: skip
 
 #: Subcommand modules, in help order.
 COMMANDS = (
@@ -129,8 +147,72 @@ def _asks_version(argv: list[str]) -> bool:
     return False
 
 
+def _robot(args: argparse.Namespace) -> str | None:
+    """The robot the arguments select, in words (``None``: the command takes none)."""
+    if getattr(args, "file", None):
+        return f"the experiment file {args.file}"
+    if getattr(args, "result", None):
+        return f"the saved run(s) {args.result}"
+    if getattr(args, "urdf", None):
+        return f"the URDF {args.urdf} (end effector {args.ee})"
+    if getattr(args, "robot", None):
+        return f"example-robot-data's {args.robot}"
+    if not hasattr(args, "dof"):
+        return None
+    dof = args.dof if args.dof is not None else getattr(args, "default_dof", 4)
+    return f"the generated planar UAM (Table 1) with {dof} arm joint(s)"
+
+
+def _describe(args: argparse.Namespace) -> list[str]:
+    """What the command runs and where its output goes, one INFO line each."""
+    lines = [f"{args.command}: pinuam {__version__}"]
+    robot = _robot(args)
+    if robot:
+        lines.append(f"robot: {robot}")
+    setup = [f"{label} {getattr(args, k)}" for k, label in _CHOICES.items()
+             if getattr(args, k, None) is not None]  # fmt: skip
+    if setup:
+        lines.append(", ".join(setup))
+    for dest, option in _OUTPUTS.items():
+        if getattr(args, dest, None):
+            lines.append(f"output ({option}): {os.path.abspath(getattr(args, dest))}")
+    return lines
+
+
+def _debug_environment(args: argparse.Namespace, startup_s: float) -> None:
+    """DEBUG records: every argument, the versions, the compiled loop, the start-up time."""
+    if not _log.isEnabledFor(logging.DEBUG):
+        return
+    shown = {k: v for k, v in sorted(vars(args).items()) if k != "func"}
+    _log.debug("arguments: %s", ", ".join(f"{k}={v!r}" for k, v in shown.items()))
+    versions = [f"Python {sys.version.split()[0]}", f"pinuam {__version__}"]
+    for name in ("pinocchio", "numpy"):  # only those the command has imported
+        mod = sys.modules.get(name)
+        if mod is not None:
+            versions.append(f"{name} {getattr(mod, '__version__', '?')}")
+    _log.debug("versions: %s", ", ".join(versions))
+    if getattr(args, "engine", None) is not None:
+        from .sim import fast
+
+        why = fast.unavailable_reason()
+        _log.debug("compiled loop: %s", "built" if why is None else f"not available ({why})")
+    _log.debug("start-up (imports and argument parsing): %.3f s", startup_s)
+
+
+def _report_outputs(args: argparse.Namespace, status: int, elapsed_s: float) -> None:
+    """INFO records after the command: the files it wrote and how long it took."""
+    for dest in _OUTPUTS:
+        path = getattr(args, dest, None)
+        if path and os.path.isfile(path):
+            _log.info("wrote %s (%d bytes)", os.path.abspath(path), os.path.getsize(path))
+        elif path and os.path.isdir(path):
+            _log.info("wrote into %s (%d entries)", os.path.abspath(path), len(os.listdir(path)))
+    _log.info("%s: exit status %d after %.2f s", args.command, status, elapsed_s)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``pinuam`` command on ``argv`` (default ``sys.argv[1:]``); the exit status."""
+    t0 = time.perf_counter()
     argv = sys.argv[1:] if argv is None else list(argv)
     if _asks_version(argv):
         print(f"pinuam {__version__}")
@@ -148,7 +230,13 @@ def main(argv: list[str] | None = None) -> int:
         for s in (signal.SIGTERM, signal.SIGHUP):
             previous[s] = signal.signal(s, _raise_terminated)
     try:
-        return _run(args)
+        for line in _describe(args):
+            _log.info("%s", line)
+        _debug_environment(args, time.perf_counter() - t0)
+        t_run = time.perf_counter()
+        status = _run(args)
+        _report_outputs(args, status, time.perf_counter() - t_run)
+        return status
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
