@@ -180,3 +180,49 @@ def test_custom_params_result_rebuilds_its_own_arm(tmp_path):
     uam = run_uam(back)
     assert uam.params == p
     check_result_matches(uam, back)
+
+
+def _legend_fits(fig) -> bool:
+    """Every figure legend lies inside the figure (none cut at its edges)."""
+    fig.canvas.draw()
+    box = fig.bbox
+    return all(
+        box.x0 - 1 <= (e := lg.get_window_extent()).x0 and e.x1 <= box.x1 + 1 and e.y0 >= box.y0 - 1
+        for lg in fig.legends
+    )
+
+
+def test_the_2d_arm_draws_the_mount_from_the_uav_cog_to_joint_1():
+    """The paper's arm hangs from a 0.2 m mount under the UAV CoG: a labelled rod, not a gap."""
+    from matplotlib.figure import Figure
+
+    from pinuam.posture import paper_posture
+    from pinuam.viz.figures import draw_uam_xz
+    from pinuam.viz.style import MOUNT_COLOR
+
+    uam = pinuam.UAM.planar(4)
+    ax = Figure().add_subplot()
+    xz = draw_uam_xz(ax, uam, uam.configuration(paper_posture(uam)), legend=True)
+    (mount,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("mount")]
+    assert mount.get_label() == "mount, UAV CoG to joint 1 (0.20 m)"
+    assert mount.get_color() == MOUNT_COLOR and mount.get_linestyle() == "-"
+    ends = np.column_stack([mount.get_xdata(), mount.get_ydata()])
+    assert np.allclose(ends, [xz["uav_cog"], xz["joints"][0]], atol=1e-12)
+    assert np.linalg.norm(ends[1] - ends[0]) == pytest.approx(0.2, abs=1e-9)
+
+
+@pytest.mark.parametrize("both", [True, False])
+def test_strobe_legend_names_every_marker_and_fits(line_runs, uam3, both):
+    runs = line_runs if both else line_runs["nullspace"]
+    fig = plots.plot_strobe(runs, uam3, per_stage=2)
+    (legend,) = fig.legends
+    texts = {t.get_text() for t in legend.get_texts()}
+    assert {"joints", "link CoG", "UAV CoG", "EE", "UAV", "links"} <= texts
+    assert "mount, UAV CoG to joint 1 (0.20 m)" in texts
+    assert _legend_fits(fig)
+
+
+def test_trajectory_legend_fits():
+    fig = plots.plot_trajectory("horizontal-line")
+    assert any(t.get_text().startswith("mount") for t in fig.legends[0].get_texts())
+    assert _legend_fits(fig)

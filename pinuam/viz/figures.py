@@ -141,7 +141,8 @@ def draw_uam_xz(
 
     UAV CoG large green marker, joints black circles, links blue lines, link CoGs green
     markers, EE red marker; the UAV is a grey bar along its body x axis (shows phi) and
-    the mount from the UAV CoG to joint 1 a dashed grey line.
+    the mount, the rigid bracket from the UAV CoG to joint 1 (0.2 m straight down in
+    the paper, ``(x0, z0)`` of Table 1), a grey rod labelled with its length.
 
     Args:
         ax: A matplotlib ``Axes``.
@@ -164,14 +165,26 @@ def draw_uam_xz(
         "link_cogs": pts.link_cogs[:, [0, 2]],
         "ee": pts.ee[[0, 2]],
     }
-    labels = {"ee": ee_label, "UAV": "UAV", "links": "links"}
+    mount_m = float(np.linalg.norm(pts.joints[0] - pts.uav_cog))
+    labels = {"ee": ee_label, "UAV": "UAV", "links": "links",
+              "mount": f"mount, UAV CoG to joint 1 ({mount_m:.2f} m)"}  # fmt: skip
     labels.update({k: m.label for k, m in MARKERS.items() if k != "ee"})
     lab = {k: (v if legend else None) for k, v in labels.items()}
     if uav:
         _plot_uav(ax, uam, q_full, pts.uav_cog, alpha, zorder, lab["UAV"])
     chain = pts.chain[:, [0, 2]]
     mount = np.vstack([xz["uav_cog"], chain[0]])
-    ax.plot(mount[:, 0], mount[:, 1], "--", color=MOUNT_COLOR, lw=1.0, alpha=alpha, zorder=zorder)
+    ax.plot(
+        mount[:, 0],
+        mount[:, 1],
+        "-",
+        color=MOUNT_COLOR,
+        lw=2.5,
+        alpha=alpha,
+        solid_capstyle="butt",
+        zorder=zorder - 0.3,
+        label=lab["mount"],
+    )
     ax.plot(
         chain[:, 0],
         chain[:, 1],

@@ -136,7 +136,7 @@ def _strobe_axes(runs, uams, stages, panels, xlim, zlim) -> Any:
             handles,
             labels,
             loc="outside lower center",
-            ncol=min(4, len(handles)),
+            ncol=max(1, min(4, len(handles), int(fig.get_figwidth() / 2.0))),  # ~2 in a label
             fontsize=8,
             frameon=False,
         )
@@ -249,9 +249,8 @@ def plot_trajectory(
         axq.set_ylabel("z [m] (W)")
         del pts
     handles, labels = fig.axes[1].get_legend_handles_labels()
-    fig.legend(
-        handles, labels, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False
-    )
+    ncol = max(1, min(len(handles), int(fig.get_figwidth() / 1.9)))  # ~1.9 in a label
+    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=8, frameon=False)
     if path is not None:
         save_figure(fig, path, dpi)
     return fig
