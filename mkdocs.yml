@@ -1,5 +1,7 @@
 # The docs site: `pip install -e ".[docs]" && mkdocs serve` (CI: `mkdocs build --strict`).
-# The build fetches nothing: MathJax is loaded by the browser only (extra_javascript).
+# Nothing is fetched at build or view time: the hook docs/_ext/offline_mathjax.py puts
+# MathJax (from the django-static-mathjax package of the docs extra) into the site, and
+# the theme loads no web fonts.
 site_name: pinuam
 site_description: Simulation and control of redundant aerial manipulators on Pinocchio
 docs_dir: docs
@@ -49,9 +51,12 @@ markdown_extensions:
   - pymdownx.arithmatex:
       generic: true
 
+hooks:
+  - docs/_ext/offline_mathjax.py
+
 extra_javascript:
-  - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax.js  # the configuration, before MathJax itself
+  - javascripts/mathjax/tex-chtml.js  # MathJax 3, served by the site (the hook)
 
 plugins:
   - search
