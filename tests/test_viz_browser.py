@@ -118,7 +118,7 @@ def test_cli_view_png_renders_the_strobe(tmp_path, monkeypatch):
     assert not list(tmp_path.glob("*.html"))  # --png alone writes no page
     img = Image.open(png)
     w, h = img.size
-    assert h == 700 and 700 < w < 1800  # the drawing's own aspect: two panels
+    assert h == 700 + mv.LEGEND_HEIGHT_PX and 700 < w < 1800  # the drawing's aspect, a legend
     # ghosts on both halves, the solid robots' blue links, and no control panel
     a = _pixels(png)
     R, G, B = a[..., 0], a[..., 1], a[..., 2]
@@ -126,3 +126,11 @@ def test_cli_view_png_renders_the_strobe(tmp_path, monkeypatch):
     assert mask[:, : w // 2].sum() > 1000 and mask[:, w // 2 :].sum() > 1000
     assert robot_blue_pixels(png) > 500
     assert (a[:25, -200:].sum(axis=2) < 60).mean() < 0.05  # no black "Open Controls" bar
+    # the solid robots' mount (dark grey, UAV CoG to joint 1) in the drawing, above the legend
+    # (below the labels, whose letters' edges have that grey too: about 5 pixels there
+    # without the mount, some 900 with it)
+    mount = np.abs(a - np.array([0x33, 0x33, 0x33])).sum(axis=2)[150:700] < 30
+    assert mount[:, : w // 2].sum() > 150 and mount[:, w // 2 :].sum() > 150
+    # the legend: a white strip under the drawing with dark text in it
+    strip = a[700:]
+    assert (strip.sum(axis=2) > 3 * 245).mean() > 0.7 and (strip.sum(axis=2) < 200).sum() > 200

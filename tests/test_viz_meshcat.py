@@ -132,9 +132,9 @@ def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4)
     scene = obj_cmd["object"]
     runs = children(scene["object"])
     assert [r["name"] for r in runs] == ["pseudoinverse", "nullspace"]
-    # the UAV is drawn as one thin bar (planar UAM): the arm's parts and the bar
+    # the UAV is drawn as one thin bar (planar UAM): the arm's parts, the bar and the mount
     arm_parts = [g for g in uam4.visual_model.geometryObjects if g.parentJoint != 1]
-    n_parts = len(arm_parts) + 1
+    n_parts = len(arm_parts) + 2
     materials = {m["uuid"]: m for m in scene["materials"]}
     for run in runs:
         names = [c["name"] for c in children(run)]
@@ -145,6 +145,7 @@ def test_strobe_scene_has_ghosts_final_pose_markers_and_paths(circle_runs, uam4)
         final = next(c for c in children(run) if c["name"] == "final")
         assert len(children(final)) == n_parts == len(children(ghosts[0]))
         assert any(c["name"] == "uav_bar_0" for c in children(final))
+        assert any(c["name"] == "mount" for c in children(final))
         # ghosts are translucent in the ghost colour, fading in (the last at the ghost
         # opacity); the final pose is the model's colours
         opacities = []
@@ -424,3 +425,47 @@ def test_3d_robots_get_an_oblique_camera_that_frames_the_arm():
     assert o["top"] - o["bottom"] < 1.0 and layout.size[0] < 1.0
     with pytest.raises(ParameterError, match="uav must be one of"):
         StrobeStyle(uav="discs")
+
+
+# ---------------------------------------------------------------------------- mount, legend
+def test_the_mount_joins_the_uav_cog_to_joint_1(uam4):
+    """The paper's arm hangs 0.2 m under the UAV CoG; the URDF has no visual for the bracket."""
+    from pinuam.viz.meshcat.geometry import mount_parts
+
+    (part,) = mount_parts(uam4, (0.5, 0.3, 0.3, 1.0), reach=0.5)
+    assert part.joint == pinuam.UAM.BASE_JOINT_ID and part.geometry["type"] == "CylinderGeometry"
+    # the unit cylinder (height 1 along y, centred) spans the CoG to joint 1 in B
+    bottom = part.local @ np.array([0.0, -0.5, 0.0, 1.0])
+    top = part.local @ np.array([0.0, 0.5, 0.0, 1.0])
+    cog = uam4.model.inertias[1].lever
+    j1 = uam4.model.jointPlacements[uam4.arm_joint_ids[0]].translation
+    assert np.allclose(bottom[:3], cog, atol=1e-12) and np.allclose(top[:3], j1, atol=1e-12)
+    assert np.linalg.norm(j1 - cog) == pytest.approx(0.2, abs=1e-9)
+
+
+def test_strobe_page_has_a_legend_of_what_it_draws(circle_runs, uam4):
+    vis = mv.offline_visualizer()
+    mv.draw_strobe(vis, circle_runs, uam4, StrobeStyle(n_ghosts=2))
+    page = vis.static_html()
+    legend = re.search(r'<div id="pinuam-legend">(.*?)</div>', page, re.S)
+    assert legend is not None
+    labels = re.findall(r"&nbsp;([^<]+)</span>", legend.group(1))
+    assert labels[:3] == ["UAV", "mount (UAV CoG to joint 1)", "links"]
+    assert {"UAV CoG", "joints", "link CoG", "EE", "earlier poses", "EE path"} <= set(labels)
+    assert "desired EE path" in labels and "rotor thrust" not in labels  # the paper plant
+    # no ghosts, no UAV: neither is in the legend (nor the mount)
+    vis = mv.offline_visualizer()
+    mv.draw_strobe(vis, circle_runs, uam4, StrobeStyle(n_ghosts=0, uav="none"))
+    labels = re.findall(r"&nbsp;([^<]+)</span>", vis.static_html())
+    assert (
+        "earlier poses" not in labels
+        and "UAV" not in labels
+        and not any(s.startswith("mount") for s in labels)
+    )
+
+
+def test_a_live_visualizer_gets_no_legend():
+    class NotOffline:
+        window = object()
+
+    assert mv.set_legend(NotOffline(), mv.legend_entries()) is False

@@ -63,7 +63,7 @@ JOINT_COLOR = "#000000"
 LINK_COG_COLOR = "#2ecc40"
 EE_COLOR = "#d62728"
 UAV_COLOR = "#737373"
-MOUNT_COLOR = "#8c564b"  # brown: apart from the grey UAV bar
+MOUNT_COLOR = "#333333"  # dark grey: a bracket, darker than the UAV bar, not warm like the ghosts
 #: The actual EE path (red) and the desired EE path (black in 3D, red in the 2D strobe).
 EE_PATH_COLOR = EE_COLOR
 EE_DESIRED_COLOR = "#0d0d0d"

@@ -22,7 +22,9 @@ The modules, by concern:
 * :mod:`~pinuam.viz.meshcat.camera` — the orthographic camera (:class:`View`);
 * :mod:`~pinuam.viz.meshcat.thrust` — rotor thrust arrows;
 * :mod:`~pinuam.viz.meshcat.png` — :func:`write_png`, the scene through headless Chromium;
-* :mod:`~pinuam.viz.meshcat.geometry` — the UAM's visual geometry as three.js JSON.
+* :mod:`~pinuam.viz.meshcat.legend` — the legend strip of the offline pages;
+* :mod:`~pinuam.viz.meshcat.geometry` — the UAM's visual geometry as three.js JSON, and
+  the mount from the UAV CoG to joint 1 (:func:`mount_parts`: the URDFs draw none).
 
 Colours come from :mod:`pinuam.viz.style`; a run's robot and labels from
 :mod:`pinuam.viz.runs`. Pages are checked in headless Chromium by :mod:`pinuam.viz.browser`.
@@ -41,8 +43,9 @@ from .draw import (
     draw_strobe,
     strobe_html,
 )
-from .geometry import robot_parts
+from .geometry import mount_parts, robot_parts
 from .layout import Layout, SceneLayout
+from .legend import LEGEND_HEIGHT_PX, legend_entries, legend_html, set_legend
 from .live import LiveViewer
 from .offline import OfflineWindow, html_page, iframe_html, offline_visualizer, write_html
 from .png import png_size, write_png
@@ -50,6 +53,7 @@ from .scene import ROOT
 
 __all__ = [
     "GHOST_RGBA",
+    "LEGEND_HEIGHT_PX",
     "OBLIQUE",
     "ROOT",
     "SIDE",
@@ -68,10 +72,14 @@ __all__ = [
     "frame_camera",
     "html_page",
     "iframe_html",
+    "legend_entries",
+    "legend_html",
+    "mount_parts",
     "offline_visualizer",
     "png_size",
     "robot_parts",
     "screenshot",
+    "set_legend",
     "strobe_html",
     "write_html",
     "write_png",

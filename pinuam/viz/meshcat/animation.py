@@ -20,9 +20,18 @@ from .._common import configuration, ghost_indices
 from ..runs import Results
 from ..style import GHOST_RGBA
 from .camera import choose_view, frame_camera
-from .draw import StrobeStyle, check_ghosts, check_rgba, draw_run_static, make_runs, set_parts
+from .draw import (
+    StrobeStyle,
+    check_ghosts,
+    check_rgba,
+    draw_run_static,
+    drawn_legend,
+    make_runs,
+    set_parts,
+)
 from .geometry import Part
 from .layout import Layout, SceneLayout, layout_runs, scene_floor
+from .legend import set_legend
 from .markers import add_marker, marker_radii
 from .offline import offline_visualizer
 from .scene import ROOT, Run, SceneObject, joint_placements, translation
@@ -131,6 +140,7 @@ def draw_animation(
         run.q = [configuration(run.result, k) for k in run.rows]
         draw_run_static(static, run, ghosts, layout.labels, view)
     vis[ROOT]["static"].set_object(static)
+    set_legend(vis, drawn_legend(runs, ghosts, style.n_ghosts > 0))
     anim = mca.Animation(default_framerate=fps)
     for run in runs:
         _animate_run(vis, anim, run, frames[run.label], fps, style.markers)

@@ -30,12 +30,13 @@ from ..style import (
     EE_DESIRED_COLOR,
     EE_PATH_COLOR,
     GHOST_RGBA,
+    MOUNT_COLOR,
     UAV_COLOR,
     controller_label,
     rgb,
 )
 from .camera import View, camera_rotation, choose_view, frame_camera
-from .geometry import line_geometry, robot_parts, uav_bar_parts
+from .geometry import line_geometry, mount_parts, robot_parts, uav_bar_parts
 from .layout import (
     Layout,
     SceneLayout,
@@ -44,6 +45,7 @@ from .layout import (
     layout_runs,
     scene_floor,
 )
+from .legend import legend_entries, set_legend
 from .markers import GHOST_MARKER_SCALE, add_markers, arm_reach, marker_radii
 from .offline import offline_visualizer
 from .scene import ROOT, Run, SceneObject, add_robot
@@ -57,6 +59,7 @@ __all__ = [
     "draw_pose",
     "draw_run_static",
     "draw_strobe",
+    "drawn_legend",
     "make_runs",
     "set_parts",
     "strobe_html",
@@ -141,13 +144,19 @@ def make_runs(results: Results, uam: UAM | None) -> list[Run]:
 
 
 def set_parts(run: Run, uav: str) -> None:
-    """Choose the run's drawn parts: the UAV as a bar, in full, or left out."""
+    """Choose the run's drawn parts: the UAV as a bar, in full, or left out.
+
+    With the UAV drawn, the mount from its CoG to joint 1 is drawn too (:func:`mount_parts`).
+    """
+    q0 = run.q[0] if run.q else run.uam.configuration(np.zeros(run.uam.n_dof))
+    reach = arm_reach(run.uam, q0)
+    mount = mount_parts(run.uam, tuple(rgb(MOUNT_COLOR)) + (1.0,), reach)
     if uav == "full":
+        run.parts = robot_parts(run.uam) + mount
         return
     arm = [p for p in robot_parts(run.uam) if p.joint != UAM.BASE_JOINT_ID]
-    q0 = run.q[0] if run.q else run.uam.configuration(np.zeros(run.uam.n_dof))
-    bar = uav_bar_parts(run.uam, tuple(rgb(UAV_COLOR)) + (1.0,), arm_reach(run.uam, q0))
-    run.parts = arm + (bar if uav == "bar" else [])
+    bar = uav_bar_parts(run.uam, tuple(rgb(UAV_COLOR)) + (1.0,), reach)
+    run.parts = arm + (bar + mount if uav == "bar" else [])
 
 
 # ============================================================================ strobe
@@ -202,9 +211,20 @@ def draw_strobe(
     for run in runs:
         draw_run_static(obj, run, style, layout.labels, view)
     vis[ROOT]["strobe"].set_object(obj)
+    set_legend(vis, drawn_legend(runs, style, style.n_ghosts > 0))
     if layout.camera:
         frame_camera(vis, placed, scene_floor(runs), aspect=layout.aspect)
     return placed
+
+
+def drawn_legend(runs: Sequence[Run], style: StrobeStyle, ghosts: bool) -> list:
+    """The legend entries (:func:`~pinuam.viz.meshcat.legend.legend_entries`) of a drawing."""
+    uav = style.uav != "none"
+    mount = uav and any(p.name == "mount" for run in runs for p in run.drawn_parts())
+    thrust = style.thrust and any(
+        run.result is not None and "rotor_thrust" in run.result.extras for run in runs
+    )
+    return legend_entries(uav=uav, mount=mount, ghosts=ghosts, markers=style.markers, thrust=thrust)
 
 
 def draw_run_static(

@@ -22,10 +22,12 @@ from ...model import UAM
 __all__ = [
     "MAX_LINE_POINTS",
     "Part",
+    "arrow_matrix",
     "capsule_mesh",
     "convert_geometry",
     "line_geometry",
     "mesh_json",
+    "mount_parts",
     "pack_array",
     "robot_parts",
     "rot_x",
@@ -253,6 +255,51 @@ def uav_bar_parts(uam: UAM, rgba: tuple, reach: float) -> list[Part]:
         Part(f"uav_bar_{i}", UAM.BASE_JOINT_ID, np.eye(4), _box(s), rgba, np.zeros(3), span / 2)
         for i, s in enumerate(sizes)
     ]
+
+
+def arrow_matrix(origin: np.ndarray, axis: np.ndarray, length: float, radius: float) -> np.ndarray:
+    """4x4 placement of a unit three.js cylinder (height 1 along +y, radius 1, centred).
+
+    It becomes a shaft of ``length`` and ``radius`` from ``origin`` along unit ``axis``.
+    """
+    y = np.asarray(axis, float) / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(y, helper)
+    x /= np.linalg.norm(x)
+    z = np.cross(x, y)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x * radius, y * length, z * radius])
+    T[:3, 3] = np.asarray(origin, float) + 0.5 * length * y
+    return T
+
+
+def mount_parts(uam: UAM, rgba: tuple, reach: float) -> list[Part]:
+    """The mount: a rod from the UAV CoG to joint 1, fixed to the base (no URDF draws it).
+
+    The paper's arm hangs from a bracket 0.2 m under the UAV CoG (Table 1's ``x0, z0``);
+    the generated URDF has no visual for it, so without this the arm floats under the
+    UAV. Nothing when joint 1 is not a child of the base joint or sits at the CoG.
+
+    Args:
+        uam: The UAM.
+        rgba: Its colour.
+        reach: Length of the arm (joint 1 to the EE) [m]: the rod is 1.5 % of it in radius.
+    """
+    model = uam.model
+    j1 = uam.arm_joint_ids[0] if len(uam.arm_joint_ids) else None
+    if j1 is None or model.parents[j1] != UAM.BASE_JOINT_ID:
+        return []
+    B_p_cog = np.asarray(model.inertias[UAM.BASE_JOINT_ID].lever, float)
+    B_p_j1 = np.asarray(model.jointPlacements[j1].translation, float)
+    length = float(np.linalg.norm(B_p_j1 - B_p_cog))
+    if length < 1e-6:
+        return []
+    radius = max(0.015 * reach, 0.002)
+    local = arrow_matrix(B_p_cog, B_p_j1 - B_p_cog, length, radius)
+    cylinder = {"type": "CylinderGeometry", "radiusTop": 1.0, "radiusBottom": 1.0,
+                "height": 1.0, "radialSegments": 16}  # fmt: skip
+    center = 0.5 * (B_p_cog + B_p_j1)
+    return [Part("mount", UAM.BASE_JOINT_ID, local, cylinder, rgba, center, 0.5 * length)]
 
 
 def line_geometry(points: np.ndarray) -> dict:

@@ -39,11 +39,14 @@ class OfflineWindow:
 
     Attributes:
         tree: The recorded scene tree.
+        overlay: HTML put in the page beside the 3D pane (the legend of
+            :func:`~pinuam.viz.meshcat.legend.set_legend`; empty: none).
     """
 
     def __init__(self) -> None:
         """An empty scene."""
         self.tree = SceneTree()
+        self.overlay = ""
         self.web_url = None
         self.server_proc = None
 
@@ -89,7 +92,7 @@ class OfflineWindow:
                 blobs.append(node.transform)
             if node.animation is not None:
                 blobs.append(node.animation)
-        return html_page(blobs)
+        return html_page(blobs, self.overlay)
 
     def close(self) -> None:
         """Nothing to release."""
@@ -97,9 +100,12 @@ class OfflineWindow:
 
 #: meshcat widens an orthographic camera to the window by moving its right edge only;
 #: this keeps the picture centred (the drawing fits any window wider than framed for).
+#: It also sizes the picture to the pane, not the window (meshcat's default height is the
+#: window's), so that a legend strip under the pane hides nothing.
 _CENTRE_ORTHOGRAPHIC = """(function () {
   var resize = viewer.set_3d_pane_size.bind(viewer);
   viewer.set_3d_pane_size = function (w, h) {
+    if (h === undefined) { h = viewer.dom_element.offsetHeight || window.innerHeight; }
     resize(w, h);
     var c = viewer.camera;
     if (c && c.type == "OrthographicCamera") {
@@ -113,7 +119,7 @@ _CENTRE_ORTHOGRAPHIC = """(function () {
 HIDE_CONTROLS = "<style>.dg {display: none !important;}</style>"
 
 
-def html_page(command_blobs: Sequence[bytes]) -> str:
+def html_page(command_blobs: Sequence[bytes], overlay: str = "") -> str:
     """A self-contained meshcat page that replays msgpack-encoded meshcat commands.
 
     The layout is that of meshcat's ``static_html()``; the commands are replayed in order
@@ -121,6 +127,7 @@ def html_page(command_blobs: Sequence[bytes]) -> str:
 
     Args:
         command_blobs: The msgpack-encoded commands, in order.
+        overlay: HTML added at the end of the body (e.g. a legend).
     """
     js_path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
     js = js_path.read_text(encoding="utf-8")
@@ -141,7 +148,9 @@ def html_page(command_blobs: Sequence[bytes]) -> str:
         + _CENTRE_ORTHOGRAPHIC
         + commands
         + "\n</script>\n<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh;"
-        ' overflow: hidden;}</style>\n<script id="embedded-json"></script>\n</body>\n</html>\n'
+        " overflow: hidden;}</style>\n"
+        + overlay
+        + '\n<script id="embedded-json"></script>\n</body>\n</html>\n'
     )
 
 

@@ -10,6 +10,7 @@ import meshcat
 
 from ..browser import screenshot
 from .layout import SceneLayout
+from .legend import LEGEND_HEIGHT_PX
 from .offline import HIDE_CONTROLS, write_html
 
 __all__ = ["png_size", "write_png"]
@@ -57,4 +58,7 @@ def write_png(
     page = vis.static_html().replace("</head>", HIDE_CONTROLS + "</head>", 1)
     with tempfile.TemporaryDirectory(prefix="pinuam-png-") as tmp:
         html = write_html(page, Path(tmp) / "scene.html")
-        return screenshot(html, png, size=png_size(layout, height), timeout=timeout)
+        width, h = png_size(layout, height)
+        if getattr(vis.window, "overlay", ""):  # the legend strip under the 3D pane
+            h += LEGEND_HEIGHT_PX
+        return screenshot(html, png, size=(width, h), timeout=timeout)

@@ -14,6 +14,7 @@ import numpy as np
 from ...result import quat_to_matrix
 from ..runs import run_rotors
 from ..style import THRUST_COLOR
+from .geometry import arrow_matrix
 from .scene import Run, SceneObject
 
 __all__ = ["HOVER_ARROW", "add_thrust_arrows", "arrow_matrix"]
@@ -21,22 +22,6 @@ __all__ = ["HOVER_ARROW", "add_thrust_arrows", "arrow_matrix"]
 #: Arrow length at the hover thrust, as a fraction of the arm's reach.
 HOVER_ARROW = 0.25
 _GRAVITY = 9.81
-
-
-def arrow_matrix(origin: np.ndarray, axis: np.ndarray, length: float, radius: float) -> np.ndarray:
-    """4x4 placement of a unit three.js cylinder (height 1 along +y, radius 1, centred).
-
-    It becomes a shaft of ``length`` and ``radius`` from ``origin`` along unit ``axis``.
-    """
-    y = np.asarray(axis, float) / np.linalg.norm(axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
-    x = np.cross(y, helper)
-    x /= np.linalg.norm(x)
-    z = np.cross(x, y)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x * radius, y * length, z * radius])
-    T[:3, 3] = np.asarray(origin, float) + 0.5 * length * y
-    return T
 
 
 def add_thrust_arrows(
