@@ -78,3 +78,10 @@ def test_composed_robots_show_their_bases_rotor_count(capsys):
     cells = {line.split()[0]: line.split()[6] for line in lines[1:] if "composed" in line}
     assert cells["iris+so101"] == "4*" and cells["box+ur3"] == "-"
     assert not any(" give " in f" {line} " for line in lines[:-4])
+
+
+def test_a_hector_robot_loads_in_an_experiment():
+    from pinuam.experiment import parse_experiment
+
+    uam = parse_experiment({"robot": "hector+so101"}).robot.build()
+    assert uam.name == "hector+so101" and uam.n_dof == 5
