@@ -92,6 +92,7 @@ nav:
   - Getting started:
       - Tutorial: tutorial.md
       - Extending pinuam: extending.md
+      - "Architecture: the core and Python parts": architecture.md
   - Reproduction: reproduction.md
   - Controllers: controllers.md
   - Generalized Jacobian: generalized_jacobian.md
