@@ -12,7 +12,9 @@ prints one line and installs the package without it, and pinuam runs its Python 
 
 from __future__ import annotations
 
+import hashlib
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -53,11 +55,48 @@ class OptionalBuildExt(build_ext):
             _skip(f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}")
 
     def build_extension(self, ext: Extension) -> None:
-        """Build one extension; a failure prints one line and leaves it out."""
+        """Build one extension; a failure prints one line and leaves it out.
+
+        An editable install (``pip install -e .[extra]``) builds in a fresh temporary
+        folder every time: the extension already in the source tree is reused when its
+        stamp (a hash of the sources, the flags and the headers' versions) is current, so
+        adding an extra does not recompile the loop.
+        """
+        here = Path(__file__).resolve().parent
+        cached = here / self.get_ext_filename(ext.name)
+        stamp_file = cached.with_name(cached.name + ".stamp")
+        stamp = _stamp(ext)
+        out = Path(self.get_ext_fullpath(ext.name)).resolve()
+        if (cached.is_file() and stamp_file.is_file() and stamp_file.read_text() == stamp
+                and cached.resolve() != out):  # fmt: skip
+            out.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(cached, out)
+            print(f"pinuam: the compiled loop is current ({cached.name}), not rebuilt")
+            return
         try:
             super().build_extension(ext)
         except Exception as exc:  # noqa: BLE001
             _skip(f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}")
+            return
+        # an editable or in-place build puts the binary in the source tree: stamp it there
+        if out.is_file() and (self.inplace or getattr(self, "editable_mode", False)):
+            stamp_file.write_text(stamp)
+
+
+def _stamp(ext: Extension) -> str:
+    """A hash of what the extension's binary depends on: sources, flags, headers' versions."""
+    h = hashlib.sha256()
+    for name in (*ext.sources, *ext.depends):
+        h.update(Path(name).read_bytes())
+    # the flags without the include folders (each build environment has its own path)
+    flags = [f for f in ext.extra_compile_args if f != "-isystem" and not os.path.isabs(f)]
+    h.update(repr((flags, ext.define_macros, sys.version)).encode())
+    for inc in _cmeel_includes():
+        for header in ("pinocchio/config.hpp", "Eigen/src/Core/util/Macros.h"):
+            f = Path(inc) / header
+            if f.is_file():
+                h.update(f.read_bytes())
+    return h.hexdigest()
 
 
 def _skip(why: str) -> None:
