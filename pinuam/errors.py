@@ -13,6 +13,7 @@ __all__ = [
     "ModelError",
     "ParameterError",
     "PinuamError",
+    "ResultFileError",
     "SingularTask",
     "StopSimulation",
     "TrajectoryError",
@@ -39,6 +40,10 @@ class TrajectoryError(PinuamError):
 
 class ControllerError(PinuamError):
     """An IK controller, objective or UAV controller is unknown or misconfigured."""
+
+
+class ResultFileError(PinuamError):
+    """A result file (``.npz``) is damaged, not a pinuam result, or of an unknown schema."""
 
 
 def require_positive(name: str, value: float, unit: str = "") -> float:

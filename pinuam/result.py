@@ -57,7 +57,6 @@ import json
 import math
 import os
 import re
-import zipfile
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -65,9 +64,11 @@ from typing import Any
 import numpy as np
 
 from .enums import StopReason
+from .errors import ResultFileError
 from .fileio import atomic_output, check_output_path
 from .model import ModelKind, ModelSpec
 from .params import PaperParams
+from .result_io import MAX_RESULT_BYTES, RESULT_SCHEMA, read_result_file
 from .violations import Violation
 
 __all__ = [
@@ -339,10 +340,16 @@ class RunMeta:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> RunMeta:
-        """Read :meth:`to_dict` back, including files written before the typed meta."""
+        """Read :meth:`to_dict` back, including files written before the typed meta.
+
+        Raises:
+            TypeError: a field of the wrong type (a number that is text, ...).
+            ValueError, ModelError: a value that cannot be read.
+        """
         model = ModelSpec.from_dict(d["model"]) if d.get("model") else _legacy_model(d)
         names = {f.name for f in fields(cls)}
         kw = {k: v for k, v in d.items() if k in names and k != "model"}
+        _check_meta_types(kw)
         kw["stages"] = tuple(tuple(float(x) for x in s) for s in kw.get("stages", ()))
         kw["task_axes"] = tuple(int(a) for a in kw.get("task_axes", (0, 2)))
         kw["q0"] = tuple(float(x) for x in kw.get("q0", ()))
@@ -350,6 +357,34 @@ class RunMeta:
         kw.setdefault("trajectory", "trajectory")
         kw.setdefault("dt", float("nan"))
         return cls(model=model, **kw)
+
+
+#: The type of each scalar field of :class:`RunMeta` in its JSON form.
+_META_TYPES: dict[str, type | tuple[type, ...]] = {
+    **dict.fromkeys(("dt", "k0", "ee_gain"), (int, float)),
+    **dict.fromkeys(("controller", "trajectory", "plant", "gradient", "eq17",
+                     "pinuam_version", "engine"), str),
+    **dict.fromkeys(("controller_spec", "trajectory_spec", "plant_spec"), dict),
+    **dict.fromkeys(("stages", "task_axes", "q0"), (list, tuple)),
+    "planar": bool,
+}  # fmt: skip
+
+
+def _check_meta_types(kw: dict[str, Any]) -> None:
+    """Refuse a :class:`RunMeta` field of the wrong JSON type (``dt = "fast"``, ...).
+
+    Raises:
+        TypeError: naming the field, the type found and the one expected.
+    """
+    for key, value in kw.items():
+        expected = _META_TYPES.get(key)
+        wrong_bool = isinstance(value, bool) and expected is not bool
+        if expected is not None and (wrong_bool or not isinstance(value, expected)):
+            names = expected if isinstance(expected, tuple) else (expected,)
+            raise TypeError(
+                f"meta {key} must be {' or '.join(t.__name__ for t in names)}, "
+                f"got {type(value).__name__}"
+            )
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
@@ -518,46 +553,56 @@ class Result:
         meta = self.meta.to_dict()
         meta.update(stop_reason=str(self.stop_reason), wall_time_s=self.wall_time_s)
         meta["violations"] = [v.to_dict() for v in self.violations]
+        meta["schema"] = RESULT_SCHEMA
         arrays: dict[str, Any] = self.arrays()
         with atomic_output(path, suffix=".tmp.npz") as tmp:
             np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
         return path
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> Result:
-        """Read a ``.npz`` written by :meth:`save`.
+    def load(cls, path: str | os.PathLike[str], max_bytes: int = MAX_RESULT_BYTES) -> Result:
+        """Read a ``.npz`` written by :meth:`save`, checked (:mod:`pinuam.result_io`).
+
+        Args:
+            path: The file.
+            max_bytes: Refuse a file whose zip directory declares more uncompressed
+                bytes than this, before decompressing anything (default 1 GiB).
 
         Raises:
             FileNotFoundError: no such file.
-            ValueError: the file is not a pinuam result.
+            ResultFileError: the file is damaged or not a pinuam result (a bad zip or
+                deflate stream, a missing, wrong-shaped or wrong-dtype array, rows that
+                disagree, non-finite values in a run that did not diverge, an unknown
+                schema version, too large), in one line naming the file and the problem.
         """
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"result file not found: {path}")
-        keys = _FIELD_KEYS
+        meta, arrays = read_result_file(path, max_bytes)
         try:
-            with np.load(path, allow_pickle=False) as z:
-                missing = [k for k in ("meta", *keys) if k not in z.files]
-                if missing:
-                    raise ValueError(f"no {', '.join(missing)}")
-                meta = json.loads(str(z["meta"]))
-                arrays = {k: z[k] for k in keys}
-                extras = {k: z[k] for k in z.files if k not in _SAVED_KEYS}
-        except (ValueError, OSError, EOFError, AttributeError, zipfile.BadZipFile) as exc:
-            # AttributeError: np.load gave a plain array (a .npy), not an archive
+            return cls._from_file(meta, arrays)
+        except (KeyError, TypeError, AttributeError, ValueError, RecursionError) as exc:
             reason = " ".join(str(exc).split()) or type(exc).__name__
-            if "pickle" in reason or isinstance(exc, AttributeError):
-                reason = "not an .npz archive"
-            raise ValueError(f"{path} is not a pinuam result file ({reason})") from None
+            raise ResultFileError(
+                f"{path} is not a pinuam result file (bad meta: {reason})"
+            ) from None
+
+    @classmethod
+    def _from_file(cls, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> Result:
+        """The result of :func:`~pinuam.result_io.read_result_file`'s checked content."""
+        meta = dict(meta)
+        meta.pop("schema", None)
         stop = meta.pop("stop_reason", "completed")
+        if not isinstance(stop, str):
+            raise TypeError(f"stop_reason must be a string, got {stop!r}")
         violations = tuple(Violation.from_dict(v) for v in meta.pop("violations", []))
         wall = meta.pop("wall_time_s", None)
+        run_meta = RunMeta.from_dict(meta)
+        if run_meta.q0 and len(run_meta.q0) != arrays["q"].shape[1]:
+            raise ValueError(f"q0 holds {len(run_meta.q0)} angles, q {arrays['q'].shape[1]} joints")
         return cls(
-            **arrays,
+            **{k: arrays[k] for k in _FIELD_KEYS},
             stop_reason=StopReason(stop) if stop in STOP_REASONS else stop,
             wall_time_s=float("nan") if wall is None else float(wall),
-            meta=RunMeta.from_dict(meta),
-            extras=extras,
+            meta=run_meta,
+            extras={k: a for k, a in arrays.items() if k not in _SAVED_KEYS},
             violations=violations,
         )
 
