@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
@@ -34,6 +35,7 @@ from .control.objectives import make_objective
 from .control.registry import USES_OBJECTIVE, canonical_controller
 from .enums import GradientMode, PlantKind, StrEnum, parse_enum
 from .errors import ParameterError, TrajectoryError
+from .fileio import check_output_path
 from .model import UAM
 from .params import PaperParams
 from .posture import default_task_axes
@@ -52,6 +54,9 @@ else:  # pragma: no cover - Python 3.10
 
 __all__ = [
     "COMPOSE_MOUNT",
+    "MAX_FILE_BYTES",
+    "MAX_NAME_BYTES",
+    "MAX_NESTING",
     "ControllerChoice",
     "Experiment",
     "ExperimentRun",
@@ -90,6 +95,28 @@ _LAYOUTS: dict[str, Callable[..., RotorSet]] = {
     "quad_x": quad_x, "quad_plus": quad_plus, "hexa": hexa, "octo": octo,
 }  # fmt: skip
 _AXES = {"x": 0, "y": 1, "z": 2}
+
+#: Deepest nesting of arrays and tables an experiment may have (the format needs 5:
+#: the document, ``[robot]``, ``compose``, ``mount``, ``xyz``); a deeper file is refused
+#: before it is parsed.
+MAX_NESTING = 16
+#: Largest experiment file [bytes] (1 MiB).
+MAX_FILE_BYTES = 1 << 20
+#: Longest output file name (``NAME_LABEL.npz``, ...) [bytes, UTF-8].
+MAX_NAME_BYTES = 255
+#: A TOML comment, a string of any of the four kinds (brackets and dots in them do not
+#: nest), a bracket that opens or closes a level of nesting, a dot (of a dotted key),
+#: or what ends a dotted key.
+_TOML_TOKEN = re.compile(
+    r'#[^\n]*|"""(?:\\.|[^\\])*?"""'
+    r"|'''.*?'''"
+    r'|"(?:\\.|[^"\\\n])*"'
+    r"|'[^'\n]*'"
+    r"|[\[\]{}.=,\n]",
+    re.DOTALL,
+)
+#: Characters an experiment name or run label may not hold (they go into file names).
+_NAME_FORBIDDEN = re.compile(r"[/\\\x00-\x1f\x7f]")
 
 
 # ============================================================================ value checks
@@ -647,6 +674,16 @@ class Experiment:
         """A copy with :class:`OutputChoice` fields changed, e.g. ``dir="tmp"``."""
         return replace(self, output=replace(self.output, **changes))
 
+    def output_files(self, out_dir: str | os.PathLike[str] | None = None) -> list[Path]:
+        """The files :func:`write_outputs` writes, in order, in ``out_dir`` (``output.dir``)."""
+        out = Path(out_dir if out_dir is not None else self.output.dir)
+        files = [out / f"{self.name}_{label}.npz" for *_, label in self.run_labels()]
+        files = files if self.output.npz else []
+        files += [out / f"{self.name}.json"] if self.output.json else []
+        if self.output.plot:
+            files += [out / f"{self.name}_timeseries.png", out / f"{self.name}_strobe.png"]
+        return files + ([out / f"{self.name}_strobe.html"] if self.output.strobe_html else [])
+
     def run_labels(self) -> list[tuple[ControllerChoice, int, str]]:
         """``(controller, seed, label)`` of every run, in order (``label-seedN`` with seeds)."""
         many = len(self.plant.seeds) > 1
@@ -668,14 +705,18 @@ def parse_experiment(data: Mapping[str, Any], folder: str | os.PathLike[str] = "
 
     Raises:
         ParameterError, TrajectoryError, ControllerError: an unknown key (named, with
-            the allowed keys), a value of the wrong type, or one its record refuses.
+            the allowed keys), a value of the wrong type, or one its record refuses;
+            nesting deeper than :data:`MAX_NESTING`; a name or label that cannot be
+            part of a file name (a slash or backslash, control characters, ``.``, ``..``, more
+            than :data:`MAX_NAME_BYTES` in a file name) or two runs writing one file.
         FileNotFoundError: a URDF file that does not exist.
     """
+    _check_nesting(_data_depth(data), "experiment")
     d = _table(data, "experiment", _TOP_KEYS)
     if "robot" not in d:
         raise ParameterError("the experiment needs robot = NAME or a [robot] table")
     options, q0 = _options(d.get("options", {}))
-    return Experiment(
+    exp = Experiment(
         name=_opt(d, "name", _str, "experiment") or name,
         robot=_robot(d["robot"], Path(folder)),
         trajectory=_trajectory(d.get("trajectory", "horizontal-line")),
@@ -684,6 +725,8 @@ def parse_experiment(data: Mapping[str, Any], folder: str | os.PathLike[str] = "
         output=_output(d.get("output", {})), q0=q0,
         description=_opt(d, "description", _str, "experiment") or "",
     )  # fmt: skip
+    _check_output_names(exp)
+    return exp
 
 
 def load_experiment(path: str | os.PathLike[str]) -> Experiment:
@@ -691,17 +734,108 @@ def load_experiment(path: str | os.PathLike[str]) -> Experiment:
 
     Raises:
         FileNotFoundError: no such file.
-        ParameterError: not TOML (with the line), or as :func:`parse_experiment`.
+        ParameterError: larger than :data:`MAX_FILE_BYTES`, not UTF-8, nested deeper than
+            :data:`MAX_NESTING` (refused before parsing), not TOML (with the line), or
+            as :func:`parse_experiment`.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"experiment file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-    exp = parse_experiment(data, path.parent, path.stem)
+    exp = parse_experiment(_read_toml(path), path.parent, path.stem)
     return replace(exp, source=str(path))
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    """The TOML document of ``path``, its size and nesting checked before it is parsed."""
+    raw = path.read_bytes()
+    if len(raw) > MAX_FILE_BYTES:
+        raise ParameterError(f"{path}: {len(raw)} bytes, more than {MAX_FILE_BYTES} allowed")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    _check_nesting(_nesting_bound(text), str(path))
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: not valid TOML: {' '.join(str(exc).split())}") from None
+    except RecursionError:  # a backstop: the depth check comes first
+        raise ParameterError(f"{path}: nested too deeply to parse") from None
+
+
+def _nesting_bound(text: str) -> int:
+    """An upper bound of the nesting of TOML ``text``, read without parsing it.
+
+    Counts the open ``[`` and ``{`` and the dots of a dotted key (``a.b.c = 1`` nests
+    three tables), outside strings and comments.
+    """
+    depth = deepest = dots = 0
+    for m in _TOML_TOKEN.finditer(text):
+        c = m.group()
+        if c == ".":
+            dots += 1
+            deepest = max(deepest, depth + dots)
+            continue
+        dots = 0
+        if c in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif c in "]}":
+            depth -= 1
+    return deepest
+
+
+def _data_depth(data: Any) -> int:
+    """The nesting depth of parsed tables and arrays (the document is 1), without recursion."""
+    deepest, stack = 0, [(data, 1)]
+    while stack and deepest <= MAX_NESTING:
+        value, depth = stack.pop()
+        if isinstance(value, Mapping):
+            children = list(value.values())
+        elif isinstance(value, list | tuple):
+            children = list(value)
+        else:
+            continue
+        deepest = max(deepest, depth)
+        stack.extend((c, depth + 1) for c in children)
+    return deepest
+
+
+def _check_nesting(depth: int, where: str) -> None:
+    """Refuse nesting deeper than :data:`MAX_NESTING`."""
+    if depth > MAX_NESTING:
+        raise ParameterError(
+            f"{where}: arrays and tables nested more than {MAX_NESTING} levels deep "
+            f"(at most {MAX_NESTING} are allowed)"
+        )
+
+
+def _file_part(value: str, where: str) -> str:
+    """``value`` (a name or label) when it can be part of a file name."""
+    if value in (".", "..") or _NAME_FORBIDDEN.search(value):
+        raise ParameterError(
+            f"{where} {value!r} cannot be part of a file name: no /, \\, control "
+            "characters, '.' or '..'"
+        )
+    return value
+
+
+def _check_output_names(exp: Experiment) -> None:
+    """The experiment's name and run labels make valid, distinct file names."""
+    _file_part(exp.name, "name")
+    for _, _, label in exp.run_labels():
+        _file_part(label, "controllers: label")
+    names = [p.name for p in exp.output_files(".")]
+    long = next((n for n in names if len(n.encode("utf-8")) > MAX_NAME_BYTES), None)
+    if long is not None:
+        raise ParameterError(
+            f"output file name {long[:40]!r}... is {len(long.encode('utf-8'))} bytes long; "
+            f"at most {MAX_NAME_BYTES} (shorten name or the labels)"
+        )
+    folded = [n.casefold() for n in names]  # one file on a case-insensitive file system
+    dup = next((n for n, f in zip(names, folded, strict=True) if folded.count(f) > 1), None)
+    if dup is not None:
+        raise ParameterError(f"two runs would write {dup!r}; give the controllers other labels")
 
 
 # ============================================================================ running it
@@ -747,12 +881,32 @@ def prepare(exp: Experiment) -> Prepared:
         check_redundancy(uam, c.build(uam, planar), axes)
     if exp.plant.kind is PlantKind.FULL:
         _check_full_plant(exp, uam)
+    _prepare_outputs(exp)
+    return Prepared(exp, uam, traj, planar, tuple(axes))
+
+
+def _prepare_outputs(exp: Experiment) -> None:
+    """Check every output name and path, and create the output folder, before any run.
+
+    Raises:
+        ParameterError: ``output.dir`` is a file, or a name or label cannot be a file name.
+        IsADirectoryError: an output file's path is a folder.
+        PermissionError: the output folder cannot be written.
+    """
+    _check_output_names(exp)  # again: --out and with_output() bypass the parser
     out = Path(exp.output.dir)
+    if not str(exp.output.dir).strip():
+        raise ParameterError("output.dir: empty folder name")
     if out.exists() and not out.is_dir():
         raise ParameterError(f"output.dir {str(out)!r} is a file, not a folder")
-    if any((exp.output.npz, exp.output.json, exp.output.plot, exp.output.strobe_html)):
-        out.mkdir(parents=True, exist_ok=True)
-    return Prepared(exp, uam, traj, planar, tuple(axes))
+    files = exp.output_files()
+    if not files:
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise PermissionError(f"output.dir {str(out)!r} is not writable")
+    for path in files:
+        check_output_path(path, "output file")
 
 
 def _check_full_plant(exp: Experiment, uam: UAM) -> None:

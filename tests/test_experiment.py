@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -177,3 +178,92 @@ def test_cli_run_exit_3_on_divergence(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr("pinuam.experiment.simulate", diverging)
     assert main(["run", str(path)]) == 3
     assert "diverged" in capsys.readouterr().err
+
+
+# ============================================================================ issue 20
+@pytest.mark.parametrize(
+    "text",
+    [
+        'robot = "planar-3dof"\ndeep = ' + "[" * 5000 + "1" + "]" * 5000,
+        'robot = "planar-3dof"\ndeep = ' + "{ a = " * 5000 + "1" + " }" * 5000,
+        'robot = "planar-3dof"\n' + ".".join(["a"] * 5000) + " = 1",
+        'robot = "planar-3dof"\n[' + ".".join(["a"] * 5000) + "]",
+        'robot = "planar-3dof"\ndeep = ' + "[" * 17 + "1" + "]" * 17,
+    ],
+)
+def test_deep_nesting_is_refused_before_parsing(tmp_path, text):
+    with pytest.raises(ParameterError, match="nested more than 16 levels") as info:
+        load_experiment(_write(tmp_path, text))
+    assert "\n" not in str(info.value) and "exp.toml" in str(info.value)
+
+
+def test_brackets_and_dots_in_strings_and_comments_do_not_nest(tmp_path):
+    deep = "[" * 40 + "." * 40
+    text = (f'name = "x"  # {deep}\ndescription = "{deep}"\n'
+            f"robot = 'planar-3dof'\n[output]\ndir = '''{deep}'''\n")  # fmt: skip
+    assert load_experiment(_write(tmp_path, text)).description == deep
+
+
+def test_deep_dicts_are_refused_without_recursion():
+    data: dict = {"robot": "planar-3dof"}
+    inner = data
+    for _ in range(100_000):
+        inner["x"] = {}
+        inner = inner["x"]
+    with pytest.raises(ParameterError, match="nested more than 16 levels"):
+        parse_experiment(data)
+
+
+def test_a_file_that_is_not_utf8_names_the_file(tmp_path):
+    path = tmp_path / "bin.toml"
+    path.write_bytes(b'robot = "planar-3dof"\nname = "\xff"\n')
+    with pytest.raises(ParameterError, match=r"bin.toml: not UTF-8 text \(byte 30\)"):
+        load_experiment(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('name = "a/b"\nrobot = "planar-3dof"', "name 'a/b' cannot be part of a file name"),
+        ('name = ".."\nrobot = "planar-3dof"', "cannot be part of a file name"),
+        ('name = "a\\\\b"\nrobot = "planar-3dof"', "cannot be part of a file name"),
+        (
+            'robot = "planar-3dof"\n[[controllers]]\nname = "nullspace"\nlabel = "x\\ty"',
+            "label 'x\\ty' cannot be part",
+        ),
+        (f'name = "{"n" * 250}"\nrobot = "planar-3dof"', "bytes long; at most 255"),
+        (
+            'robot = "planar-3dof"\n[[controllers]]\nname = "nullspace"\nlabel = "A"\n'
+            '[[controllers]]\nname = "pseudoinverse"\nlabel = "a"',
+            "two runs would write",
+        ),
+    ],
+)
+def test_output_names_are_checked_when_the_file_is_read(tmp_path, text, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        load_experiment(_write(tmp_path, text))
+
+
+def test_pinuam_run_checks_every_output_before_the_first_run(tmp_path, capsys, monkeypatch):
+    """A label that would fail at write time, or a folder in the way, loses no run."""
+    calls = []
+    monkeypatch.setattr("pinuam.experiment.simulate", lambda *a, **k: calls.append(1))
+    path = _write(tmp_path, 'robot = "planar-3dof"\ncontrollers = [{name = "nullspace", '
+                            'label = "no/such/folder"}]')  # fmt: skip
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "label 'no/such/folder'" in err
+    ok = _write(tmp_path, 'name = "e"\nrobot = "planar-3dof"', "ok.toml")
+    (tmp_path / "o" / "e.json").mkdir(parents=True)  # a folder where the JSON goes
+    assert main(["run", str(ok), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "e.json" in err and "folder" in err
+    assert not calls
+
+
+def test_output_files_lists_what_write_outputs_writes():
+    exp = parse_experiment({"name": "e", "robot": "planar-3dof",
+                            "controllers": ["pseudoinverse", "nullspace"]})  # fmt: skip
+    assert [p.name for p in exp.output_files("d")] == [
+        "e_pseudoinverse.npz", "e_nullspace.npz", "e.json", "e_timeseries.png", "e_strobe.png",
+    ]  # fmt: skip
