@@ -27,6 +27,20 @@ def test_check_env():
     )
 
 
+@pytest.mark.parametrize("action", [np.zeros(3), np.zeros((1, 4)), 0.0, [0.1] * 5, ["a"] * 4])
+def test_an_action_of_the_wrong_shape_is_a_one_line_parameter_error(action):
+    from pinuam.errors import ParameterError
+
+    env = UAMTrackingEnv(4, "horizontal-line", t_max=0.2)
+    env.reset(seed=0)
+    with pytest.raises(ParameterError, match=r"action must .*shape \(4,\)") as info:
+        env.step(action)
+    assert "\n" not in str(info.value)
+    assert env.run.k == 0  # refused before any step
+    env.step(np.zeros(4, np.float32))
+    assert env.run.k == env.frame_skip
+
+
 def test_seeded_resets_repeat():
     env = UAMTrackingEnv(3, "circle", t_max=0.2, init_noise=0.02)
     a, _ = env.reset(seed=3)

@@ -132,9 +132,31 @@ class UAMTrackingEnv(gym.Env):
         self.run.reset(q_arm)
         return self._obs(), self._info()
 
+    def _action(self, action: np.ndarray) -> np.ndarray:
+        """``action`` as float joint rates of the action space's shape ``(n,)``."""
+        shape = (self.uam.n_dof,)  # the action space's
+        try:
+            qd = np.asarray(action, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"action must be {shape[0]} joint rates [rad/s], shape {shape}; "
+                f"got {type(action).__name__}"
+            ) from None
+        if qd.shape != shape:
+            raise ParameterError(
+                f"action must have shape {shape} (one joint rate per arm joint [rad/s]), "
+                f"got shape {qd.shape}"
+            )
+        return qd
+
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Hold the joint rates ``action`` for ``frame_skip`` plant steps."""
-        qd = np.clip(np.asarray(action, dtype=float), -self.qd_max, self.qd_max)
+        """Hold the joint rates ``action`` for ``frame_skip`` plant steps.
+
+        Raises:
+            ParameterError: ``action`` is not ``n`` numbers (one joint rate per arm
+                joint [rad/s], the shape of :attr:`action_space`).
+        """
+        qd = np.clip(self._action(action), -self.qd_max, self.qd_max)
         taken = self.run.advance(qd, self.frame_skip)
         info = self._info()
         w_ee, w_base, w_tilt = self.weights
