@@ -63,6 +63,7 @@ from typing import Any
 
 import numpy as np
 
+from .actuation.rotors import RotorSet
 from .enums import StopReason
 from .errors import ResultFileError
 from .fileio import atomic_output, check_output_path
@@ -351,7 +352,11 @@ class RunMeta:
         kw = {k: v for k, v in d.items() if k in names and k != "model"}
         _check_meta_types(kw)
         kw["stages"] = tuple(tuple(float(x) for x in s) for s in kw.get("stages", ()))
+        if any(len(s) != 2 for s in kw["stages"]):
+            raise ValueError(f"stages must be [start, end] pairs [s], got {kw['stages']}")
         kw["task_axes"] = tuple(int(a) for a in kw.get("task_axes", (0, 2)))
+        if not kw["task_axes"] or any(a not in (0, 1, 2) for a in kw["task_axes"]):
+            raise ValueError(f"task_axes must be axes 0, 1, 2, got {kw['task_axes']}")
         kw["q0"] = tuple(float(x) for x in kw.get("q0", ()))
         kw.setdefault("controller", "run")
         kw.setdefault("trajectory", "trajectory")
@@ -595,6 +600,9 @@ class Result:
         violations = tuple(Violation.from_dict(v) for v in meta.pop("violations", []))
         wall = meta.pop("wall_time_s", None)
         run_meta = RunMeta.from_dict(meta)
+        rotors = run_meta.plant_spec.get("rotors")
+        if rotors is not None:  # viewers draw them: checked as the plant would
+            RotorSet.from_dict(rotors)
         if run_meta.q0 and len(run_meta.q0) != arrays["q"].shape[1]:
             raise ValueError(f"q0 holds {len(run_meta.q0)} angles, q {arrays['q'].shape[1]} joints")
         return cls(

@@ -133,7 +133,16 @@ def test_a_diverged_run_may_end_on_a_non_finite_row(saved, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "meta", [{"dt": "fast"}, {"stop_reason": ["x"]}, {"model": 7}, {"q0": [0.1] * 9}]
+    "meta",
+    [
+        {"dt": "fast"},
+        {"stop_reason": ["x"]},
+        {"model": 7},
+        {"q0": [0.1] * 9},
+        {"stages": [[0.0, 1.0, 2.0]]},
+        {"task_axes": [7]},
+        {"plant_spec": {"rotors": {"rotors": [{"position_B": {}}]}}},
+    ],
 )
 def test_a_bad_meta_is_a_result_file_error(saved, tmp_path, meta):
     bad = _write(tmp_path / "m.npz", saved[1], **meta)
