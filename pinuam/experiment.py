@@ -44,7 +44,7 @@ from .sim import SimOptions, simulate
 from .sim.disturbances import ModelMismatch, SensorNoise, Wind
 from .sim.full_plant import FullPlant
 from .sim.plant import Plant
-from .sim.setup import build_controller, check_redundancy
+from .sim.setup import build_controller, check_redundancy, default_dt, plan_run
 from .trajectories import Trajectory, Waypoints, get_trajectory
 
 if sys.version_info >= (3, 11):
@@ -57,6 +57,7 @@ __all__ = [
     "MAX_FILE_BYTES",
     "MAX_NAME_BYTES",
     "MAX_NESTING",
+    "MAX_RUN_STEPS",
     "ControllerChoice",
     "Experiment",
     "ExperimentRun",
@@ -102,6 +103,8 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 MAX_NESTING = 16
 #: Largest experiment file [bytes] (1 MiB).
 MAX_FILE_BYTES = 1 << 20
+#: Most time steps one run of an experiment may take (a run records ~100 floats a step).
+MAX_RUN_STEPS = 10**7
 #: Longest output file name (``NAME_LABEL.npz``, ...) [bytes, UTF-8].
 MAX_NAME_BYTES = 255
 #: A TOML comment, a string of any of the four kinds (brackets and dots in them do not
@@ -881,6 +884,7 @@ def prepare(exp: Experiment) -> Prepared:
         check_redundancy(uam, c.build(uam, planar), axes)
     if exp.plant.kind is PlantKind.FULL:
         _check_full_plant(exp, uam)
+    _check_run_length(exp, uam, traj)
     _prepare_outputs(exp)
     return Prepared(exp, uam, traj, planar, tuple(axes))
 
@@ -907,6 +911,24 @@ def _prepare_outputs(exp: Experiment) -> None:
         raise PermissionError(f"output.dir {str(out)!r} is not writable")
     for path in files:
         check_output_path(path, "output file")
+
+
+def _check_run_length(exp: Experiment, uam: UAM, traj: Trajectory) -> None:
+    """The runs' time step fits the time to simulate, in at most :data:`MAX_RUN_STEPS` steps.
+
+    Raises:
+        ParameterError: ``dt`` longer than the run, or too many steps to record.
+    """
+    plant = exp.plant.build(exp.plant.seeds[0])
+    plant_dt = None if isinstance(plant, str) else plant.default_dt(uam)
+    dt = exp.options.dt if exp.options.dt is not None else plant_dt or default_dt(uam)
+    T = traj.duration if exp.options.t_max is None else min(traj.duration, exp.options.t_max)
+    if T / dt > MAX_RUN_STEPS:
+        raise ParameterError(
+            f"options: {T:g} s in steps of dt = {dt:g} s is {T / dt:.3g} steps; "
+            f"at most {MAX_RUN_STEPS:.0e} (a larger dt or a smaller t_max)"
+        )
+    plan_run(uam, traj, exp.options, plant_dt)  # what simulate checks, before any run
 
 
 def _check_full_plant(exp: Experiment, uam: UAM) -> None:

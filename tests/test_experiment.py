@@ -122,6 +122,7 @@ def test_run_and_outputs(tmp_path):
     assert list(done.results) == ["pseudoinverse", "nullspace"]
     assert all(r.stop_reason == "time_cap" for r in done.results.values())
     paths = write_outputs(done)
+    assert sorted(paths) == sorted(exp.output_files())
     names = sorted(p.name for p in paths)
     assert names == ["my_arm.json", "my_arm_nullspace.npz", "my_arm_pseudoinverse.npz",
                      "my_arm_strobe.png", "my_arm_timeseries.png"]  # fmt: skip
@@ -267,3 +268,20 @@ def test_output_files_lists_what_write_outputs_writes():
     assert [p.name for p in exp.output_files("d")] == [
         "e_pseudoinverse.npz", "e_nullspace.npz", "e.json", "e_timeseries.png", "e_strobe.png",
     ]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"dt": 1e-12, "t_max": 8.0}, "8e+12 steps; at most 1e+07"),
+        ({"dt": 1.0, "t_max": 0.5}, "longer than the 0.5 s to simulate"),
+    ],
+)
+def test_the_run_length_is_checked_before_the_first_run(monkeypatch, options, message):
+    calls = []
+    monkeypatch.setattr("pinuam.experiment.simulate", lambda *a, **k: calls.append(1))
+    exp = parse_experiment({"robot": "planar-3dof", "options": options,
+                            "output": {"npz": False, "json": False, "plot": False}})  # fmt: skip
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        run_experiment(exp)
+    assert not calls
