@@ -112,6 +112,7 @@ nav:
       - pinuam.enums: api/pinuam.enums.md
       - pinuam.errors: api/pinuam.errors.md
       - pinuam.result: api/pinuam.result.md
+      - pinuam.result_io: api/pinuam.result_io.md
       - pinuam.trajectories: api/pinuam.trajectories.md
       - pinuam.posture: api/pinuam.posture.md
       - pinuam.violations: api/pinuam.violations.md

@@ -15,7 +15,7 @@ key              shape      content
 ``ee``           (N, 2)     EE position in W: x, z [m]
 ``ee_des``       (N, 2)     desired EE position in W: x, z [m]
 ``torque``       (N,)       torque of the arm on the UAV about body y at the UAV CoG [N·m]
-``meta``         ()         JSON string: n_dof, controller, trajectory, dt, k0, version, ...
+``meta``         ()         JSON string: schema, n_dof, controller, trajectory, dt, k0, ...
 ``W_p_B``        (N, 3)     base position in W [m]
 ``W_quat_B``     (N, 4)     base orientation, quaternion x, y, z, w
 ``B_nu_B``       (N, 6)     base twist in B: linear [m/s], angular [rad/s]
@@ -48,7 +48,14 @@ the controller, trajectory and options, the violations, and for the full plant
 ``plant_spec``: the rotor set (per rotor ``position_B``, ``axis_B``, ``spin``,
 ``k_torque``, ``thrust_min``, ``thrust_max``, ``tau_up``, ``tau_down``), gravity, the
 physics and control steps, the servo gains and limits, the disturbances and the
-model's URDF text: what another engine needs to re-simulate the run.
+model's URDF text: what another engine needs to re-simulate the run. ``meta["schema"]``
+is the schema version (:data:`~pinuam.result_io.RESULT_SCHEMA`, 1; files written before
+the key are version 1).
+
+:meth:`Result.load` checks a file against this schema before trusting it
+(:mod:`pinuam.result_io`: the zip directory, the declared sizes, every array's dtype,
+shape and row count, finiteness, the meta); whatever is wrong is one
+:class:`~pinuam.errors.ResultFileError` line naming the file and the problem.
 """
 
 from __future__ import annotations
