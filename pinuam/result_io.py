@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import tokenize
 import zipfile
 import zlib
 from pathlib import Path
@@ -64,9 +65,11 @@ ROW_COLUMNS: dict[str, int | None] = {
 DERIVED_COLUMNS: dict[str, int] = {"base": 3, "ee": 2, "ee_des": 2, "torque": 0}
 
 _COMPRESSIONS = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
-#: What reading a damaged archive member can raise (zlib, zip, numpy header errors).
+#: What reading a damaged archive member can raise (zlib, zip, numpy header errors:
+#: numpy tokenizes and evaluates the header's text).
 _READ_ERRORS = (zlib.error, zipfile.BadZipFile, EOFError, OSError, ValueError,
-                NotImplementedError, RuntimeError)  # fmt: skip
+                NotImplementedError, RuntimeError, tokenize.TokenError, SyntaxError,
+                TypeError, KeyError, OverflowError, MemoryError)  # fmt: skip
 
 
 class _Bad(Exception):

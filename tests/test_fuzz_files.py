@@ -78,7 +78,8 @@ def _meta_with(arrays: dict[str, np.ndarray], **changes) -> dict[str, np.ndarray
 
 
 def _flip_bytes(rng, variant, data, arrays):
-    out = bytearray(data)
+    # stored, not deflated, every other time: the flips reach the .npy headers
+    out = bytearray(data if variant % 2 == 0 else _npz(arrays, compress=False))
     for _ in range(rng.randint(1, 6)):
         out[rng.randrange(len(out))] ^= 1 << rng.randrange(8)
     return bytes(out), False

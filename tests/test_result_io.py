@@ -168,3 +168,14 @@ def test_the_cli_reports_a_damaged_file_in_one_line(saved, tmp_path, capsys, com
     assert main([command, "--result", str(bad), *out]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is not a pinuam result file" in err and str(bad) in err
+
+
+def test_an_npy_header_numpy_cannot_tokenize_is_a_result_file_error(tmp_path):
+    text = "{'descr': '<f8', 'fortran_order': False, 'shape': (3, }"
+    header = text.encode("latin1") + b" " * (117 - len(text)) + b"\n"
+    npy = b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header + bytes(24)
+    bad = tmp_path / "tok.npz"
+    with zipfile.ZipFile(bad, "w") as zf:
+        zf.writestr("t.npy", npy)
+    with pytest.raises(ResultFileError, match=r"t: (TokenError|ValueError|SyntaxError)"):
+        read_result_file(bad)
