@@ -161,7 +161,10 @@ def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
         raise _Bad(f"{key}: {_reason(exc)}") from None
     if len(data) != nbytes:
         raise _Bad(f"{key}: truncated")
-    return np.frombuffer(data, dtype).reshape(shape, order="F" if fortran else "C")
+    try:
+        return np.frombuffer(data, dtype).reshape(shape, order="F" if fortran else "C")
+    except (ValueError, TypeError) as exc:  # e.g. a zero-size dtype
+        raise _Bad(f"{key}: {_reason(exc)}") from None
 
 
 def _reason(exc: BaseException) -> str:

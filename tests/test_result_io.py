@@ -179,3 +179,10 @@ def test_an_npy_header_numpy_cannot_tokenize_is_a_result_file_error(tmp_path):
         zf.writestr("t.npy", npy)
     with pytest.raises(ResultFileError, match=r"t: (TokenError|ValueError|SyntaxError)"):
         read_result_file(bad)
+
+
+def test_a_zero_size_dtype_is_a_result_file_error(tmp_path):
+    bad = tmp_path / "v0.npz"
+    np.savez(bad, t=np.zeros(3, "V0"))
+    with pytest.raises(ResultFileError, match="t: ValueError"):
+        read_result_file(bad)
