@@ -320,6 +320,22 @@ def test_a_model_edited_after_a_run_gets_a_new_compiled_loop() -> None:
     assert_same_run(ref, got)
 
 
+def test_the_compiled_cache_is_bounded_per_model() -> None:
+    """A model edited again and again keeps at most CACHE_PER_MODEL loops (issue 20)."""
+    import pinocchio as pin
+
+    uam = pinuam.UAM.planar(3)
+    Y = uam.model.inertias[3]
+    for i in range(fast.CACHE_PER_MODEL + 8):
+        uam.model.inertias[3] = pin.Inertia((1.0 + 0.01 * i) * Y.mass, Y.lever, Y.inertia)
+        pinuam.simulate(uam, "circle", "nullspace", t_max=0.02, engine="compiled")
+    assert len(fast._LOOPS[uam]) == fast.CACHE_PER_MODEL
+    # the newest stays: the same model again reuses its loop
+    before = dict(fast._LOOPS[uam])
+    pinuam.simulate(uam, "circle", "nullspace", t_max=0.02, engine="compiled")
+    assert dict(fast._LOOPS[uam]) == before
+
+
 # ---------------------------------------------------------------------- review findings
 def test_threads_sharing_one_model_get_their_own_results() -> None:
     """Dask runs tasks in threads: one compiled loop serves them one at a time."""

@@ -39,6 +39,7 @@ import importlib
 import importlib.util
 import logging
 import weakref
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -144,6 +145,24 @@ SELF_CHECK_TOL = 1e-10
 
 _warned = False
 _LOOPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+#: Compiled loops and plant twins kept per model, least recently used dropped first: a
+#: model edited again and again, or a model mismatch drawn anew at every run, would
+#: otherwise grow the cache by a loop each time (about 0.25 MiB).
+CACHE_PER_MODEL = 16
+
+
+def _cached(uam: UAM, key: Any, make: Any) -> Any:
+    """``make()``, cached under ``key`` for ``uam`` (weakly, at most :data:`CACHE_PER_MODEL`)."""
+    per_uam: OrderedDict = _LOOPS.setdefault(uam, OrderedDict())
+    if key in per_uam:
+        per_uam.move_to_end(key)
+        return per_uam[key]
+    made = make()
+    per_uam[key] = made
+    while len(per_uam) > CACHE_PER_MODEL:
+        per_uam.popitem(last=False)
+    return made
 
 
 def available() -> bool:
@@ -317,9 +336,8 @@ def compiled_loop(
         (rows, kind, k0, axes, fd, eps, _EQ17[eq17], ee_gain, gj),
         _fingerprint(exported, c_base, uam.arm_root_joint),  # a model edited since: new loop
     )
-    per_uam = _LOOPS.setdefault(uam, {})
-    loop = per_uam.get(key)
-    if loop is None:
+
+    def make() -> Any:
         loop = _fastloop.Loop(
             *exported,
             int(uam.arm_root_joint),
@@ -338,8 +356,9 @@ def compiled_loop(
             loop.set_generalized(*gj, with_objective)
         _self_check(loop, uam, uam.configuration(np.full(uam.n_dof, 0.3)))
         loop.set_stop_class(StopSimulation)  # a callback's stop is a stop reason, as in Python
-        per_uam[key] = loop
-    return loop
+        return loop
+
+    return _cached(uam, key, make)
 
 
 #: Codes of the compiled IK controllers (:func:`_compiled_ik`); -1: called back in Python.
@@ -522,11 +541,9 @@ def _dynamics(uam: UAM, model: pin.Model) -> Any:
     Cached per model and numbers (a mismatch's model is new at every reset, the same
     numbers give the same twin).
     """
-    per_uam = _LOOPS.setdefault(uam, {})
     exported = _export(uam, model)
-    key = ("dynamics", _fingerprint(exported))
-    dyn = per_uam.get(key)
-    if dyn is None:
+
+    def make() -> Any:
         dyn = _fastloop.Dynamics(*exported)
         rng = np.random.default_rng(1)
         q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
@@ -538,8 +555,9 @@ def _dynamics(uam: UAM, model: pin.Model) -> Any:
         err = float(np.max(np.abs(dyn.aba(q, v, tau, f) - ref)))
         if not err <= SELF_CHECK_TOL * max(1.0, float(np.max(np.abs(ref)))):
             raise ParameterError(f"the compiled plant model differs from Pinocchio's by {err:.3g}")
-        per_uam[key] = dyn
-    return dyn
+        return dyn
+
+    return _cached(uam, ("dynamics", _fingerprint(exported)), make)
 
 
 def _full_plant(plant: FullPlant) -> Any:
