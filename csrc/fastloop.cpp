@@ -107,11 +107,12 @@ enum Reason : int {
   SINGULAR = 4,
   DIVERGED = 5,
   JOINT_LIMIT = 6,
+  INTERRUPTED = 7,  // Ctrl-C (a KeyboardInterrupt pending between blocks)
 };
 
 // The StopReason values of the codes above (pinuam.enums.StopReason), for a callback's stop.
 const char* const REASON_NAMES[] = {"", "joint_speed", "uav_translation", "ee_error",
-                                    "singular", "diverged", "joint_limit"};
+                                    "singular", "diverged", "joint_limit", "interrupted"};
 
 enum Eq17 : int { EQ17_FULL = 0, EQ17_NO_OMEGA = 1, EQ17_NO_ROTATION = 2, EQ17_NO_BASE = 3 };
 
@@ -495,6 +496,10 @@ class Loop {
       }
       active.resize(keep);
       until.resize(keep);
+      if (!active.empty() && interrupted()) {
+        for (Run* r : active) stop(*r, INTERRUPTED, r->k);
+        active.clear();
+      }
     }
   }
 
@@ -705,6 +710,18 @@ class Loop {
       throw std::invalid_argument("an IK controller's joint_velocity must have one rate per joint");
     qd_ = qd;
     return RUNNING;
+  }
+
+  // A Ctrl-C pending (checked between blocks, in the main thread: Python runs its signal
+  // handlers there only). The KeyboardInterrupt is taken: the runs stop "interrupted"
+  // and Python raises pinuam.errors.RunInterrupted with their rows. Any other error a
+  // signal handler raised goes on to the caller.
+  bool interrupted() {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() == 0) return false;
+    if (!PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) throw py::error_already_set();
+    PyErr_Clear();
+    return true;
   }
 
   // The stop code of a StopSimulation raised in a callback, or -1 for any other error.

@@ -100,6 +100,9 @@ class StopReason(StrEnum):
     SINGULAR = "singular"  #: ``J J^T`` became singular
     JOINT_LIMIT = "joint_limit"  #: a joint limit could not be respected
     DIVERGED = "diverged"  #: non-finite state, or the UAV tilted past its limit
+    INTERRUPTED = (
+        "interrupted"  #: Ctrl-C (SIGINT) stopped it (:class:`~pinuam.errors.RunInterrupted`)
+    )
 
 
 class Eq17Variant(StrEnum):

@@ -14,6 +14,7 @@ __all__ = [
     "ParameterError",
     "PinuamError",
     "ResultFileError",
+    "RunInterrupted",
     "SingularTask",
     "StopSimulation",
     "TrajectoryError",
@@ -86,6 +87,27 @@ class StopSimulation(Exception):
         """Create the stop with a human-readable ``message`` and an optional reason."""
         self.reason = reason if reason is not None else self.default_reason
         super().__init__(message or self.reason)
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a run: the rows computed so far, as results.
+
+    A :class:`KeyboardInterrupt`, so code that does not catch it stops as before; the
+    command line catches it to write what was computed. Each result's ``stop_reason`` is
+    ``interrupted`` (a run of the batch that had ended before keeps its own).
+
+    Attributes:
+        results: One :class:`~pinuam.result.Result` per run of the call.
+    """
+
+    def __init__(self, results: list) -> None:
+        self.results = list(results)
+        super().__init__(f"interrupted: {len(self.results)} run(s) kept up to their last row")
+
+    @property
+    def result(self):  # noqa: ANN201 (a Result; no import here)
+        """The first (for :func:`pinuam.simulate`, the only) run's result."""
+        return self.results[0]
 
 
 class SingularTask(StopSimulation):

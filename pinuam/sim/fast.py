@@ -110,6 +110,7 @@ REASONS: tuple[StopReason | None, ...] = (
     StopReason.SINGULAR,
     StopReason.DIVERGED,
     StopReason.JOINT_LIMIT,
+    StopReason.INTERRUPTED,
 )
 
 _EQ17 = {

@@ -33,7 +33,7 @@ from .. import __version__
 from ..control.base import IKController, Objective
 from ..control.uav import UAVController
 from ..enums import Engine, GradientMode, PlantKind, StopReason
-from ..errors import ParameterError, StopSimulation
+from ..errors import ParameterError, RunInterrupted, StopSimulation
 from ..kinematics import BodyKinematics, StepKinematics
 from ..model import UAM
 from ..params import HoverGains, check_joint_angles, check_run_memory
@@ -102,33 +102,37 @@ def _steps(
     f_ctrl = kin.B_f_ctrl
     assert f_ctrl is not None
     check_speed, thresholds, cos_tilt = stops.check_speed, stops.thresholds, stops.cos_tilt
-    for k in range(first, min(until, run.plan.n_steps) + 1):
-        # what the controllers see: the state, or with the plant's sensor noise
-        q_obs, v_obs = (q, v) if observe is None else observe(q, v)
-        update(kin, q_obs, k)  # kinematics of the state k-1, in B
-        kin.v = v_obs
-        EE[k - 1] = kin.B_r_EE
-        PG[k - 1] = kin.B_p_G
-        R_l = kin.W_R_B.tolist()
-        if not R_l[2][2] > cos_tilt:  # tilted past the limit, or a non-finite state
-            return StopReason.DIVERGED, k - 1
-        if thresholds and (reason := stops.before_step(kin, R_l, k - 1)) is not None:
-            return reason, k - 1
-        v_l = v_obs.tolist()
-        B_v_e = eq17(k, kin, R_l, v_l)  # step 2: eq. 17
-        # step 4 (state k-1 only, so it may come first): hover PID, eq. 4-5 -> eq. 19
-        f_ctrl[2:] = uav.command(q_obs, v_l, R_l, dt)
-        try:  # steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
-            qd = ctrl.joint_velocity(kin, B_v_e[rows])
-            q, a_b = plant_step(k, q, v, qd, f_ctrl)  # step 5
-        except StopSimulation as stop:
-            return StopReason(stop.reason), k - 1
-        Q[k] = q
-        V[k] = v
-        A[k] = a_b
-        F[k] = f_ctrl
-        if check_speed and stops.joint_speed_exceeded(qd):
-            return StopReason.JOINT_SPEED, k
+    k = first - 1
+    try:
+        for k in range(first, min(until, run.plan.n_steps) + 1):
+            # what the controllers see: the state, or with the plant's sensor noise
+            q_obs, v_obs = (q, v) if observe is None else observe(q, v)
+            update(kin, q_obs, k)  # kinematics of the state k-1, in B
+            kin.v = v_obs
+            EE[k - 1] = kin.B_r_EE
+            PG[k - 1] = kin.B_p_G
+            R_l = kin.W_R_B.tolist()
+            if not R_l[2][2] > cos_tilt:  # tilted past the limit, or a non-finite state
+                return StopReason.DIVERGED, k - 1
+            if thresholds and (reason := stops.before_step(kin, R_l, k - 1)) is not None:
+                return reason, k - 1
+            v_l = v_obs.tolist()
+            B_v_e = eq17(k, kin, R_l, v_l)  # step 2: eq. 17
+            # step 4 (state k-1 only, so it may come first): hover PID, eq. 4-5 -> eq. 19
+            f_ctrl[2:] = uav.command(q_obs, v_l, R_l, dt)
+            try:  # steps 1 and 3: IK (eq. 18) with J_{k-1} and qd0 at q_{k-1}
+                qd = ctrl.joint_velocity(kin, B_v_e[rows])
+                q, a_b = plant_step(k, q, v, qd, f_ctrl)  # step 5
+            except StopSimulation as stop:
+                return StopReason(stop.reason), k - 1
+            Q[k] = q
+            V[k] = v
+            A[k] = a_b
+            F[k] = f_ctrl
+            if check_speed and stops.joint_speed_exceeded(qd):
+                return StopReason.JOINT_SPEED, k
+    except KeyboardInterrupt:  # Ctrl-C: rows before k are whole
+        return StopReason.INTERRUPTED, max(first - 1, k - 1)
     if until < run.plan.n_steps:
         return None, until
     last = run.plan.n_steps
@@ -223,14 +227,27 @@ def _execute(prepared: list[_Prepared]) -> list[Result]:
     """
     wall0 = time.perf_counter()
     fast.run_batch([p.compiled for p in prepared if p.compiled is not None])
-    outcomes = [p.compiled.outcome() if p.compiled else _loop(p.run, p.run.kin.q) for p in prepared]
+    stop = StopReason.INTERRUPTED
+    outcomes = [p.compiled.outcome() for p in prepared if p.compiled is not None]
+    interrupted = any(reason is stop for reason, _ in outcomes)
+    compiled = iter(outcomes)
+    outcomes = []
+    for p in prepared:  # after a Ctrl-C, the Python runs not yet begun stay at row 0
+        if p.compiled is not None:
+            outcomes.append(next(compiled))
+        else:
+            outcomes.append((stop, 0) if interrupted else _loop(p.run, p.run.kin.q))
+            interrupted = interrupted or outcomes[-1][0] is stop
     wall = time.perf_counter() - wall0
     steps = max(1, sum(last for _, last in outcomes))
     share = [wall] if len(prepared) == 1 else [wall * last / steps for _, last in outcomes]
-    return [
+    results = [
         _finish(p, reason, last, w)
         for p, (reason, last), w in zip(prepared, outcomes, share, strict=True)
     ]
+    if interrupted:
+        raise RunInterrupted(results)
+    return results
 
 
 @dataclass
@@ -329,6 +346,8 @@ class RunState:
         else:
             q = p.run.rec.Q[k0].copy()
             self.stop_reason, self.k = _steps(p.run, q, self._v, k0 + 1, k0 + int(n))
+        if self.stop_reason is StopReason.INTERRUPTED:
+            raise RunInterrupted([self.result()])
         return self.k - k0
 
     def result(self) -> Result:
