@@ -15,10 +15,32 @@ executors and yields ``(index, result)`` pairs as tasks finish:
   on this path (``pip install "pinuam[dask]"``); pinuam must be importable on
   the workers.
 
-Pinocchio objects don't pickle, so payloads carry :meth:`pinuam.UAM.spec`
-dictionaries and workers rebuild the model with :func:`cached_uam`, once per
-worker process and thread. Every executor runs the same function on the same
-payloads, so the results are bit-for-bit identical.
+Local workers never run the caller's ``__main__``: multiprocessing's ``spawn`` and
+``forkserver`` children normally re-run the parent's script (the preparation data's
+``init_main_from_path``) so that functions defined there can be unpickled; pinuam's
+task functions live in pinuam, so the pool's processes are launched without it (see
+:func:`worker_context`). A scan started from a script therefore needs no
+``if __name__ == "__main__":`` guard and does not repeat the script's top-level work
+in every worker. (A task function defined in ``__main__`` still gets the standard
+behaviour: the workers need the script to find it.)
+
+Local workers die with the process that started them: each holds the read end of a
+pipe (a *lifeline*) whose write end only that process holds; when it dies, even by
+``SIGKILL``, the pipe reads end-of-file and the worker exits at once; on Linux the
+workers also get ``PR_SET_PDEATHSIG`` for their direct parent. With no worker left,
+multiprocessing's forkserver and resource tracker end by themselves.
+
+A Dask scheduler that is lost (killed, unreachable) or silent (stopped, or a port
+that accepts connections and never answers) ends the run with a one-line
+:class:`SchedulerError` within :data:`DASK_TIMEOUT_S`: the client's connection is
+bounded, and while no task finishes the scheduler is asked for its identity every
+half timeout.
+
+A :class:`~pinuam.UAM` does not pickle, so payloads carry its
+:meth:`pinuam.UAM.spec` and workers rebuild the model with :func:`cached_uam`, once
+per worker process and thread; a Pinocchio model edited after building (which the
+spec does not describe) travels along and replaces the rebuilt one. Every executor
+runs the same function on the same payloads, so the results are bit-for-bit identical.
 
 :class:`ProgressBar` is the progress display every long command draws on stderr
 (a ``tqdm`` bar; silent when stderr is not a terminal unless forced). The
@@ -28,15 +50,18 @@ executor chosen and its worker count are logged at INFO level on the
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import multiprocessing
+import multiprocessing.context as mp_context
 import os
 import signal
 import sys
 import threading
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
 from typing import TYPE_CHECKING, Any, TextIO, TypeVar
 
 from tqdm import tqdm
@@ -45,10 +70,14 @@ from .enums import ExecutorKind, parse_enum
 from .errors import ParameterError, PinuamError
 
 if TYPE_CHECKING:
+    import pinocchio as pin
+
     from .model import UAM, ModelSpec
 
 __all__ = [
+    "DASK_TIMEOUT_S",
     "EXECUTORS",
+    "SchedulerError",
     "UAM_CACHE_SIZE",
     "ExecutorKind",
     "ProgressBar",
@@ -57,11 +86,13 @@ __all__ = [
     "cached_uam",
     "check_scheduler_address",
     "choose_executor",
+    "model_key",
     "parse_executor",
     "resolve_workers",
     "rows_by_batch",
     "run_tasks",
     "spec_key",
+    "worker_context",
 ]
 
 #: Executor names accepted by :func:`run_tasks` (``"auto"`` picks one).
@@ -79,6 +110,13 @@ R = TypeVar("R")
 
 #: Largest batch of runs one task advances in lockstep.
 MAX_BATCH = 64
+
+#: Longest wait for a Dask scheduler's answer [s] (connection, liveness probe, results).
+DASK_TIMEOUT_S = 10.0
+
+
+class SchedulerError(PinuamError):
+    """The Dask scheduler was lost or stopped answering during a run."""
 
 
 # ---------------------------------------------------------------------- batches of runs
@@ -121,7 +159,7 @@ def spec_key(spec: ModelSpec) -> str:
     return spec.key()
 
 
-def cached_uam(spec: ModelSpec) -> UAM:
+def cached_uam(spec: ModelSpec, model: pin.Model | None = None) -> UAM:
     """The :class:`~pinuam.UAM` of ``spec``, rebuilt at most once per process and thread.
 
     A UAM holds one Pinocchio ``data`` that is not thread-safe; Dask workers run
@@ -130,14 +168,16 @@ def cached_uam(spec: ModelSpec) -> UAM:
 
     Args:
         spec: The model's :class:`~pinuam.model.ModelSpec` (:meth:`pinuam.UAM.spec`).
+        model: A Pinocchio model that replaces the one ``spec`` builds (a model edited
+            after building, e.g. its inertias: the spec alone would lose the edit).
     """
     cache: OrderedDict[str, UAM] | None = getattr(_local, "uams", None)
     if cache is None:
         cache = _local.uams = OrderedDict()
-    key = spec_key(spec)
+    key = spec_key(spec) if model is None else f"{spec_key(spec)}:{model_key(model)}"
     uam = cache.get(key)
     if uam is None:
-        uam = spec.build()
+        uam = spec.build() if model is None else _with_model(spec.build(), model)
         cache[key] = uam
         while len(cache) > UAM_CACHE_SIZE:
             cache.popitem(last=False)
@@ -146,9 +186,65 @@ def cached_uam(spec: ModelSpec) -> UAM:
     return uam
 
 
-def _init_process_worker() -> None:
-    """Process-pool initializer: Ctrl-C is handled by the parent, which cancels the work."""
+def model_key(model: pin.Model) -> str:
+    """A stable digest of a Pinocchio model's content (its serialised text)."""
+    return hashlib.sha256(model.saveToString().encode()).hexdigest()[:16]
+
+
+def _with_model(base: UAM, model: pin.Model) -> UAM:
+    """``base`` (built from its spec) with its Pinocchio model replaced by ``model``."""
+    return type(base)(
+        model,
+        base.urdf_text,
+        base.ee_frame,
+        name=base.name,
+        params=base.params,
+        planar=base.is_planar,
+        package_dirs=base.package_dirs,
+        source=base.source,
+    )
+
+
+def _init_process_worker(lifeline: Any = None) -> None:
+    """Process-pool initializer: Ctrl-C is left to the parent; the worker dies with it.
+
+    Args:
+        lifeline: The read end of the parent's lifeline pipe (a
+            ``multiprocessing.connection.Connection``); ``None`` for none.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _set_parent_death_signal()
+    if lifeline is not None:
+        threading.Thread(
+            target=_exit_with_parent, args=(lifeline,), name="pinuam-lifeline", daemon=True
+        ).start()
+
+
+def _exit_with_parent(lifeline: Any) -> None:
+    """Block on the lifeline; when the parent's end closes (it died), end this worker now."""
+    try:
+        while True:
+            lifeline.recv_bytes()  # the parent never writes: this returns only at EOF
+    except (EOFError, OSError):
+        pass
+    os._exit(1)
+
+
+def _set_parent_death_signal() -> None:
+    """Linux: ask the kernel for ``SIGKILL`` when this process's parent dies (no-op elsewhere)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):  # no libc prctl: the lifeline still ends the worker
+        pass
+
+
+#: ``prctl`` option of ``<linux/prctl.h>``: the signal sent at the parent's death.
+_PR_SET_PDEATHSIG = 1
 
 
 # ---------------------------------------------------------------------- parent side
@@ -227,6 +323,101 @@ def _start_method() -> str:
     return "forkserver" if "forkserver" in methods else "spawn"
 
 
+_launch = threading.local()
+_patch_lock = threading.Lock()
+
+
+def _preparation_data_patched() -> None:
+    """Wrap ``multiprocessing.spawn.get_preparation_data`` once (idempotent).
+
+    The wrapper is the original function, except in a thread that is launching a
+    process of :func:`worker_context` (``_launch.clean``): there it leaves out the
+    ``init_main_from_path`` / ``init_main_from_name`` entries, so that the child does
+    not import the parent's ``__main__``.
+    """
+    from multiprocessing import spawn
+
+    with _patch_lock:
+        if getattr(spawn.get_preparation_data, "_pinuam", False):
+            return
+        original = spawn.get_preparation_data
+
+        def get_preparation_data(name: str) -> dict[str, Any]:
+            data: dict[str, Any] = original(name)
+            if getattr(_launch, "clean", False):
+                data.pop("init_main_from_path", None)
+                data.pop("init_main_from_name", None)
+            return data
+
+        get_preparation_data._pinuam = True  # type: ignore[attr-defined]
+        spawn.get_preparation_data = get_preparation_data
+
+
+def worker_context(method: str | None = None) -> multiprocessing.context.BaseContext:
+    """A multiprocessing context whose processes do not import the parent's ``__main__``.
+
+    ``spawn`` and ``forkserver`` children re-run the parent's main script (or module)
+    before they unpickle their task, because the task might be a function defined
+    there. pinuam's task functions are not, so the processes of this context are
+    launched without that step: a script that runs a scan needs no
+    ``if __name__ == "__main__":`` guard, and its top-level code runs once, in the
+    parent. ``fork`` copies the parent instead and is returned unchanged.
+
+    Args:
+        method: ``"forkserver"``, ``"spawn"`` or ``"fork"`` (default: forkserver where
+            available, else spawn).
+
+    Raises:
+        ParameterError: an unknown start method.
+    """
+    method = method or _start_method()
+    if method not in multiprocessing.get_all_start_methods():
+        allowed = ", ".join(multiprocessing.get_all_start_methods())
+        raise ParameterError(f"unknown start method {method!r}; expected one of {allowed}")
+    if method == "fork":
+        return multiprocessing.get_context(method)
+    _preparation_data_patched()
+    return _CleanForkServerContext() if method == "forkserver" else _CleanSpawnContext()
+
+
+def _launch_clean(process_cls: Any, process_obj: Any) -> Any:
+    """``process_cls._Popen(process_obj)`` with the parent's ``__main__`` left out."""
+    _launch.clean = True
+    try:
+        return process_cls._Popen(process_obj)
+    finally:
+        _launch.clean = False
+
+
+class _CleanSpawnProcess(mp_context.SpawnProcess):
+    """A spawned process that does not import the parent's ``__main__``."""
+
+    @staticmethod
+    def _Popen(process_obj: Any) -> Any:
+        return _launch_clean(mp_context.SpawnProcess, process_obj)
+
+
+class _CleanSpawnContext(mp_context.SpawnContext):
+    """The ``spawn`` context of :func:`worker_context`."""
+
+    Process = _CleanSpawnProcess
+
+
+if sys.platform != "win32":
+
+    class _CleanForkServerProcess(mp_context.ForkServerProcess):
+        """A forkserver process that does not import the parent's ``__main__``."""
+
+        @staticmethod
+        def _Popen(process_obj: Any) -> Any:
+            return _launch_clean(mp_context.ForkServerProcess, process_obj)
+
+    class _CleanForkServerContext(mp_context.ForkServerContext):
+        """The ``forkserver`` context of :func:`worker_context`."""
+
+        Process = _CleanForkServerProcess
+
+
 def run_tasks(
     fn: Callable[[Any], Any],
     payloads: Sequence[Any],
@@ -254,6 +445,8 @@ def run_tasks(
     Raises:
         ParameterError: bad executor options.
         PinuamError: Dask not installed or the scheduler unreachable.
+        SchedulerError: the Dask scheduler was lost or fell silent during the run
+            (raised within :data:`DASK_TIMEOUT_S`).
     """
     payloads = list(payloads)
     kind, n = choose_executor(executor, workers=workers, scheduler=scheduler, n_tasks=len(payloads))
@@ -275,12 +468,22 @@ def _serial(fn: Callable[[Any], Any], payloads: list[Any]) -> Iterator[tuple[int
 def _process(
     fn: Callable[[Any], Any], payloads: list[Any], n: int, method: str
 ) -> Iterator[tuple[int, Any]]:
-    """Run the tasks on ``n`` local worker processes started with ``method``."""
-    ctx = multiprocessing.get_context(method)
+    """Run the tasks on ``n`` local worker processes started with ``method``.
+
+    The workers hold the read end of a lifeline pipe whose write end only this
+    process holds: they exit as soon as it dies (see :func:`_exit_with_parent`).
+    """
+    if getattr(fn, "__module__", None) == "__main__":  # the workers need the script
+        ctx = multiprocessing.get_context(method)
+    else:
+        ctx = worker_context(method)
     if method == "forkserver":
         # the server imports pinuam (and Pinocchio) once; forked workers start warm
-        ctx.set_forkserver_preload(["__main__", "pinuam.sim"])
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init_process_worker)
+        ctx.set_forkserver_preload(["pinuam.sim"])
+    lifeline, keep = ctx.Pipe(duplex=False)
+    pool = ProcessPoolExecutor(
+        max_workers=n, mp_context=ctx, initializer=_init_process_worker, initargs=(lifeline,)
+    )
     finished = False
     try:
         index = {pool.submit(fn, p): i for i, p in enumerate(payloads)}
@@ -294,6 +497,8 @@ def _process(
         if not finished:  # interrupted, failed or abandoned: don't wait for running tasks
             _terminate_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
+        lifeline.close()
+        keep.close()
 
 
 def _terminate_workers(pool: ProcessPoolExecutor) -> None:
@@ -310,32 +515,149 @@ def _terminate_workers(pool: ProcessPoolExecutor) -> None:
 def _dask(
     fn: Callable[[Any], Any], payloads: list[Any], scheduler: Any
 ) -> Iterator[tuple[int, Any]]:
-    """Run the tasks on a Dask cluster (an address, or a ``distributed.Client``)."""
+    """Run the tasks on a Dask cluster (an address, or a ``distributed.Client``).
+
+    Raises:
+        PinuamError: Dask missing, or no scheduler answers at the address.
+        SchedulerError: the scheduler was lost or fell silent during the run.
+    """
     try:
-        from distributed import Client, as_completed
+        import distributed
     except ImportError:
         raise PinuamError('a Dask scheduler needs Dask: pip install "pinuam[dask]"') from None
     own = isinstance(scheduler, str)
-    if own:
-        try:
-            client = Client(scheduler, timeout="10s", set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise PinuamError(
-                f"cannot connect to the Dask scheduler at {scheduler}: {exc}"
-            ) from None
-    else:
-        client = scheduler
-    futures = []
+    client = _dask_connect(distributed, scheduler) if own else scheduler
+    address = scheduler if own else getattr(client.scheduler, "address", "?")
+    futures: list[Any] = []
+    healthy = True
     try:
         futures = client.map(fn, payloads, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        for fut, res in as_completed(futures, loop=client.loop, with_results=True):
-            yield index[fut.key], res
+        finished = distributed.as_completed(futures, loop=client.loop)
+        remaining = len(futures)
+        while remaining:
+            done = _dask_wait(client, finished, address)
+            remaining -= len(done)
+            for fut in sorted(done, key=lambda f: index[f.key]):
+                yield index[fut.key], _dask_result(fut, address)
+    except SchedulerError:
+        healthy = False
+        raise
     finally:
-        if futures:
-            client.cancel(futures)
-        if own:
-            client.close()
+        _dask_release(client, futures, own, healthy)
+
+
+def _dask_connect(distributed: Any, address: str) -> Any:
+    """A ``distributed.Client`` of ``address``, connected within :data:`DASK_TIMEOUT_S`.
+
+    The client's own ``timeout`` does not bound a scheduler that accepts the connection
+    and never answers; the start is bounded here as a whole.
+
+    Raises:
+        PinuamError: no scheduler answered in time.
+    """
+
+    class BoundedClient(distributed.Client):
+        def start(self, **kwargs: Any) -> None:
+            if not self.asynchronous:
+                kwargs.setdefault("callback_timeout", DASK_TIMEOUT_S)
+            super().start(**kwargs)
+
+    client = None
+    try:
+        client = BoundedClient(address, timeout=f"{DASK_TIMEOUT_S}s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        reason = f"no answer within {DASK_TIMEOUT_S:g} s" if isinstance(exc, TimeoutError) else exc
+        raise PinuamError(f"cannot connect to the Dask scheduler at {address}: {reason}") from None
+    return client
+
+
+def _dask_wait(client: Any, finished: Any, address: str) -> list[Any]:
+    """The next futures ``finished`` (an ``as_completed``) yields; probes a silent scheduler.
+
+    While no task finishes, the scheduler is asked for its identity every half
+    :data:`DASK_TIMEOUT_S`, with half of it to answer.
+
+    Raises:
+        SchedulerError: the scheduler did not answer in time, or the client lost it.
+    """
+    half = DASK_TIMEOUT_S / 2
+    idle_since = time.monotonic()
+    while True:
+        done = finished.next_batch(block=False)
+        if done:
+            return list(done)
+        if time.monotonic() - idle_since < half:
+            time.sleep(_POLL_S)
+            continue
+        if client.status not in ("running", "connecting"):
+            raise SchedulerError(f"lost the Dask scheduler at {address} (client {client.status})")
+        try:
+            client.sync(client.scheduler.identity, callback_timeout=half)
+        except TimeoutError:
+            raise SchedulerError(
+                f"the Dask scheduler at {address} stopped answering (no reply in {half:g} s)"
+            ) from None
+        except OSError as exc:
+            raise SchedulerError(f"lost the Dask scheduler at {address}: {exc}") from None
+        idle_since = time.monotonic()
+
+
+#: How often :func:`_dask_wait` looks for finished futures [s].
+_POLL_S = 0.05
+
+
+def _dask_result(fut: Any, address: str) -> Any:
+    """The result of a finished Dask future; a task's own exception propagates.
+
+    Raises:
+        SchedulerError: the future was cancelled or lost (the scheduler went away), or its
+            result did not arrive within :data:`DASK_TIMEOUT_S`.
+    """
+    if fut.status == "error":
+        return fut.result()  # raises the task's exception, as the process pool does
+    if fut.status != "finished":
+        raise SchedulerError(f"lost the Dask scheduler at {address} (a task was {fut.status})")
+    try:
+        return fut.result(timeout=DASK_TIMEOUT_S)
+    except TimeoutError:
+        raise SchedulerError(
+            f"the Dask scheduler at {address} stopped answering (no result in {DASK_TIMEOUT_S:g} s)"
+        ) from None
+    except (OSError, CancelledError) as exc:  # distributed's cancellation subclasses it
+        raise SchedulerError(f"lost the Dask scheduler at {address}: {exc}") from None
+
+
+def _dask_release(client: Any, futures: list[Any], own: bool, healthy: bool) -> None:
+    """Cancel the run's futures and close an own client, never waiting past the timeout.
+
+    With a lost or silent scheduler (``healthy`` false) nothing is asked of it: the
+    futures are released and an own client closed with a bounded wait.
+    """
+    if futures and healthy and client.status == "running":
+        try:
+            client.sync(client._cancel, futures, callback_timeout=DASK_TIMEOUT_S)
+        except Exception:  # cancelling is a courtesy; the scheduler may be gone
+            _log.debug("could not cancel the Dask futures", exc_info=True)
+    for fut in futures:
+        fut.release()
+    if own:
+        _close_client(client, healthy)
+
+
+def _close_client(client: Any, healthy: bool) -> None:
+    """Close an own Dask client within :data:`DASK_TIMEOUT_S`, whatever the scheduler does.
+
+    After a lost scheduler (not ``healthy``) the ``distributed.client`` logger is
+    silenced from then on: the client would log its failed reconnection as a traceback
+    (asynchronously, even after the close), which :class:`SchedulerError` already says.
+    """
+    if not healthy:
+        logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
+    try:
+        client.close(timeout=DASK_TIMEOUT_S / 2)
+    except Exception:
+        _log.debug("the Dask client did not close cleanly", exc_info=True)
 
 
 # ---------------------------------------------------------------------- progress

@@ -272,3 +272,261 @@ def test_sigterm_leaves_no_worker_process_behind():
             os.killpg(pgid, signal.SIGKILL)
         except ProcessLookupError:
             pass
+
+
+# ---------------------------------------------------------------------- process hygiene
+def _workspace_cmd(*extra):
+    return [sys.executable, "-m", "pinuam", "workspace", "--dof", "3", "--quiet", *extra]
+
+
+def test_sigkill_of_the_command_leaves_no_descendant():
+    """SIGKILL mid-scan: the forkserver, the resource tracker and the workers all end."""
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    cmd = _workspace_cmd("--rays", "400", "--workers", "2", "--engine", "python")
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        parent = psutil.Process(proc.pid)
+        deadline = time.monotonic() + 60
+        kids = []
+        while time.monotonic() < deadline:  # 2 workers + the forkserver + the tracker
+            kids = parent.children(recursive=True)
+            if len(kids) >= 4:
+                break
+            time.sleep(0.05)
+        assert len(kids) >= 4, f"the scan started {len(kids)} processes"
+        time.sleep(1.0)  # the workers are busy with their first batches
+        assert proc.poll() is None
+        proc.kill()
+        proc.wait(timeout=10)
+        _, alive = psutil.wait_procs(kids, timeout=5)
+        assert not alive, f"{len(alive)} descendants outlived the killed scan"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for p in psutil.Process().children(recursive=True):
+            if p.pid != proc.pid and "multiprocessing" in " ".join(p.cmdline()):
+                p.kill()
+
+
+def test_workers_end_when_the_lifeline_closes():
+    """The worker's watch thread ends the process at EOF on its lifeline (no parent left)."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    reader, writer = ctx.Pipe(duplex=False)
+    code = (
+        "import sys, time\n"
+        "from multiprocessing.connection import Connection\n"
+        "from pinuam import executors\n"
+        "executors._init_process_worker(Connection(int(sys.argv[1]), writable=False))\n"
+        "time.sleep(30)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, str(reader.fileno())], pass_fds=(reader.fileno(),)
+    )
+    try:
+        reader.close()
+        writer.close()  # the "parent" is gone: the only write end closes
+        assert proc.wait(timeout=20) == 1
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+# ---------------------------------------------------------------------- scans from scripts
+README_SNIPPET = """\
+import pathlib
+import pinuam
+from pinuam import workspace
+
+with open(pathlib.Path(__file__).with_suffix(".log"), "a") as log:  # top-level work
+    log.write("top level ran\\n")
+{guard}scan = workspace.scan(pinuam.UAM.planar(3), rays=4, t_cap=0.3, workers=2)
+{indent}print(scan.executor, len(scan.rays))
+"""
+
+
+@pytest.mark.parametrize("guard", [False, True])
+def test_a_script_scans_without_rerunning_its_top_level(tmp_path, guard):
+    """The README snippet as a script, guard or no guard: its top level runs once."""
+    indent = "    " if guard else ""
+    text = README_SNIPPET.format(
+        guard='if __name__ == "__main__":\n    ' if guard else "", indent=indent
+    )
+    script = tmp_path / "scan_script.py"
+    script.write_text(text)
+    out = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["process", "4"]
+    assert script.with_suffix(".log").read_text().splitlines() == ["top level ran"]
+
+
+def test_worker_context_leaves_out_the_parents_main():
+    from multiprocessing import spawn
+
+    ctx = executors.worker_context("spawn")
+    assert executors.worker_context("forkserver").get_start_method() == "forkserver"
+    with pytest.raises(ParameterError, match="unknown start method"):
+        executors.worker_context("threads")
+    executors._launch.clean = True
+    try:
+        assert "init_main_from_path" not in spawn.get_preparation_data("x")
+        assert "init_main_from_name" not in spawn.get_preparation_data("x")
+    finally:
+        executors._launch.clean = False
+    assert ctx.get_start_method() == "spawn"
+
+
+# ---------------------------------------------------------------------- Dask faults
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop_group(proc):
+    """End a process started in its own session, with its children (SIGCONT first)."""
+    import os
+    import signal
+
+    for sig in (signal.SIGCONT, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            pass
+    proc.wait(timeout=10)
+
+
+@pytest.fixture
+def dask_processes():
+    """A real scheduler and one worker on 127.0.0.1, as processes this test can kill."""
+    import time
+
+    pytest.importorskip("distributed")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
+    sched = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--no-dashboard"], **quiet,
+    )  # fmt: skip
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+         "--no-nanny", "--no-dashboard"], **quiet,
+    )  # fmt: skip
+    try:
+        from distributed import Client
+
+        deadline = time.monotonic() + 60
+        while True:  # the worker has joined
+            try:
+                with Client(address, timeout="2s", set_as_default=False) as c:
+                    if c.scheduler_info()["workers"]:
+                        break
+            except OSError:
+                pass
+            assert time.monotonic() < deadline, "the Dask cluster did not start"
+            time.sleep(0.5)
+        yield address, sched
+    finally:
+        _stop_group(worker)
+        _stop_group(sched)
+
+
+def _rows(path):
+    try:
+        return max(0, len(path.read_text().splitlines()) - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def _fault_mid_run(cmd, path, sched, fault):
+    """Start ``cmd``, apply ``fault`` to the scheduler once rows are on disk; (rc, stderr, s)."""
+    import signal
+    import time
+
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while _rows(path) < 2 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert proc.poll() is None and _rows(path) >= 2, "no rows before the fault"
+        sched.send_signal(signal.SIGKILL if fault == "kill" else signal.SIGSTOP)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=executors.DASK_TIMEOUT_S + 20)
+        return proc.returncode, err, time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+SLOW_SCAN = ("--rays", "240", "--t-cap", "1", "--engine", "python", "--workers", "8")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fault", ["kill", "stop"])
+def test_a_lost_or_stopped_scheduler_is_one_line_and_the_rows_stay(dask_processes, tmp_path, fault):
+    from pinuam.workspace import read_scan_csv
+
+    address, sched = dask_processes
+    path = tmp_path / "ws.csv"
+    cmd = _workspace_cmd(*SLOW_SCAN, "--scheduler", address, "--output", str(path))
+    rc, err, seconds = _fault_mid_run(cmd, path, sched, fault)
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("pinuam workspace: error: ")
+    assert address in lines[0] and "run the same scan (command) again to resume" in lines[0]
+    assert seconds < executors.DASK_TIMEOUT_S + 5
+    kept = read_scan_csv(path)  # a valid file: the rows written so far
+    assert len(kept) >= 2 and f"{len(kept)} of 240 rays are in {path}" in lines[0]
+
+
+@pytest.mark.slow
+def test_a_sweep_on_a_killed_scheduler_is_one_line(dask_processes, tmp_path):
+    from pinuam.sweep import read_sweep
+
+    address, sched = dask_processes
+    path = tmp_path / "sweep.csv"
+    k0 = ",".join(str(100 * i) for i in range(60))
+    cmd = [sys.executable, "-m", "pinuam", "sweep", "--k0", k0, "--dof", "3", "--t-max", "1",
+           "--workers", "8", "--quiet", "--scheduler", address, "--output", str(path)]  # fmt: skip
+    rc, err, seconds = _fault_mid_run(cmd, path, sched, "kill")
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "run the same sweep (command) again to resume" in lines[0], err
+    assert seconds < executors.DASK_TIMEOUT_S + 5
+    assert len(read_sweep(path)) >= 2
+
+
+def test_a_mute_scheduler_is_refused_within_the_timeout(tmp_path):
+    """A port on 127.0.0.1 that accepts connections and never answers."""
+    import socket
+    import time
+
+    pytest.importorskip("distributed")
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen(8)
+        address = f"tcp://127.0.0.1:{listener.getsockname()[1]}"
+        t0 = time.monotonic()
+        out = subprocess.run(
+            _workspace_cmd("--rays", "4", "--scheduler", address),
+            capture_output=True,
+            text=True,
+            timeout=executors.DASK_TIMEOUT_S + 30,
+        )
+        seconds = time.monotonic() - t0
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.strip().splitlines() == [
+        f"pinuam workspace: error: cannot connect to the Dask scheduler at {address}: "
+        f"no answer within {executors.DASK_TIMEOUT_S:g} s"
+    ]
+    assert seconds < executors.DASK_TIMEOUT_S + 15  # the interpreter's start included
