@@ -225,17 +225,31 @@ class UAM:
             if f.type == pin.FrameType.BODY and f.parentJoint == self.BASE_JOINT_ID
         )
         self.base_frame_id = model.getFrameId(self.base_link)
-        self.m_base = float(model.inertias[self.BASE_JOINT_ID].mass)
         if self.m_base <= 0:
             raise ModelError(f"{name}: the base body has no mass ({self.m_base} kg)")
-        self.m_man = float(sum(model.inertias[j].mass for j in chain))
         if self.m_man <= 0:
             raise ModelError(f"{name}: the arm has no mass; the CoG objective is undefined")
-        self.m_total = self.m_base + self.m_man
         #: CoG of the base body (UAV with everything rigidly fixed to it) in B [m].
         self.B_p_CoGbase = np.array(model.inertias[self.BASE_JOINT_ID].lever, dtype=float)
         self.gravity = float(np.linalg.norm(model.gravity.linear))
         self._set_joint_limits()
+
+    # masses are read from ``model`` on every access: an edit of its inertias is never stale
+    @property
+    def m_base(self) -> float:
+        """Mass of the base body (the UAV with what is rigidly fixed to it) [kg]."""
+        return float(self.model.inertias[self.BASE_JOINT_ID].mass)
+
+    @property
+    def m_man(self) -> float:
+        """Mass of the arm, the sum of its links' masses [kg] (the paper's m_man)."""
+        inertias = self.model.inertias
+        return float(sum(inertias[j].mass for j in self.arm_joint_ids))
+
+    @property
+    def m_total(self) -> float:
+        """Total mass ``m_base + m_man`` [kg] (the paper's m_T)."""
+        return self.m_base + self.m_man
 
     def _set_joint_limits(self) -> None:
         """Read the arm's joint position and speed limits from the model (inf where absent)."""

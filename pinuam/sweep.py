@@ -9,10 +9,12 @@ and all the metrics of ``pinuam simulate --json``
 * A run that fails is a row too: a simulation that stops early has its stop
   reason (``diverged``, ``singular``, ...); an exception becomes the stop reason
   ``"error: <Type>: <message>"`` with empty metrics. A sweep never loses rows.
-* Rows are appended to the output file as runs finish (one ``write`` and a
-  ``flush`` per row). Rerunning the same sweep on the same file skips the
-  points already there (rows are keyed by their parameters); a partially written
-  last line (an interrupted write) is detected and dropped. When every point is
+* Rows are appended to the output file as batches of runs finish (one ``write``
+  and a ``flush`` per batch: the runs of a batch advance together in one task
+  and reach this process together). Rerunning the same sweep on the same file
+  skips the points already there (rows are keyed by their parameters); a
+  partially written last line (an interrupted write) is detected and dropped,
+  and a row holding NaN is not trusted: its point runs again. When every point is
   done the file is rewritten atomically (temporary file + ``os.replace``) in the
   order of the product, so a resumed sweep gives the same file as an
   uninterrupted one (up to the ``wall_time_s`` column).
@@ -39,7 +41,14 @@ from typing import Any
 from .control.registry import USES_OBJECTIVE, canonical_controller
 from .enums import ExecutorKind
 from .errors import ParameterError, PinuamError, require_nonnegative, require_positive
-from .executors import batches, cached_uam, choose_executor, rows_by_batch, run_tasks
+from .executors import (
+    SchedulerError,
+    batches,
+    cached_uam,
+    choose_executor,
+    rows_by_batch,
+    run_tasks,
+)
 from .fileio import read_complete_lines, write_text_atomic
 from .model import UAM, ModelSpec
 from .params import PAPER_DT, PAPER_K0, PaperParams
@@ -385,7 +394,7 @@ def run_sweep(
     scheduler: Any = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> SweepReport:
-    """Run every point of ``grid`` not already in ``output``; append rows as they finish.
+    """Run every point of ``grid`` not already in ``output``; append rows as batches finish.
 
     Args:
         grid: The parameter lists.
@@ -406,6 +415,8 @@ def run_sweep(
         ParameterError: bad ``t_max`` or executor options.
         FileNotFoundError: the output folder does not exist.
         PinuamError: ``output`` exists but is not a sweep file.
+        SchedulerError: the Dask scheduler was lost or fell silent; the message says where
+            the finished rows are and how to resume.
     """
     if not isinstance(grid, SweepGrid):
         raise ParameterError("run_sweep() takes a SweepGrid")
@@ -421,7 +432,7 @@ def run_sweep(
     existing: list[dict[str, Any]] = []
     if path.exists() and not restart:
         existing = read_sweep(path, repair=True)
-    done_keys = {row_key(r) for r in existing if not _is_error(r)}  # errors are retried
+    done_keys = {row_key(r) for r in existing if not _rerun(r)}  # errors, NaN: retried
     todo = [p for p in points if row_key(p) not in done_keys]
     resumed = len(points) - len(todo)
     kind, n = choose_executor(executor, workers=workers, scheduler=scheduler, n_tasks=len(todo))
@@ -449,6 +460,16 @@ def run_sweep(
 def _is_error(row: dict[str, Any]) -> bool:
     """The row records a run that failed with an exception (retried on resume)."""
     return str(row.get("stop_reason", "")).startswith("error:")
+
+
+def _holds_nan(row: dict[str, Any]) -> bool:
+    """A number of the row is NaN (a damaged row: never a finished run)."""
+    return any(isinstance(v, float) and math.isnan(v) for v in row.values())
+
+
+def _rerun(row: dict[str, Any]) -> bool:
+    """The row's point runs again on resume: an error row, or one holding NaN."""
+    return _is_error(row) or _holds_nan(row)
 
 
 def _validate_points(points: list[dict[str, Any]], specs: dict[Any, ModelSpec]) -> None:
@@ -509,17 +530,27 @@ def _append_runs(
     total: int,
     progress: Callable[[int, int], None] | None,
 ) -> None:
-    """Run the batches and append each row to ``path`` as its batch finishes (a flush per row)."""
+    """Run the batches; append each batch's rows to ``path`` as it finishes (one flushed write).
+
+    Raises:
+        SchedulerError: the Dask scheduler was lost; the message tells how to resume.
+    """
     with open(path, "a", newline="", encoding="utf-8") as f:
-        for _, rows in run_tasks(
-            _run_points, payloads, executor=kind, workers=n, scheduler=scheduler
-        ):
-            for row in rows:
-                f.write(_format_row(row))
+        try:
+            for _, rows in run_tasks(
+                _run_points, payloads, executor=kind, workers=n, scheduler=scheduler
+            ):
+                f.write("".join(_format_row(row) for row in rows))
                 f.flush()
-                done += 1
-                if progress is not None:
-                    progress(done, total)
+                for _row in rows:
+                    done += 1
+                    if progress is not None:
+                        progress(done, total)
+        except SchedulerError as exc:
+            raise SchedulerError(
+                f"{exc}; {done} of {total} runs are in {path}: run the same sweep (command) "
+                "again to resume"
+            ) from None
 
 
 def _rewrite_in_order(path: Path, points: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -530,8 +561,8 @@ def _rewrite_in_order(path: Path, points: list[dict[str, Any]]) -> list[dict[str
     """
     rows = read_sweep(path)
     by_key: dict[tuple[Any, ...], dict[str, Any]] = {}
-    for r in rows:  # a retried point: its later row replaces an earlier error row
-        if row_key(r) not in by_key or _is_error(by_key[row_key(r)]):
+    for r in rows:  # a retried point: its later row replaces an earlier error or NaN row
+        if row_key(r) not in by_key or _rerun(by_key[row_key(r)]):
             by_key[row_key(r)] = r
     point_keys = [row_key(p) for p in points]
     ordered = [by_key[k] for k in point_keys]

@@ -16,14 +16,23 @@ Rays are independent: :func:`scan` spreads them over local worker processes
 by default, or over a Dask cluster (see :mod:`pinuam.executors`); every
 executor gives identical results.
 
-With ``output=path``, :func:`scan` appends each finished ray to the CSV as it
-completes (one ``write`` and a ``flush`` per row), so an interrupted scan
-(Ctrl-C) loses no finished ray; every row carries the scan's ``scan_key`` (a
-digest of the model, the settings and the ray directions) and a second scan
-with the same settings skips the rays already in the file. A file written with
+With ``output=path``, :func:`scan` appends the rays of each finished batch to the
+CSV (one ``write`` and a ``flush`` per batch). A batch (1 to 64 rays, about four
+per worker) is the unit of work: its rays advance together in one task and reach
+this process together, so a ray is on disk as soon as its batch is; an
+interrupted scan (Ctrl-C, a lost Dask scheduler) loses only the batches still
+running. Every row carries the scan's ``scan_key`` (a digest of the model, the
+settings and the ray directions) and a second scan with the same settings skips
+the rays already in the file; a row holding NaN is not trusted and its ray runs
+again, and a file whose header was cut short gets it back. A file written with
 other settings is refused unless ``restart=True``. When every ray is done the
 file is rewritten atomically in ray order: a resumed scan leaves the same file,
 and returns the same result, as an uninterrupted one.
+
+The workers rebuild the model from :meth:`pinuam.UAM.spec`; a model whose
+Pinocchio ``model`` was edited after building (inertias, placements, limits) no
+longer matches its spec, so its edited ``pin.Model`` is shipped to the workers
+with the tasks, and its digest joins the ``scan_key``.
 
 All positions are in the inertial frame W [m], times in [s].
 """
@@ -42,7 +51,7 @@ from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -55,7 +64,15 @@ from .errors import (
     require_nonnegative,
     require_positive,
 )
-from .executors import batches, cached_uam, choose_executor, rows_by_batch, run_tasks
+from .executors import (
+    SchedulerError,
+    batches,
+    cached_uam,
+    choose_executor,
+    model_key,
+    rows_by_batch,
+    run_tasks,
+)
 from .fileio import (  # noqa: F401 (output_mode, write_text_atomic re-exported)
     check_output_path,
     output_mode,
@@ -67,6 +84,9 @@ from .params import PAPER_K0
 from .result import STOP_REASONS, Result
 from .sim import SimOptions, StopCriteria, default_dt, simulate, simulate_batch
 from .trajectories import PAPER_TA, Ray
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = [
     "CSV_COLUMNS",
@@ -423,14 +443,26 @@ def scan_key(
     settings: ScanSettings,
     ee_start: Sequence[float],
     angles: Sequence[float],
+    model_edit: str | None = None,
 ) -> str:
-    """A digest of everything that defines a scan's rays: model, settings, start, directions."""
-    data = {
+    """A digest of everything that defines a scan's rays: model, settings, start, directions.
+
+    Args:
+        spec: The model's spec.
+        settings: The rays' settings.
+        ee_start: The EE start in W [m].
+        angles: The ray directions [rad].
+        model_edit: :func:`pinuam.executors.model_key` of a Pinocchio model edited after
+            building (``None``: the model is the one ``spec`` builds).
+    """
+    data: dict[str, Any] = {
         "model": spec.key() if spec is not None else None,
         "settings": {k: repr(v) for k, v in asdict(settings).items()},
         "ee_start": [repr(float(x)) for x in ee_start],
         "angles": [repr(float(a)) for a in angles],
     }
+    if model_edit is not None:
+        data["model_edit"] = model_edit
     text = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -555,7 +587,7 @@ def _ray_task(payload: dict[str, Any]) -> list[dict[str, Any]]:
     engine = payload.get("engine", "auto")
 
     def run(batch: Sequence[tuple[int, float]]) -> list[dict[str, Any]]:
-        uam = cached_uam(payload["spec"])
+        uam = cached_uam(payload["spec"], payload.get("model"))
         results = _simulate_rays(uam, settings, [a for _, a in batch], engine)
         return [_ray_row(i, a, r, settings) for (i, a), r in zip(batch, results, strict=True)]
 
@@ -590,7 +622,7 @@ def scan(
 ) -> WorkspaceScan:
     """Scan the workspace with straight EE rays (Section 5), in lockstep batches.
 
-    Every ray runs on the model rebuilt from ``uam.spec()`` (the same in every executor),
+    Every ray runs on the model rebuilt from ``uam.spec()`` (or on an edited ``uam.model``),
     from the posture ``q0`` with the UAV hovering at the origin.
 
     Args:
@@ -611,12 +643,12 @@ def scan(
         q0: Initial joint angles [rad]; default the posture of :func:`pinuam.simulate`.
         eq17: Reading of eq. 17 (default ``"full"``, as printed; see :func:`pinuam.simulate`).
         engine: What runs the rays (:class:`~pinuam.enums.Engine`); not in the resume key.
-        executor: ``"auto"`` (default: local processes, or Dask when ``scheduler``
-            is given), ``"serial"``, ``"process"`` or ``"dask"``.
+        executor: ``"auto"`` (local processes, or Dask with ``scheduler``), ``"serial"``,
+            ``"process"`` or ``"dask"``.
         workers: Local worker processes (default: all cores; 1 runs in-process).
         scheduler: Dask scheduler address ``tcp://HOST:PORT`` or a ``distributed.Client``.
         progress: ``progress(done, total)`` after every ray (``done`` counts resumed ones).
-        output: A ``.csv`` that gets each ray as it finishes; a rerun resumes from it.
+        output: A ``.csv`` that gets each batch's rays as it finishes; a rerun resumes.
         restart: Discard an existing ``output`` instead of resuming it.
 
     Returns:
@@ -626,7 +658,7 @@ def scan(
         ParameterError: bad ``rays``, angles, thresholds, ``t_cap``, ``ta``, speed; no .csv.
         ControllerError: unknown controller, or one that needs a redundant arm.
         FileNotFoundError: the folder of ``output`` does not exist.
-        PinuamError: Dask missing or unreachable; ``output`` of other settings or no scan.
+        PinuamError: Dask missing, unreachable or lost (``SchedulerError``); bad ``output``.
     """
     out_path = None if output is None else check_output_path(output, "output", (".csv",))
     angle_list = _scan_angles(rays, angles)
@@ -657,11 +689,14 @@ def _run_scan(
 ) -> WorkspaceScan:
     """Resume from ``out_path``, run the missing rays and collect the :class:`WorkspaceScan`."""
     spec = uam.spec()
-    key = scan_key(spec, settings, ee_start, angle_list)
+    edited = edited_model(uam)
+    edit_key = None if edited is None else model_key(edited)
+    key = scan_key(spec, settings, ee_start, angle_list, edit_key)
     done = _resume(out_path, key, len(angle_list), restart)
-    ray_results, wall = _run_rays(
-        uam, settings, ee_start, angle_list, where, done, progress, out_path, key
-    )
+    base = {"spec": spec, "settings": asdict(settings), "ee_start": ee_start}
+    if edited is not None:
+        base["model"] = edited
+    ray_results, wall = _run_rays(base, angle_list, where, done, progress, out_path, key)
     return WorkspaceScan(
         robot=uam.name,
         n_dof=uam.n_dof,
@@ -675,6 +710,19 @@ def _run_scan(
         scan_key=key,
         resumed=len(done),
     )
+
+
+def edited_model(uam: UAM) -> pin.Model | None:
+    """``uam.model`` if it differs from the model ``uam.spec()`` builds (edited), else ``None``.
+
+    Workers rebuild the model from the spec; an edit of the Pinocchio model after
+    building (inertias, placements, limits, gravity) would be lost on the way.
+    """
+    try:
+        rebuilt = uam.spec().build().model
+    except PinuamError:
+        return uam.model
+    return None if rebuilt == uam.model else uam.model
 
 
 def _scan_angles(rays: int, angles: Sequence[float] | None) -> list[float]:
@@ -783,18 +831,23 @@ def _resume(path: Path | None, key: str, n_rays: int, restart: bool) -> dict[int
                     "ray speed or directions); restart it (--restart, restart=True) or write "
                     "to another file"
                 )
-            if 0 <= ray.index < n_rays:
+            if 0 <= ray.index < n_rays and not _holds_nan(ray):  # a NaN row runs again
                 done.setdefault(ray.index, ray)
         _log.info("%s: %d of %d rays already done, resuming", path, len(done), n_rays)
-    else:
+    if restart or not path.exists() or path.stat().st_size == 0:  # e.g. a header cut short
         write_text_atomic(path, _csv_header())
     return done
 
 
+def _holds_nan(ray: RayResult) -> bool:
+    """A number of the ray is NaN (a damaged row: never a finished ray)."""
+    values = (ray.angle_rad, *ray.direction, *ray.stop_point, ray.stop_time_s, ray.distance_m,
+              ray.uav_translation_m, ray.max_joint_speed_radps, ray.max_ee_error_m)  # fmt: skip
+    return any(math.isnan(v) for v in values)
+
+
 def _run_rays(
-    uam: UAM,
-    settings: ScanSettings,
-    ee_start: tuple[float, float, float],
+    base: dict[str, Any],
     angle_list: list[float],
     where: tuple[ExecutorKind, int, Any, Engine],
     done: dict[int, RayResult],
@@ -804,15 +857,18 @@ def _run_rays(
 ) -> tuple[tuple[RayResult, ...], float]:
     """Run the rays not in ``done`` on ``where = (executor, workers, scheduler, engine)``.
 
-    Each finished ray is appended to ``path`` (flushed) before ``progress`` hears of it;
-    when all are done, ``path`` is rewritten in ray order.
+    ``base`` is the payload every batch shares (spec, settings, EE start, edited model).
+    Each finished batch is appended to ``path`` (one write, flushed) before ``progress``
+    hears of its rays; when all are done, ``path`` is rewritten in ray order.
 
     Returns:
         Every ray in order, and the wall time of this call [s].
+
+    Raises:
+        SchedulerError: the Dask scheduler was lost; the message tells how to resume.
     """
     kind, n, scheduler, engine = where
-    base = {"spec": uam.spec(), "settings": asdict(settings), "ee_start": ee_start}
-    base["engine"] = str(engine)
+    base = dict(base, engine=str(engine))
     todo = [(i, a) for i, a in enumerate(angle_list) if i not in done]
     payloads = [dict(base, rays=batch) for batch in batches(todo, n)]
     results: dict[int, RayResult] = dict(done)
@@ -822,22 +878,33 @@ def _run_rays(
         progress(len(results), total)
     sink = open(path, "a", newline="", encoding="utf-8") if path is not None else nullcontext()
     with sink as f:
-        if payloads:
+        try:
             for _, rows in run_tasks(
                 _ray_task, payloads, executor=kind, workers=n, scheduler=scheduler
             ):
-                for row in rows:  # a batch's rays, each kept before progress hears of it
-                    ray = RayResult(**row)
+                batch = [RayResult(**row) for row in rows]
+                if f is not None:  # the batch's rays, kept before progress hears of them
+                    f.write("".join(_csv_line(ray, key) for ray in batch))
+                    f.flush()
+                for ray in batch:
                     results[ray.index] = ray
-                    if f is not None:
-                        f.write(_csv_line(ray, key))
-                        f.flush()
                     if progress is not None:
                         progress(len(results), total)
+        except SchedulerError as exc:
+            raise SchedulerError(_resume_hint(exc, path, len(results), total)) from None
     rays = tuple(results[i] for i in range(total))
     if path is not None:
         write_text_atomic(path, _csv_header() + "".join(_csv_line(r, key) for r in rays))
     return rays, time.perf_counter() - t0
+
+
+def _resume_hint(exc: Exception, path: Path | None, done: int, total: int) -> str:
+    """The message of a lost scheduler, with where the finished rays are and how to resume."""
+    if path is None:
+        return f"{exc}; no ray was kept (an output .csv, --output, makes a scan resumable)"
+    return (
+        f"{exc}; {done} of {total} rays are in {path}: run the same scan (command) again to resume"
+    )
 
 
 def compare(a: WorkspaceScan, b: WorkspaceScan) -> dict[str, Any]:

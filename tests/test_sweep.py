@@ -233,3 +233,16 @@ def test_resume_does_not_reuse_rows_of_another_time_cap(tmp_path):
     assert {r["t_max_s"] for r in rows} == {0.5, 1.0}
     third = run_sweep(grid, out, t_max=1.0, workers=1)
     assert third.computed == 0 and third.resumed == 2
+
+
+def test_a_row_holding_nan_runs_again(tmp_path):
+    path = tmp_path / "n.csv"
+    grid = SweepGrid(k0=(0.0, 2000.0), dof=(3,), controller=("nullspace",))
+    first = run_sweep(grid, path, t_max=0.2, workers=1)
+    lines = path.read_text().splitlines(keepends=True)
+    damaged = dict(first.rows[1], max_rotation_rad=float("nan"))
+    path.write_text("".join(lines[:2]) + sweep._format_row(damaged))
+    again = run_sweep(grid, path, t_max=0.2, workers=1)
+    assert again.computed == 1 and again.resumed == 1
+    assert again.rows[1]["max_rotation_rad"] == first.rows[1]["max_rotation_rad"]
+    assert len(sweep.read_sweep(path)) == 2  # the NaN row is gone

@@ -42,13 +42,14 @@ def test_interrupted_scan_keeps_finished_rays_and_resumes(uam3, whole, tmp_path)
     with pytest.raises(KeyboardInterrupt):
         workspace.scan(uam3, output=path, progress=_interrupt_after(3), **SCAN)
     rows = workspace.read_scan_csv(path)
-    assert [r.index for _, r in rows] == [0, 1, 2]
-    assert [r for _, r in rows] == list(ref.rays[:3])
+    # the third ray's whole batch (two rays a batch here) is on disk
+    assert [r.index for _, r in rows] == [0, 1, 2, 3]
+    assert [r for _, r in rows] == list(ref.rays[:4])
 
     seen = []
     res = workspace.scan(uam3, output=path, progress=lambda d, t: seen.append(d), **SCAN)
-    assert res.resumed == 3
-    assert seen == [3, 4, 5, 6, 7, 8]  # only the missing rays ran
+    assert res.resumed == 4
+    assert seen == [4, 5, 6, 7, 8]  # only the missing rays ran
     assert res.rays == ref.rays and res.area_m2 == ref.area_m2
     assert path.read_bytes() == ref_bytes  # the same file as an uninterrupted scan
 
@@ -56,7 +57,8 @@ def test_interrupted_scan_keeps_finished_rays_and_resumes(uam3, whole, tmp_path)
     assert again.resumed == 8 and again.rays == ref.rays
 
 
-def test_rows_are_written_as_rays_finish(uam3, tmp_path):
+def test_rows_are_written_as_batches_finish(uam3, tmp_path):
+    """A batch's rays are on disk, all of them, before progress hears of the first."""
     path = tmp_path / "ws.csv"
     counts = []
 
@@ -64,7 +66,7 @@ def test_rows_are_written_as_rays_finish(uam3, tmp_path):
         counts.append(len(path.read_text().splitlines()) - 1)  # rows on disk already
 
     workspace.scan(uam3, output=path, progress=progress, **SCAN)
-    assert counts == list(range(1, 9))
+    assert counts == [2, 2, 4, 4, 6, 6, 8, 8]  # batches of two rays (one worker, 8 rays)
 
 
 def test_settings_mismatch_is_refused_unless_restart(uam3, whole, tmp_path):
@@ -178,3 +180,53 @@ def test_sigint_to_the_command_then_resume(uam3, tmp_path):
     assert path.read_bytes() == ref_path.read_bytes()
     assert d["area_m2"] == ref.area_m2
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".")]  # no temporary left
+
+
+def test_a_row_holding_nan_runs_again(uam3, whole, tmp_path):
+    ref, ref_bytes = whole
+    path = tmp_path / "ws.csv"
+    lines = ref_bytes.decode().splitlines(keepends=True)
+    fields = lines[3].split(",")
+    fields[workspace.CSV_COLUMNS.index("stop_x_m")] = "nan"  # ray 2, damaged
+    path.write_text("".join(lines[:3]) + ",".join(fields) + "".join(lines[4:]))
+    res = workspace.scan(uam3, output=path, **SCAN)
+    assert res.resumed == 7 and res.rays == ref.rays
+    assert path.read_bytes() == ref_bytes
+
+
+def test_a_header_cut_short_is_written_again_before_any_row(uam3, whole, tmp_path):
+    _, ref_bytes = whole
+    path = tmp_path / "ws.csv"
+    path.write_text(",".join(workspace.CSV_COLUMNS)[:25])  # killed while writing the header
+    with pytest.raises(KeyboardInterrupt):  # a second interruption
+        workspace.scan(uam3, output=path, progress=_interrupt_after(3), **SCAN)
+    assert [r.index for _, r in workspace.read_scan_csv(path)] == [0, 1, 2, 3]  # readable
+    res = workspace.scan(uam3, output=path, **SCAN)
+    assert res.resumed == 4 and path.read_bytes() == ref_bytes
+
+
+def test_an_edited_model_is_the_one_scanned(tmp_path):
+    """Workers rebuild the model from its spec: an edit of its pin.Model must reach them."""
+    uam = pinuam.UAM.planar(3)
+    plain = workspace.scan(uam, output=tmp_path / "plain.csv", **SCAN)
+    j = uam.arm_joint_ids[-1]
+    uam.model.inertias[j].mass = 3.0 * uam.model.inertias[j].mass  # a heavier last link
+    assert workspace.edited_model(uam) is uam.model
+    serial = workspace.scan(uam, **SCAN)
+    assert serial.scan_key != plain.scan_key
+    assert serial.rays != plain.rays  # the edit changes where the rays stop
+    parallel = workspace.scan(uam, **dict(SCAN, workers=2))
+    assert parallel.executor == "process" and parallel.rays == serial.rays
+    with pytest.raises(PinuamError, match="other settings"):  # the unedited scan's file
+        workspace.scan(uam, output=tmp_path / "plain.csv", **SCAN)
+    assert workspace.edited_model(pinuam.UAM.planar(3)) is None
+
+
+def test_the_arm_mass_follows_an_edit_of_the_model():
+    """``m_man`` (and ``m_total``) are read from the pin.Model, never a stale cached value."""
+    uam = pinuam.UAM.planar(3)
+    m_man, m_total = uam.m_man, uam.m_total
+    j = uam.arm_joint_ids[-1]
+    uam.model.inertias[j].mass = 3.0 * uam.model.inertias[j].mass
+    assert uam.m_man == pytest.approx(m_man + 2.0 * 0.625)
+    assert uam.m_total == pytest.approx(m_total + 2.0 * 0.625)

@@ -114,8 +114,8 @@ def _add_output_arguments(p: argparse.ArgumentParser) -> None:
         "--output",
         "-o",
         metavar="FILE.csv",
-        help="append one CSV row per ray as it finishes; rerunning the same command resumes "
-        "from this file",
+        help="append the CSV rows of each batch of rays as it finishes; rerunning the same "
+        "command resumes from this file",
     )
     p.add_argument(
         "--restart",
