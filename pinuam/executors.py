@@ -526,6 +526,8 @@ def _dask(
     except ImportError:
         raise PinuamError('a Dask scheduler needs Dask: pip install "pinuam[dask]"') from None
     own = isinstance(scheduler, str)
+    if own:  # our client's log lines (a lost scheduler's tracebacks): SchedulerError says it
+        _quiet_distributed(True)
     client = _dask_connect(distributed, scheduler) if own else scheduler
     address = scheduler if own else getattr(client.scheduler, "address", "?")
     futures: list[Any] = []
@@ -648,16 +650,41 @@ def _dask_release(client: Any, futures: list[Any], own: bool, healthy: bool) -> 
 def _close_client(client: Any, healthy: bool) -> None:
     """Close an own Dask client within :data:`DASK_TIMEOUT_S`, whatever the scheduler does.
 
-    After a lost scheduler (not ``healthy``) the ``distributed.client`` logger is
-    silenced from then on: the client would log its failed reconnection as a traceback
-    (asynchronously, even after the close), which :class:`SchedulerError` already says.
+    After a lost scheduler (not ``healthy``) Dask's log handlers stay quiet: the client
+    logs its failed reconnection as a traceback, asynchronously, even after the close.
     """
-    if not healthy:
-        logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
     try:
         client.close(timeout=DASK_TIMEOUT_S / 2)
     except Exception:
         _log.debug("the Dask client did not close cleanly", exc_info=True)
+    if healthy:
+        _quiet_distributed(False)
+
+
+class _DropRecords(logging.Filter):
+    """A log filter that lets nothing through."""
+
+    def filter(self, record: logging.LogRecord) -> bool:  # noqa: ARG002
+        return False
+
+
+_DROP = _DropRecords()
+
+
+def _quiet_distributed(quiet: bool) -> None:
+    """Mute (or unmute) the log handlers of Dask's ``distributed`` loggers.
+
+    A scheduler that dies makes the client log tracebacks on stderr (``distributed``
+    installs its own handlers); with an own client, the one-line :class:`SchedulerError`
+    is what the user gets instead.
+    """
+    names = [n for n in logging.root.manager.loggerDict if n.split(".")[0] == "distributed"]
+    for name in names:
+        for handler in logging.getLogger(name).handlers:
+            if quiet:
+                handler.addFilter(_DROP)
+            else:
+                handler.removeFilter(_DROP)
 
 
 # ---------------------------------------------------------------------- progress

@@ -279,17 +279,23 @@ def _workspace_cmd(*extra):
     return [sys.executable, "-m", "pinuam", "workspace", "--dof", "3", "--quiet", *extra]
 
 
-def test_sigkill_of_the_command_leaves_no_descendant():
-    """SIGKILL mid-scan: the forkserver, the resource tracker and the workers all end."""
+@pytest.mark.parametrize("command", ["workspace", "sweep"])
+def test_sigkill_of_the_command_leaves_no_descendant(command, tmp_path):
+    """SIGKILL mid-run: the forkserver, the resource tracker and the workers all end."""
     import time
 
     psutil = pytest.importorskip("psutil")
-    cmd = _workspace_cmd("--rays", "400", "--workers", "2", "--engine", "python")
+    if command == "workspace":
+        cmd = _workspace_cmd("--rays", "400", "--workers", "2", "--engine", "python")
+    else:
+        k0 = ",".join(str(10 * i) for i in range(400))
+        cmd = [sys.executable, "-m", "pinuam", "sweep", "--k0", k0, "--dof", "3", "--t-max",
+               "60", "--workers", "2", "--quiet", "--output", str(tmp_path / "s.csv")]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    kids = []
     try:
         parent = psutil.Process(proc.pid)
         deadline = time.monotonic() + 60
-        kids = []
         while time.monotonic() < deadline:  # 2 workers + the forkserver + the tracker
             kids = parent.children(recursive=True)
             if len(kids) >= 4:
@@ -305,9 +311,12 @@ def test_sigkill_of_the_command_leaves_no_descendant():
     finally:
         if proc.poll() is None:
             proc.kill()
-        for p in psutil.Process().children(recursive=True):
-            if p.pid != proc.pid and "multiprocessing" in " ".join(p.cmdline()):
-                p.kill()
+            proc.wait()
+        for kid in kids:  # only the processes of this command
+            try:
+                kid.kill()
+            except psutil.Error:
+                pass
 
 
 def test_workers_end_when_the_lifeline_closes():
@@ -379,6 +388,8 @@ def test_worker_context_leaves_out_the_parents_main():
     finally:
         executors._launch.clean = False
     assert ctx.get_start_method() == "spawn"
+    got = dict(executors.run_tasks(_square, [1, 2, 3], workers=2, start_method="spawn"))
+    assert got == {0: 1, 1: 4, 2: 9}
 
 
 # ---------------------------------------------------------------------- Dask faults
