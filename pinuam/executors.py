@@ -565,13 +565,11 @@ def _dask_connect(distributed: Any, address: str) -> Any:
                 kwargs.setdefault("callback_timeout", DASK_TIMEOUT_S)
             super().start(**kwargs)
 
-    client = None
     try:
-        client = BoundedClient(address, timeout=f"{DASK_TIMEOUT_S}s", set_as_default=False)
+        return BoundedClient(address, timeout=f"{DASK_TIMEOUT_S}s", set_as_default=False)
     except (OSError, TimeoutError) as exc:
         reason = f"no answer within {DASK_TIMEOUT_S:g} s" if isinstance(exc, TimeoutError) else exc
         raise PinuamError(f"cannot connect to the Dask scheduler at {address}: {reason}") from None
-    return client
 
 
 def _dask_wait(client: Any, finished: Any, address: str) -> list[Any]:
@@ -636,9 +634,10 @@ def _dask_release(client: Any, futures: list[Any], own: bool, healthy: bool) -> 
     With a lost or silent scheduler (``healthy`` false) nothing is asked of it: the
     futures are released and an own client closed with a bounded wait.
     """
-    if futures and healthy and client.status == "running":
+    unfinished = [f for f in futures if not f.done()]
+    if unfinished and healthy and client.status == "running":
         try:
-            client.sync(client._cancel, futures, callback_timeout=DASK_TIMEOUT_S)
+            client.sync(client._cancel, unfinished, callback_timeout=DASK_TIMEOUT_S)
         except Exception:  # cancelling is a courtesy; the scheduler may be gone
             _log.debug("could not cancel the Dask futures", exc_info=True)
     for fut in futures:
