@@ -467,6 +467,7 @@ class Loop {
     // one thread at a time: the Loop's Data and work arrays are shared by its runs
     // (taken without the GIL, so a thread waiting here never blocks one that needs it)
     std::lock_guard<std::mutex> lock(mutex_);
+    interrupt_ = false;
     std::vector<Run*> active;
     std::vector<int> until;
     for (Run* r : runs) {
@@ -496,7 +497,7 @@ class Loop {
       }
       active.resize(keep);
       until.resize(keep);
-      if (!active.empty() && interrupted()) {
+      if (!active.empty() && (interrupt_ || interrupted())) {
         for (Run* r : active) stop(*r, INTERRUPTED, r->k);
         active.clear();
       }
@@ -727,6 +728,10 @@ class Loop {
   // The stop code of a StopSimulation raised in a callback, or -1 for any other error.
   int callback_stop(py::error_already_set& e) {
     py::gil_scoped_acquire gil;
+    if (e.matches(PyExc_KeyboardInterrupt)) {  // Ctrl-C inside a callback: the batch stops
+      interrupt_ = true;
+      return INTERRUPTED;
+    }
     if (stop_class_.is_none() || !e.matches(stop_class_)) return -1;
     const std::string reason = py::str(e.value().attr("reason"));
     for (int code = 1; code <= JOINT_LIMIT; ++code)
@@ -1123,6 +1128,7 @@ class Loop {
   double tol_;
   int nq_ = 0, nv_ = 0, n_ = 0, m_ = 0;
   int k_ = 0;  // the step being taken (for the callbacks)
+  bool interrupt_ = false;  // a callback met Ctrl-C: the batch stops after this block
   VecX q_body_, q_fd_;
   Mat6X J_;
   Mat3X JG_, JG_fd_;

@@ -80,9 +80,10 @@ from .fileio import (  # noqa: F401 (output_mode, write_text_atomic re-exported)
     write_text_atomic,
 )
 from .model import UAM, ModelSpec
-from .params import PAPER_K0
+from .params import PAPER_K0, check_rays
 from .result import STOP_REASONS, Result
 from .sim import SimOptions, StopCriteria, default_dt, simulate, simulate_batch
+from .sim.setup import check_run_size
 from .trajectories import PAPER_TA, Ray
 
 if TYPE_CHECKING:
@@ -732,9 +733,9 @@ def _scan_angles(rays: int, angles: Sequence[float] | None) -> list[float]:
         ParameterError: ``rays`` not a positive integer, or ``angles`` empty or not finite.
     """
     if angles is None:
-        if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or rays < 1:
-            raise ParameterError(f"rays must be a positive integer, got {rays!r}")
-        return [float(a) for a in ray_angles(int(rays))]
+        if isinstance(rays, np.integer):
+            rays = int(rays)
+        return [float(a) for a in ray_angles(check_rays(rays))]  # at most params.MAX_RAYS
     angle_list = [float(a) for a in np.atleast_1d(np.asarray(angles, dtype=float))]
     if not angle_list or not all(math.isfinite(a) for a in angle_list):
         raise ParameterError(f"angles must be a non-empty list of finite radians, got {angles!r}")
@@ -785,6 +786,7 @@ def _probe_settings(
     """
     if dt is None:
         dt = default_dt(uam)
+    check_run_size(uam, t_cap, float(dt))  # every ray may run to t_cap: bounded before any
     probe = simulate(
         uam,
         ray0,

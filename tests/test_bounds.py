@@ -161,3 +161,14 @@ def test_check_run_size_lets_a_caller_check_its_own_runs_up_front(uam3):
         check_run_size(uam3, 1e9, 2e-3)  # a workspace ray's time cap of 1e9 s
     with pytest.raises(ParameterError, match="physics_dt"):
         check_run_size(uam3, 15.0, 2e-3, FullPlant(physics_dt=1e-8))
+
+
+def test_a_workspace_scan_is_bounded_before_any_ray() -> None:
+    """The library's scan, not only the CLI: rays and each ray's time cap (issue 20)."""
+    from pinuam import workspace
+
+    uam = UAM.planar(3)
+    with pytest.raises(ParameterError, match="MAX_RAYS"):
+        workspace.scan(uam, rays=10**8, executor="serial")
+    with pytest.raises(ParameterError, match="MAX_STEPS|memory"):
+        workspace.scan(uam, rays=4, t_cap=1e9, executor="serial")
