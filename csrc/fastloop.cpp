@@ -90,6 +90,7 @@ using CArray = py::array_t<double, py::array::c_style>;
 // the external forces of ABA, one per joint (Pinocchio 4 takes a plain std::vector)
 using ForceVector = std::vector<pin::Force>;
 
+#include "allocation.hpp"
 #include "uav.hpp"
 using pinuam::Geometric;
 using pinuam::HoverPid;
@@ -243,6 +244,8 @@ struct FullPlant {
   double v_min = INFINITY, kp = 0, kd = 0;
   Vec3 c_base = Vec3::Zero();
   py::object allocate = py::none();   // B_f_ctrl[2:] -> thrusts, for a saturated demand
+  bool compiled_allocation = false;   // the saturated demand by `allocator` (allocation.hpp)
+  pinuam::Allocator allocator;
   py::object wind = py::none();       // () -> W_f (3), one draw per physics step
   // rows (FullPlant._Rows), filled at row k-1 by step k
   CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a,
@@ -754,8 +757,14 @@ class Loop {
     const VecX demand = fixed_mv(P.demand_map, r.f_ctrl);  // the pseudoinverse thrusts, unsaturated
     VecX setpoint;
     if ((demand.array() < P.lb.array()).any() || (demand.array() > P.ub.array()).any()) {
-      py::gil_scoped_acquire gil;  // attitude before altitude: the Python allocator (rare)
-      setpoint = P.allocate(Eigen::Vector4d(r.f_ctrl.tail<4>())).cast<VecX>();
+      if (P.compiled_allocation) {  // attitude before altitude (allocation.hpp)
+        Vec6 w = Vec6::Zero();
+        w.tail<4>() = r.f_ctrl.tail<4>();
+        setpoint = P.allocator.allocate(w);
+      } else {  // an allocator of the user's own, called back
+        py::gil_scoped_acquire gil;
+        setpoint = P.allocate(Eigen::Vector4d(r.f_ctrl.tail<4>())).cast<VecX>();
+      }
     } else {
       setpoint = demand;
     }
@@ -1164,6 +1173,17 @@ PYBIND11_MODULE(_fastloop, m) {
           return c.command(q, v, R);
         });
 
+  // Python face of the compiled allocation (csrc/allocation.hpp), for the tests' oracle
+  // (pinuam.actuation.allocation.Allocator.allocate): (thrusts, saturated)
+  m.def("allocate",
+        [](const MatX& A, const Vec6& W, const VecX& lb, const VecX& ub, const Vec6& w) {
+          if (A.rows() != 6 || lb.size() != A.cols() || ub.size() != A.cols())
+            throw std::invalid_argument("allocation: A (6 x r), lb and ub (r)");
+          bool saturated = false;
+          const VecX T = pinuam::Allocator(A, W, lb, ub).allocate(w, &saturated);
+          return py::make_tuple(T, saturated);
+        });
+
   py::class_<Dynamics, std::shared_ptr<Dynamics>>(m, "Dynamics")
       .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
                     const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
@@ -1190,6 +1210,13 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("kd", &FullPlant::kd)
       .def_readwrite("c_base", &FullPlant::c_base)
       .def_readwrite("allocate", &FullPlant::allocate)
+      .def("set_allocator",
+           [](FullPlant& P, const MatX& A, const Vec6& W, const VecX& lb, const VecX& ub) {
+             if (A.rows() != 6 || lb.size() != A.cols() || ub.size() != A.cols())
+               throw std::invalid_argument("allocation: A (6 x r), lb and ub (r)");
+             P.allocator = pinuam::Allocator(A, W, lb, ub);
+             P.compiled_allocation = true;
+           })
       .def_readwrite("wind", &FullPlant::wind)
       .def_readwrite("rotor_thrust", &FullPlant::r_thrust)
       .def_readwrite("rotor_thrust_cmd", &FullPlant::r_thrust_cmd)

@@ -260,3 +260,27 @@ def test_the_compiled_generalized_jacobian_against_its_python_oracle(
     np.testing.assert_allclose(
         v, v_ref, rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(v_ref))))
     )
+
+
+@pytest.mark.parametrize("robot", ["hextilt_flying_arm_5", "borinot_flying_arm_2"])
+@settings(max_examples=80, deadline=None)
+@given(data=st.data())
+def test_the_compiled_allocation_against_its_python_oracle(robot, data) -> None:
+    """Allocator.allocate at random (often saturating) wrenches, to 1e-9 of the thrust range.
+
+    The hextilt's tilted rotors make any wrench; the Borinot's flat ones four of six.
+    """
+    from pinuam.actuation.allocation import Allocator
+    from pinuam.actuation.rotors import for_robot
+
+    alloc = Allocator(for_robot(robot))
+    r = alloc.A.shape[1]
+    lb, ub = (np.broadcast_to(b, (r,)).astype(float) for b in (alloc.lb, alloc.ub))
+    hover = float(np.sum(ub)) / 2.0
+    f = np.array(data.draw(st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6)))
+    scale = np.array([0.3 * hover, 0.3 * hover, hover, 0.05 * hover, 0.05 * hover, 0.02 * hover])
+    w = f * scale + np.array([0.0, 0.0, hover, 0.0, 0.0, 0.0])
+    ref = alloc.allocate(w)
+    T, saturated = fast._fastloop.allocate(alloc.A, np.diag(alloc.W), lb, ub, w)
+    assert saturated == ref.saturated
+    np.testing.assert_allclose(T, ref.thrust, rtol=0, atol=1e-9 * float(np.max(ub - lb)))

@@ -47,6 +47,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..actuation.allocation import Allocator
 from ..control.generalized import GeneralizedJacobian
 from ..control.ik import NullSpace, Pseudoinverse
 from ..control.linalg import SINGULAR_TOL
@@ -580,7 +581,11 @@ def _full_plant(plant: FullPlant) -> Any:
     P.kp, P.kd = float(plant.servos.gains.kp), float(plant.servos.gains.kd)
     P.c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
     alloc = plant.alloc
-    P.allocate = lambda u: alloc.allocate(u).thrust  # attitude before altitude (rare)
+    if type(alloc) is Allocator:  # attitude before altitude, compiled (csrc/allocation.hpp)
+        lb, ub = (np.broadcast_to(b, (r,)).astype(float) for b in (alloc.lb, alloc.ub))
+        P.set_allocator(alloc.A, np.diag(alloc.W), lb, ub)
+    else:  # an allocator of the user's own: called back for a saturated demand
+        P.allocate = lambda u: alloc.allocate(u).thrust
     P.wind = plant.wind_proc.step if plant.wind_proc.active else None
     P.rotor_thrust, P.rotor_thrust_cmd = rows.rotor_thrust, rows.rotor_thrust_cmd
     P.rotor_thrust_setpoint, P.joint_torque = rows.rotor_thrust_setpoint, rows.joint_torque
