@@ -6,6 +6,14 @@ joint rate or torque the servos cannot make, a rotor asked for more thrust than 
 its first crossing and the worst value seen; :func:`summary_lines` turns the list into
 one warning line per kind (the CLI prints them on stderr).
 
+What happened, and what was asked. The checks judge what the run did: the recorded
+``q`` and ``qd``, the joint torques and the rotor thrusts the actuators gave. A plant
+with actuators also records their commands (``joint_rate_cmd``, ``joint_torque_cmd``,
+``rotor_thrust_cmd``); a command past its limit was clipped, and is reported as a
+saturation (``servo 1 saturated: asked 3.16e3 N·m, gave 1.00 N·m ... for 2.30 s``), a
+kind of its own, never as a value the joint or rotor reached. Every number a violation
+quotes is an entry of the array it names (:attr:`Violation.source`).
+
 Joint torques. A plant with servos records them (``extras["joint_torque"]``). The paper
 plant prescribes the joint motion instead, so :func:`joint_torques` reconstructs the
 torque the joints must have produced by inverse dynamics at the state eq. 16 was
@@ -20,16 +28,19 @@ evaluated at (:func:`step_generalized_forces`):
 whose base rows are then the control wrench :math:`[0, 0, U_1, \tau_B]` exactly (eq. 16
 solved for :math:`{}^B a_B`), an independent consistency check.
 
-Rotor thrusts. A plant with rotors records the commanded thrusts
-(``extras["rotor_thrust_cmd"]``); for the paper plant :func:`rotor_thrusts_for` gives
+Rotor thrusts. A plant with rotors records the thrusts they gave
+(``extras["rotor_thrust"]``) and the unsaturated demand (``rotor_thrust_cmd``); for
+the paper plant :func:`rotor_thrusts_for` gives
 the thrusts a rotor set would need for each row's control wrench, from the allocator's
-*unsaturated* (weighted pseudoinverse) solution, so that out-of-range thrusts show up.
+*unsaturated* (weighted pseudoinverse) solution, so that out-of-range thrusts show up
+(reported as what a rotor *would need*).
 
 A value exactly at a limit is not a violation (relative tolerance :data:`REL_TOL`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import weakref
 from collections.abc import Sequence
@@ -51,6 +62,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "REL_TOL",
+    "SATURATION_KINDS",
     "LimitSet",
     "Violation",
     "ViolationKind",
@@ -73,13 +85,26 @@ EFFORT_NO_LIMIT = 1e10
 
 
 class ViolationKind(StrEnum):
-    """Which kind of limit a :class:`Violation` is about."""
+    """Which kind of limit a :class:`Violation` is about.
 
-    JOINT_POSITION = "joint_position"  #: a joint angle outside its URDF range [rad]
-    JOINT_SPEED = "joint_speed"  #: a joint rate above its URDF velocity limit [rad/s]
-    JOINT_TORQUE = "joint_torque"  #: a joint torque above its URDF effort limit [N·m]
-    ROTOR_SATURATION = "rotor_saturation"  #: a rotor thrust outside its range [N]
+    The first four judge what happened (the recorded state and actuator outputs); the
+    three ``*_saturation`` kinds say that a command went past a limit and was clipped.
+    """
+
+    JOINT_POSITION = "joint_position"  #: an achieved joint angle outside its URDF range [rad]
+    JOINT_SPEED = "joint_speed"  #: an achieved joint rate above its velocity limit [rad/s]
+    JOINT_TORQUE = "joint_torque"  #: an achieved joint torque above its effort limit [N·m]
+    ROTOR_THRUST = "rotor_thrust"  #: an achieved (or needed) rotor thrust outside its range [N]
+    RATE_SATURATION = "rate_saturation"  #: a joint rate command clipped to its limit [rad/s]
+    SERVO_SATURATION = "servo_saturation"  #: a servo torque command clipped to its limit [N·m]
+    ROTOR_SATURATION = "rotor_saturation"  #: a rotor thrust command clipped to its range [N]
     DIVERGED = "diverged"  #: non-finite state, or the run stopped as diverged
+
+
+#: The saturation kinds: a command (``worst_value``, from array ``source``) clipped.
+SATURATION_KINDS = frozenset(
+    {ViolationKind.RATE_SATURATION, ViolationKind.SERVO_SATURATION, ViolationKind.ROTOR_SATURATION}
+)
 
 
 #: Per kind: what is measured (for messages), its unit, and the noun of its index.
@@ -87,6 +112,9 @@ _KIND_TEXT: dict[ViolationKind, tuple[str, str, str]] = {
     ViolationKind.JOINT_POSITION: ("position", "rad", "joint"),
     ViolationKind.JOINT_SPEED: ("speed", "rad/s", "joint"),
     ViolationKind.JOINT_TORQUE: ("torque", "N·m", "joint"),
+    ViolationKind.ROTOR_THRUST: ("thrust", "N", "rotor"),
+    ViolationKind.RATE_SATURATION: ("rate", "rad/s", "joint"),
+    ViolationKind.SERVO_SATURATION: ("torque", "N·m", "servo"),
     ViolationKind.ROTOR_SATURATION: ("thrust", "N", "rotor"),
     ViolationKind.DIVERGED: ("tilt", "rad", ""),
 }
@@ -96,7 +124,10 @@ _SUMMARY_HEAD: dict[ViolationKind, str] = {
     ViolationKind.JOINT_POSITION: "joint position limits crossed",
     ViolationKind.JOINT_SPEED: "joint speed limits crossed",
     ViolationKind.JOINT_TORQUE: "joint torque limits crossed",
-    ViolationKind.ROTOR_SATURATION: "rotor thrust limits crossed (saturation)",
+    ViolationKind.ROTOR_THRUST: "rotor thrust limits crossed",
+    ViolationKind.RATE_SATURATION: "joint rate commands saturated",
+    ViolationKind.SERVO_SATURATION: "servo torques saturated",
+    ViolationKind.ROTOR_SATURATION: "rotor thrusts saturated",
     ViolationKind.DIVERGED: "the run diverged",
 }
 
@@ -121,18 +152,33 @@ def _float_to_json(x: float) -> float | str:
 class Violation:
     """One violated limit of a run.
 
+    Every number a violation quotes comes from a recorded array of the run (or, for a
+    run without such a record, from a named reconstruction), named by ``source`` and
+    ``achieved_source``; limits come from the :class:`LimitSet`, times from ``t``.
+
     Attributes:
         kind: Which limit (:class:`ViolationKind`).
-        index: Joint number 1..n or rotor number 1..r; ``None`` for whole-run kinds
+        index: Joint, servo or rotor number 1..n; ``None`` for whole-run kinds
             (``diverged``).
         first_time_s: Time of the first violation [s].
         worst_value: The value farthest past the limit, signed as observed (SI: rad,
-            rad/s, N·m, N; for ``diverged`` the largest finite base tilt [rad]).
+            rad/s, N·m, N; for ``diverged`` the largest finite base tilt [rad]); for a
+            saturation kind, the peak of the command (what was asked).
         limit: The bound it crossed (SI, signed: ``-10`` for a joint rate of ``-159``
             rad/s; ``nan`` for ``diverged``).
         unit: The unit of ``worst_value`` and ``limit``.
         other_limit: The opposite bound of the allowed range when it has one (for the
             message: ``±1.67 rad`` for a symmetric range, ``[0, 32.9] N`` otherwise).
+        source: The array ``worst_value`` is an entry of: a result field (``q``,
+            ``qd``, ``tilt``), an ``extras`` key (``joint_torque``, ``rotor_thrust``,
+            ``joint_torque_cmd``, ...), or a reconstruction (``inverse_dynamics``:
+            :func:`joint_torques`; ``rotor_thrust_needed``: :func:`rotor_thrusts_for`).
+        achieved: For a saturation kind, what the actuator gave at the row of the
+            command's peak (an entry of ``achieved_source``); else ``None``.
+        achieved_source: The array ``achieved`` is an entry of (``qd``,
+            ``joint_torque``, ``rotor_thrust``), or ``None``.
+        duration_s: For a saturation kind, the total time the command was past the
+            limit (rows times the step) [s]; else ``None``.
     """
 
     kind: ViolationKind
@@ -142,6 +188,10 @@ class Violation:
     limit: float
     unit: str
     other_limit: float | None = None
+    source: str | None = None
+    achieved: float | None = None
+    achieved_source: str | None = None
+    duration_s: float | None = None
 
     def _range_text(self) -> str:
         """The allowed range: ``±1.67 rad``, ``[0, 32.9] N`` or ``1.67 rad``."""
@@ -153,23 +203,42 @@ class Violation:
         lo, hi = sorted((lim, other))
         return f"[{_sig3(lo)}, {_sig3(hi)}] {u}"
 
+    def _saturation_text(self) -> str:
+        """``asked 3.16e3 N·m, gave 1.00 N·m (limit ±1.00 N·m) for 2.30 s from t = 0.5 s``."""
+        u = self.unit
+        gave = "" if self.achieved is None else f", gave {_sig3(self.achieved)} {u}"
+        during = "" if self.duration_s is None else f" for {_sig3(self.duration_s)} s"
+        return (
+            f"asked {_sig3(self.worst_value)} {u}{gave} (limit {self._range_text()})"
+            f"{during} from t = {_sig3(self.first_time_s)} s"
+        )
+
     def describe(self) -> str:
         """One human line.
 
-        Example: ``joint 3 position reached 2.90 rad at t = 4.12 s (limit ±1.67 rad)``.
+        Examples: ``joint 3 position reached 2.90 rad at t = 4.12 s (limit ±1.67 rad)``;
+        ``servo 1 saturated: asked 3.16e3 N·m, gave 1.00 N·m (limit ±1.00 N·m) for
+        2.30 s from t = 0.512 s``.
         """
         t = _sig3(self.first_time_s)
         if self.kind is ViolationKind.DIVERGED:
             tilt = f"largest tilt {_sig3(self.worst_value)} {self.unit}"
             return f"the run diverged at t = {t} s ({tilt})"
         what, _, noun = _KIND_TEXT[self.kind]
+        if self.kind in SATURATION_KINDS:
+            return f"{noun} {self.index} {what} saturated: {self._saturation_text()}"
+        verb = "would need" if self.source == "rotor_thrust_needed" else "reached"
         return (
-            f"{noun} {self.index} {what} reached {_sig3(self.worst_value)} {self.unit} "
+            f"{noun} {self.index} {what} {verb} {_sig3(self.worst_value)} {self.unit} "
             f"at t = {t} s (limit {self._range_text()})"
         )
 
     def to_dict(self) -> dict[str, Any]:
         """A strict-JSON dict (non-finite floats as strings), read back by :meth:`from_dict`."""
+
+        def opt(x: float | None) -> float | str | None:
+            return None if x is None else _float_to_json(x)
+
         return {
             "kind": str(self.kind),
             "index": self.index,
@@ -177,27 +246,38 @@ class Violation:
             "worst_value": _float_to_json(self.worst_value),
             "limit": _float_to_json(self.limit),
             "unit": self.unit,
-            "other_limit": None if self.other_limit is None else _float_to_json(self.other_limit),
+            "other_limit": opt(self.other_limit),
+            "source": self.source,
+            "achieved": opt(self.achieved),
+            "achieved_source": self.achieved_source,
+            "duration_s": opt(self.duration_s),
         }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Violation:
-        """The violation of :meth:`to_dict`.
+        """The violation of :meth:`to_dict` (files without the newer keys read as ``None``).
 
         Raises:
             ParameterError: an unknown kind or a missing key.
         """
+
+        def opt(key: str, cast: Any = float) -> Any:
+            x = d.get(key)
+            return None if x is None else cast(x)
+
         try:
-            kind = ViolationKind(str(d["kind"]))
-            other = d.get("other_limit")
             return cls(
-                kind=kind,
-                index=None if d.get("index") is None else int(d["index"]),
+                kind=ViolationKind(str(d["kind"])),
+                index=opt("index", int),
                 first_time_s=float(d["first_time_s"]),
                 worst_value=float(d["worst_value"]),
                 limit=float(d["limit"]),
                 unit=str(d["unit"]),
-                other_limit=None if other is None else float(other),
+                other_limit=opt("other_limit"),
+                source=opt("source", str),
+                achieved=opt("achieved"),
+                achieved_source=opt("achieved_source", str),
+                duration_s=opt("duration_s"),
             )
         except (KeyError, ValueError, TypeError) as exc:
             raise ParameterError(f"not a violation dict ({exc}): {d!r}") from None
@@ -405,9 +485,9 @@ def _within(x: Array, lo: Array, hi: Array) -> bool:
 
 
 def _range_violations(
-    kind: ViolationKind, t: Array, x: Array, lo: Array, hi: Array
+    kind: ViolationKind, t: Array, x: Array, lo: Array, hi: Array, source: str
 ) -> list[Violation]:
-    """One violation per column of ``x`` (N, m) that leaves ``[lo, hi]``."""
+    """One violation per column of ``x`` (N, m, the array named ``source``) leaving ``[lo, hi]``."""
     if _within(x, lo, hi):  # the common case, without the per-row arrays
         return []
     below, above = _exceed(x, lo, hi)
@@ -428,6 +508,45 @@ def _range_violations(
                 limit=float(limit),
                 unit=unit,
                 other_limit=float(other) if math.isfinite(other) else None,
+                source=source,
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class _Command:
+    """A command array and what the actuator gave (same shape), by their array names."""
+
+    kind: ViolationKind
+    cmd: Array
+    cmd_name: str
+    achieved: Array | None
+    achieved_name: str | None
+
+
+def _saturations(c: _Command, t: Array, dt: float, lo: Array, hi: Array) -> list[Violation]:
+    """One saturation per column of ``c.cmd`` leaving ``[lo, hi]``: peak, limit, duration.
+
+    The peak is the command farthest past its limit; ``achieved`` is what the actuator
+    gave at that row; the duration counts the rows past the limit, ``dt`` each.
+    """
+    found = _range_violations(c.kind, t, c.cmd, lo, hi, c.cmd_name)
+    if not found:
+        return found
+    below, above = _exceed(c.cmd, lo, hi)
+    out = []
+    for v in found:
+        j = int(v.index or 1) - 1
+        past = (below[:, j] > 0) | (above[:, j] > 0)
+        k = int(np.argmax(c.cmd[:, j] == v.worst_value))  # the peak's row
+        gave = None if c.achieved is None else float(c.achieved[k, j])
+        out.append(
+            dataclasses.replace(
+                v,
+                achieved=gave,
+                achieved_source=None if c.achieved is None else c.achieved_name,
+                duration_s=float(np.count_nonzero(past)) * dt,
             )
         )
     return out
@@ -451,28 +570,80 @@ def _divergence(result: Result) -> list[Violation]:
     first = int(np.argmax(bad)) if bad.any() else len(result.t) - 1
     tilt = result.tilt[~bad]
     worst = float(np.max(tilt)) if tilt.size else math.nan
-    return [Violation(ViolationKind.DIVERGED, None, float(result.t[first]), worst, math.nan, "rad")]
+    return [
+        Violation(
+            ViolationKind.DIVERGED, None, float(result.t[first]), worst, math.nan, "rad",
+            source="tilt",
+        )
+    ]  # fmt: skip
 
 
-def _rotor_thrusts(result: Result, limits: LimitSet, rotors: RotorSet | None) -> Array | None:
-    """The thrusts to check: recorded commands, else the reconstruction, else ``None``."""
+def _extra(result: Result, key: str, shape: tuple[int, int]) -> Array | None:
+    """``result.extras[key]`` as a float array of ``shape``, ``None`` when not recorded.
+
+    Raises:
+        ParameterError: recorded with another shape.
+    """
+    if key not in result.extras:
+        return None
+    x = np.asarray(result.extras[key], dtype=float)
+    if x.shape != shape:
+        raise ParameterError(f"extras[{key!r}] has shape {x.shape}, the limits need {shape}")
+    return x
+
+
+def _rotor_thrusts(
+    result: Result, limits: LimitSet, rotors: RotorSet | None
+) -> tuple[Array, str] | None:
+    """The thrusts to judge and their array's name: recorded, else reconstructed, else ``None``.
+
+    A run with rotors records what they gave (``rotor_thrust``); for one without (the
+    paper plant) :func:`rotor_thrusts_for` gives what they would have needed.
+    """
     if limits.rotor_thrust_min is None:
         return None
-    if "rotor_thrust_cmd" in result.extras:
-        T = np.asarray(result.extras["rotor_thrust_cmd"], dtype=float)
-    elif rotors is not None:
-        T = rotor_thrusts_for(result, rotors)
-    else:
+    shape = (len(result.t), limits.rotor_thrust_min.size)
+    T = _extra(result, "rotor_thrust", shape)
+    if T is not None:
+        return T, "rotor_thrust"
+    if rotors is None:
+        if "rotor_thrust_cmd" in result.extras:
+            return None  # only the commands: judged as saturation
         raise ParameterError(
             "the limits have rotor thrust limits but the run recorded no rotor thrusts: "
             "give rotors= to reconstruct them"
         )
-    if T.shape != (len(result.t), limits.rotor_thrust_min.size):
+    T = rotor_thrusts_for(result, rotors)
+    if T.shape != shape:
         raise ParameterError(
-            f"rotor thrusts of shape {T.shape} do not match {limits.rotor_thrust_min.size} "
-            f"rotor limits over {len(result.t)} rows"
+            f"rotor thrusts of shape {T.shape} do not match {shape[1]} rotor limits over "
+            f"{shape[0]} rows"
         )
-    return T
+    return T, "rotor_thrust_needed"
+
+
+def _commands(result: Result, limits: LimitSet) -> list[tuple[_Command, Array, Array]]:
+    """The recorded commands of a plant with actuators, each with its limits ``(lo, hi)``."""
+    N, n = len(result.t), limits.n_joints
+    out = []
+    rate = _extra(result, "joint_rate_cmd", (N, n))
+    if rate is not None:
+        c = _Command(ViolationKind.RATE_SATURATION, rate, "joint_rate_cmd", result.qd, "qd")
+        out.append((c, -limits.qd_max, limits.qd_max))
+    tau = _extra(result, "joint_torque_cmd", (N, n))
+    if tau is not None and np.any(np.isfinite(limits.tau_max)):
+        gave = _extra(result, "joint_torque", (N, n))
+        c = _Command(ViolationKind.SERVO_SATURATION, tau, "joint_torque_cmd", gave, "joint_torque")
+        out.append((c, -limits.tau_max, limits.tau_max))
+    lo, hi = limits.rotor_thrust_min, limits.rotor_thrust_max
+    if lo is not None and hi is not None:
+        T = _extra(result, "rotor_thrust_cmd", (N, lo.size))
+        if T is not None:
+            gave = _extra(result, "rotor_thrust", (N, lo.size))
+            c = _Command(ViolationKind.ROTOR_SATURATION, T, "rotor_thrust_cmd", gave,
+                         "rotor_thrust")  # fmt: skip
+            out.append((c, lo, hi))
+    return out
 
 
 def check_run(
@@ -480,11 +651,13 @@ def check_run(
 ) -> tuple[Violation, ...]:
     """Every physical limit ``result`` violated, one :class:`Violation` per joint or rotor.
 
-    Checks joint positions and speeds (recorded), joint torques (``extras
-    ["joint_torque"]`` when recorded, else :func:`joint_torques`), rotor thrusts
-    (``extras["rotor_thrust_cmd"]`` when recorded, a command outside the limits being
-    saturation, else :func:`rotor_thrusts_for` with ``rotors``) and divergence. Rows with
-    a non-finite state are only reported as ``diverged``.
+    Judges what happened: the recorded joint positions ``q`` and speeds ``qd``, the
+    joint torques (``extras["joint_torque"]`` when recorded, else :func:`joint_torques`)
+    and the rotor thrusts (``extras["rotor_thrust"]`` when recorded, else what
+    :func:`rotor_thrusts_for` says ``rotors`` would need). A recorded command past its
+    limit (``joint_rate_cmd``, ``joint_torque_cmd``, ``rotor_thrust_cmd``: clipped by
+    the plant) is a saturation, with the asked peak, what was given and for how long.
+    Then divergence. Rows with a non-finite state are only reported as ``diverged``.
 
     Args:
         result: The run.
@@ -510,22 +683,28 @@ def check_run(
     every = not bad.any()  # the common case: no row to drop, no copies
     t_ok = t if every else t[~bad]
 
-    def check(kind: ViolationKind, x: Array, lo: Array, hi: Array) -> None:
-        x = np.asarray(x, dtype=float)
-        out.extend(_range_violations(kind, t_ok, x if every else x[~bad], lo, hi))
+    def rows(x: Array | None) -> Any:
+        return x if (every or x is None) else x[~bad]
 
-    check(ViolationKind.JOINT_POSITION, result.q, limits.q_lower, limits.q_upper)
-    qd = result.extras.get("joint_rate_cmd", result.qd)  # a clipped command is a crossing
-    check(ViolationKind.JOINT_SPEED, np.asarray(qd, dtype=float), -limits.qd_max, limits.qd_max)
+    def check(kind: ViolationKind, x: Any, lo: Array, hi: Array, source: str) -> None:
+        out.extend(_range_violations(kind, t_ok, rows(np.asarray(x, float)), lo, hi, source))
+
+    check(ViolationKind.JOINT_POSITION, result.q, limits.q_lower, limits.q_upper, "q")
+    check(ViolationKind.JOINT_SPEED, result.qd, -limits.qd_max, limits.qd_max, "qd")
     if np.any(np.isfinite(limits.tau_max)):
-        # servos saturate their torque: their unsaturated command tells the crossing
-        tau = result.extras.get("joint_torque_cmd", result.extras.get("joint_torque"))
-        tau = joint_torques(uam, result) if tau is None else np.asarray(tau, dtype=float)
-        check(ViolationKind.JOINT_TORQUE, tau, -limits.tau_max, limits.tau_max)
-    T = _rotor_thrusts(result, limits, rotors)
-    if T is not None:
+        tau = _extra(result, "joint_torque", result.q.shape)
+        name = "inverse_dynamics" if tau is None else "joint_torque"
+        tau = joint_torques(uam, result) if tau is None else tau
+        check(ViolationKind.JOINT_TORQUE, tau, -limits.tau_max, limits.tau_max, name)
+    thrusts = _rotor_thrusts(result, limits, rotors)
+    if thrusts is not None:
         assert limits.rotor_thrust_min is not None and limits.rotor_thrust_max is not None
-        check(ViolationKind.ROTOR_SATURATION, T, limits.rotor_thrust_min, limits.rotor_thrust_max)
+        T, name = thrusts
+        check(ViolationKind.ROTOR_THRUST, T, limits.rotor_thrust_min, limits.rotor_thrust_max, name)
+    dt = result.dt
+    for c, lo, hi in _commands(result, limits):
+        c = dataclasses.replace(c, cmd=rows(c.cmd), achieved=rows(c.achieved))
+        out.extend(_saturations(c, t_ok, dt, lo, hi))
     order = list(ViolationKind)
     return tuple(sorted(out, key=lambda v: (order.index(v.kind), v.index or 0)))
 
@@ -542,9 +721,12 @@ def _severity(v: Violation) -> float:
 def summary_lines(violations: Sequence[Violation]) -> list[str]:
     """One warning line per kind of violation, naming the worst joint or rotor of the kind.
 
-    Example: ``warning: joint position limits crossed: joint 3 reached 2.90 rad at
-    t = 4.12 s (limit ±1.67 rad); 2 joints in all``. The worst is the one farthest past
-    its limit relative to its range; values have 3 significant figures.
+    Examples: ``warning: joint position limits crossed: joint 3 reached 2.90 rad at
+    t = 4.12 s (limit ±1.67 rad); 2 joints in all``; ``warning: servo torques
+    saturated: servo 1 asked 3.16e3 N·m, gave 1.00 N·m (limit ±1.00 N·m) for 2.30 s
+    from t = 0.512 s``. The worst is the one farthest past its limit relative to its
+    range; values have 3 significant figures, each an entry of the array the
+    violation names (:attr:`Violation.source`, :attr:`Violation.achieved_source`).
     """
     lines = []
     for kind in ViolationKind:
@@ -557,10 +739,14 @@ def summary_lines(violations: Sequence[Violation]) -> list[str]:
             lines.append(f"warning: {worst.describe()}")
             continue
         noun = _KIND_TEXT[kind][2]
-        text = (
-            f"{noun} {worst.index} reached {_sig3(worst.worst_value)} {worst.unit} at "
-            f"t = {_sig3(worst.first_time_s)} s (limit {worst._range_text()})"
-        )
+        if kind in SATURATION_KINDS:
+            text = f"{noun} {worst.index} {worst._saturation_text()}"
+        else:
+            verb = "would need" if worst.source == "rotor_thrust_needed" else "reached"
+            text = (
+                f"{noun} {worst.index} {verb} {_sig3(worst.worst_value)} {worst.unit} at "
+                f"t = {_sig3(worst.first_time_s)} s (limit {worst._range_text()})"
+            )
         if len(group) > 1:
             text += f"; {len(group)} {noun}s in all"
         lines.append(f"warning: {head}: {text}")

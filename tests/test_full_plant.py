@@ -256,10 +256,10 @@ def test_saturated_servos_are_reported():
     weak = pinuam.simulate(uam, "circle", "nullspace", plant=FullPlant(effort_limit=0.02),
                            t_max=2.0)  # fmt: skip
     assert np.all(np.abs(weak.extras["joint_torque"]) <= 0.02 + 1e-12)
-    assert ViolationKind.JOINT_TORQUE in {v.kind for v in weak.violations}
+    assert ViolationKind.SERVO_SATURATION in {v.kind for v in weak.violations}
     slow = pinuam.simulate(uam, "circle", "nullspace", plant=FullPlant(velocity_limit=0.05),
                            t_max=2.0)  # fmt: skip
-    assert ViolationKind.JOINT_SPEED in {v.kind for v in slow.violations}
+    assert ViolationKind.RATE_SATURATION in {v.kind for v in slow.violations}
 
 
 def test_the_full_plant_keeps_a_robots_shorter_step(hextilt):

@@ -224,16 +224,19 @@ def test_rotor_thrusts_are_the_unsaturated_allocation(paper_run):
     assert np.allclose(rotor_thrusts_for(paper_run, scaled(rs, 1.0)), T)
 
 
-def test_rotor_saturation_is_detected(planar, paper_run):
+def test_needed_rotor_thrust_is_detected(planar, paper_run):
+    """The paper plant has no rotors: what they would need is judged, and said so."""
     rs = scaled(paper_default(), 1.0)
     v = check_run(paper_run, planar, rotors=rs)
-    sat = of_kind(v, K.ROTOR_SATURATION)
+    sat = of_kind(v, K.ROTOR_THRUST)
     assert [x.index for x in sat] == [1, 2, 3, 4] and len(v) == 4
     T = rotor_thrusts_for(paper_run, rs)
     for x in sat:
         assert x.first_time_s == 0.0 and x.limit == 1.0 and x.unit == "N"
         assert x.worst_value == pytest.approx(T[:, x.index - 1].max())
+        assert x.source == "rotor_thrust_needed" and x.achieved is None
     assert "(limit [0, 1.00] N)" in sat[0].describe()
+    assert "rotor 1 thrust would need" in sat[0].describe()
 
 
 def test_recorded_rotor_command_is_used(planar, paper_run):
@@ -243,13 +246,16 @@ def test_recorded_rotor_command_is_used(planar, paper_run):
     res = dataclasses.replace(paper_run, extras={"rotor_thrust_cmd": cmd})
     (v,) = check_run(res, planar, rotors=rs)
     assert (v.kind, v.index, v.worst_value, v.limit) == (K.ROTOR_SATURATION, 3, -0.5, 0.0)
+    assert v.source == "rotor_thrust_cmd" and v.duration_s == pytest.approx(paper_run.dt)
+    assert v.achieved is None  # no rotor_thrust recorded: nothing quoted as given
+    assert "gave" not in v.describe()
     with pytest.raises(ParameterError, match="rotors="):
         check_run(paper_run, planar, LimitSet.from_uam(planar, rs))
 
 
 def test_hextilt_rotors(hextilt, hextilt_circle):
     v = check_run(hextilt_circle, hextilt, rotors=for_robot("hextilt_flying_arm_5"))
-    assert not of_kind(v, K.ROTOR_SATURATION)
+    assert not of_kind(v, K.ROTOR_SATURATION) and not of_kind(v, K.ROTOR_THRUST)
 
 
 # ---------------------------------------------------------------------------- tolerance, divergence
@@ -290,7 +296,7 @@ def test_violation_dict_round_trip(planar, long_reach_run):
 def test_summary_lines_one_per_kind(planar, long_reach_run):
     vs = check_run(long_reach_run, planar, rotors=paper_default())
     kinds = {v.kind for v in vs}
-    assert kinds == {K.JOINT_SPEED, K.JOINT_TORQUE, K.ROTOR_SATURATION}
+    assert kinds == {K.JOINT_SPEED, K.JOINT_TORQUE, K.ROTOR_THRUST}
     lines = summary_lines(vs)
     assert len(lines) == len(kinds)
     assert all(line.startswith("warning: ") and "\n" not in line for line in lines)
