@@ -81,6 +81,7 @@ from .violations import Violation
 
 __all__ = [
     "METRIC_KEYS",
+    "OK_STOP_REASONS",
     "REDUCTIONS",
     "STOP_REASONS",
     "Metrics",
@@ -94,6 +95,9 @@ __all__ = [
 
 #: Stop reasons a run can end with (the values of :class:`~pinuam.enums.StopReason`).
 STOP_REASONS = StopReason.values()
+
+#: The stop reasons of an :attr:`Result.ok` run: the end the user asked for.
+OK_STOP_REASONS = frozenset({str(StopReason.COMPLETED), str(StopReason.TIME_CAP)})
 
 
 @dataclass(frozen=True)
@@ -422,8 +426,8 @@ class Result:
         wall_time_s: Wall-clock time of the loop [s].
         extras: Further per-row arrays a plant recorded (saved under their keys).
         violations: Every physical limit the run crossed
-            (:func:`pinuam.violations.check_run`): joint position, speed and torque,
-            rotor saturation, divergence.
+            (:func:`pinuam.violations.check_run`): the achieved joint position, speed
+            and torque and rotor thrust, the saturated commands, divergence.
     """
 
     t: np.ndarray
@@ -451,6 +455,29 @@ class Result:
             f"Result({m.robot!r}, {m.trajectory!r}, {m.controller!r}, rows={len(self.t)}, "
             f"t={float(self.t[-1]):.3g} s, stop_reason={str(self.stop_reason)!r})"
         )
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run ended where it was asked to end: ``completed`` or ``time_cap``.
+
+        Every other stop (a threshold, a singularity, a joint limit, divergence, Ctrl-C)
+        is a failure. ``time_cap`` counts as ok: the run reached the ``t_max`` its user
+        gave, the end they asked for. Violations do not make a run fail: they are
+        warnings about a run that did end where it should (:attr:`violations`).
+        """
+        return str(self.stop_reason) in OK_STOP_REASONS
+
+    def failure(self) -> str | None:
+        """``None`` for an :attr:`ok` run, else one line: why and when it stopped.
+
+        Example: ``stopped 'diverged' at t = 1.23 s of 15 s (row 1230)``.
+        """
+        if self.ok:
+            return None
+        stages = self.meta.stages
+        of = f" of {format_sig(float(stages[-1][1]))} s" if stages else ""
+        t = format_sig(float(self.t[-1]))
+        return f"stopped {str(self.stop_reason)!r} at t = {t} s{of} (row {len(self.t) - 1})"
 
     # ------------------------------------------------------------------ derived series
     @property

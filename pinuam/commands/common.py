@@ -14,6 +14,8 @@ from ..model import UAM
 from ..params import check_dof
 
 __all__ = [
+    "EXIT_FAILED_RUN",
+    "EXIT_INTERRUPTED",
     "add_plant_arguments",
     "plant_from_args",
     "report_run",
@@ -249,12 +251,24 @@ def plant_from_args(args: argparse.Namespace) -> Any:
     return FullPlant(**kw)
 
 
-def report_run(result: Any, trajectory: Any = None, stream: TextIO | None = None) -> int:
-    """Warn on stderr of every kind of limit the run crossed; the exit status.
+#: Exit status of a command one of whose runs did not end where it was asked to.
+EXIT_FAILED_RUN = 3
+#: Exit status of a command stopped by Ctrl-C (128 + SIGINT, the shell's convention).
+EXIT_INTERRUPTED = 130
+
+
+def report_run(
+    result: Any, trajectory: Any = None, stream: TextIO | None = None, label: str | None = None
+) -> int:
+    """Warn on stderr of every kind of limit the run crossed, and say if it failed.
 
     One ``warning:`` line per kind of violation (:func:`pinuam.violations.summary_lines`),
-    one for a trajectory that does not start at rest; exit status 3 when the run
-    diverged, else 0.
+    one for a trajectory that does not start at rest, and for a run that is not
+    :attr:`~pinuam.result.Result.ok` one ``error:`` line saying why and when it stopped
+    (``error: nullspace: stopped 'diverged' at t = 1.23 s of 15 s (row 1230)``).
+
+    Returns:
+        The exit status: :data:`EXIT_FAILED_RUN` (3) for a run that is not ok, else 0.
     """
     from ..trajectories import get_trajectory
     from ..violations import summary_lines, trajectory_start_warning
@@ -266,6 +280,8 @@ def report_run(result: Any, trajectory: Any = None, stream: TextIO | None = None
             print(line if line.startswith("warning") else f"warning: {line}", file=out)
     for line in summary_lines(result.violations):
         print(line, file=out)
-    if str(result.stop_reason) == "diverged":  # its violation line says when
-        return 3
-    return 0
+    failure = result.failure()
+    if failure is None:
+        return 0
+    print(f"error: {label + ': ' if label else ''}{failure}", file=out)
+    return EXIT_FAILED_RUN

@@ -14,7 +14,7 @@ from ..control.limits import JointLimits
 from ..control.objectives import OBJECTIVES, make_objective
 from ..control.registry import CONTROLLERS, USES_OBJECTIVE, canonical_controller
 from ..enums import GradientMode
-from ..errors import ParameterError, TrajectoryError
+from ..errors import ParameterError, RunInterrupted, TrajectoryError
 from ..fileio import check_output_path
 from ..model import UAM
 from ..result import Result, format_comparison, metric_reductions
@@ -22,6 +22,7 @@ from ..sim import simulate
 from ..sim.setup import build_controller
 from ..trajectories import PAPER_TA, TRAJECTORIES, Trajectory, Waypoints
 from .common import (
+    EXIT_INTERRUPTED,
     add_loop_arguments,
     add_plant_arguments,
     add_robot_arguments,
@@ -282,7 +283,11 @@ def _controller(args: argparse.Namespace, uam: UAM, planar: bool) -> IKControlle
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run one simulation from the parsed arguments; 0, or 3 when the run diverged."""
+    """Run one simulation from the parsed arguments; the exit status.
+
+    0, or 3 when a run is not :attr:`~pinuam.result.Result.ok` (one ``error:`` line on
+    stderr each), or 130 on Ctrl-C (the rows so far written to ``--output``).
+    """
     args.trajectory = trajectory_from_args(args)
     if args.output is not None:
         check_output_path(args.output, "--output", (".npz",))
@@ -296,20 +301,45 @@ def run(args: argparse.Namespace) -> int:
     q0 = parse_list(args.q0, float, "joint angle") if args.q0 is not None else None
     results: dict[str, Result] = {}
     for name, ctrl in ctrls.items():
-        results[name] = simulate(
-            uam,
-            args.trajectory,
-            ctrl,
-            plant=plant,
-            dt=args.dt,
-            q0=q0,
-            eq17=args.eq17,
-            engine=args.engine,
-            t_max=args.t_max,
-            planar=planar,
-            task_axes=task_axes,
-        )
+        try:
+            results[name] = simulate(
+                uam,
+                args.trajectory,
+                ctrl,
+                plant=plant,
+                dt=args.dt,
+                q0=q0,
+                eq17=args.eq17,
+                engine=args.engine,
+                t_max=args.t_max,
+                planar=planar,
+                task_axes=task_axes,
+            )
+        except RunInterrupted as stop:
+            return _interrupted(args, name if both else None, stop.result)
     return _report(args, uam, results, both)
+
+
+def _output_path(args: argparse.Namespace, name: str | None) -> Path:
+    """Where ``--output`` puts the run of controller ``name`` (``None``: the only run)."""
+    return Path(args.output) if name is None else Path(args.output).with_suffix(f".{name}.npz")
+
+
+def _interrupted(args: argparse.Namespace, name: str | None, result: Result) -> int:
+    """Ctrl-C: write the partial run to ``--output`` (stop reason ``interrupted``); 130.
+
+    One line on stderr says where the rows went and how many (or that none were kept,
+    without ``--output``). A run of ``--controller both`` that had finished before is
+    not written: the pair is incomplete.
+    """
+    rows = f"{len(result.t)} rows (t = 0 to {result.t[-1]:.4g} s)"
+    who = f"{name}: " if name else ""
+    if args.output is None:
+        print(f"interrupted: {who}{rows} computed, not written (no --output)", file=sys.stderr)
+    else:
+        path = result.save(_output_path(args, name))
+        print(f"interrupted: {who}wrote {rows} to {path}", file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 def _args_for(args: argparse.Namespace, name: str, both: bool) -> argparse.Namespace:
@@ -324,10 +354,10 @@ def _args_for(args: argparse.Namespace, name: str, both: bool) -> argparse.Names
 
 
 def _report(args: argparse.Namespace, uam: UAM, results: dict[str, Result], both: bool) -> int:
-    """Write, print and warn about the runs; the exit status (3 when one diverged)."""
+    """Write, print and warn about the runs; the exit status (3 when one is not ok)."""
     if args.output is not None:
         for name, result in results.items():
-            out = Path(args.output).with_suffix(f".{name}.npz") if both else args.output
+            out = _output_path(args, name if both else None)
             print(f"wrote {result.save(out)}", file=sys.stderr)
     first = next(iter(results.values()))
     if not both:
@@ -347,7 +377,9 @@ def _report(args: argparse.Namespace, uam: UAM, results: dict[str, Result], both
     status = 0
     for i, (name, result) in enumerate(results.items()):
         buf = io.StringIO()
-        status = max(status, report_run(result, args.trajectory if i == 0 else None, buf))
+        traj = args.trajectory if i == 0 else None
+        status = max(status, report_run(result, traj, buf))
         for line in buf.getvalue().splitlines():
-            print(line if i == 0 and "trajectory" in line else f"{name}: {line}", file=sys.stderr)
+            keep = i == 0 and "trajectory" in line
+            print(line if keep else f"{name}: {line}", file=sys.stderr)
     return status
