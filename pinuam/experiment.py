@@ -34,7 +34,7 @@ from .control.limits import JointLimits
 from .control.objectives import make_objective
 from .control.registry import USES_OBJECTIVE, canonical_controller
 from .enums import GradientMode, PlantKind, StrEnum, parse_enum
-from .errors import ParameterError, TrajectoryError
+from .errors import ParameterError, RunInterrupted, TrajectoryError
 from .fileio import check_output_path
 from .model import UAM
 from .params import PaperParams
@@ -70,7 +70,9 @@ __all__ = [
     "load_experiment",
     "parse_experiment",
     "prepare",
+    "RUN_MANIFEST_SUFFIX",
     "run_experiment",
+    "run_spec_hash",
     "write_outputs",
 ]
 
@@ -954,10 +956,22 @@ class ExperimentRun:
     Attributes:
         prepared: The experiment, its model and trajectory.
         results: ``label -> Result``, in run order.
+        saved: ``label -> .npz`` already written, with its manifest, as the run
+            finished or by an earlier call (:func:`run_experiment` with ``save=True``);
+            :func:`write_outputs` does not write these again.
+        kept: Labels of the runs read back from a complete, current ``.npz`` instead
+            of run again.
     """
 
     prepared: Prepared
     results: dict[str, Result]
+    saved: dict[str, Path] = field(default_factory=dict)
+    kept: tuple[str, ...] = ()
+
+    @property
+    def failed(self) -> list[str]:
+        """Labels of the runs that are not :attr:`~pinuam.result.Result.ok`."""
+        return [k for k, r in self.results.items() if not r.ok]
 
     @property
     def diverged(self) -> list[str]:
@@ -975,7 +989,8 @@ class ExperimentRun:
         rows = [head]
         for label, r in self.results.items():
             m = r.metrics()
-            rows.append((label, m.stop_reason, f"{m.max_rotation_rad:.4f}",
+            stop = m.stop_reason if r.ok else f"{m.stop_reason} @ {m.sim_time_s:.3g} s"
+            rows.append((label, stop, f"{m.max_rotation_rad:.4f}",
                          f"{m.max_translation_right_m:.4f}", f"{m.max_translation_left_m:.4f}",
                          f"{m.max_torque_Nm:.4f}", f"{1e3 * m.max_ee_error_m:.3f}",
                          f"{m.max_joint_speed_radps:.3f}", f"{m.wall_time_s:.2f}"))  # fmt: skip
@@ -986,32 +1001,158 @@ class ExperimentRun:
         return "\n".join(lines)
 
 
+#: Suffix of the manifest beside a run's ``.npz`` (``NAME_LABEL.npz.run.json``).
+RUN_MANIFEST_SUFFIX = ".run.json"
+
+
+def run_spec_hash(prep: Prepared, ctrl: ControllerChoice, seed: int) -> str:
+    """SHA-256 of everything that decides one run's rows (how a kept ``.npz`` is current).
+
+    The model (:meth:`~pinuam.model.UAM.spec`, with a URDF's text), the controller's
+    and the trajectory's descriptions, the plant of ``seed`` (its description), the
+    options, ``q0``, the seed and the pinuam version, as canonical JSON. Editing any
+    of them in the experiment file (or the URDF it names) changes the hash.
+    """
+    import hashlib
+
+    from . import __version__
+
+    e = prep.experiment
+    plant = e.plant.build(seed)
+    spec = {
+        "model": prep.uam.spec().to_dict(),
+        "controller": ctrl.build(prep.uam, prep.planar).describe(),
+        "trajectory": prep.trajectory.describe(),
+        "plant": plant if isinstance(plant, str) else plant.describe(),
+        "options": repr(e.options.with_(planar=prep.planar, task_axes=prep.task_axes)),
+        "q0": None if e.q0 is None else list(e.q0),
+        "seed": seed,
+        "pinuam": __version__,
+    }
+    text = json.dumps(_finite(spec), sort_keys=True, default=repr, allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _file_hash(path: Path) -> str:
+    """SHA-256 of a file's bytes."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _manifest(npz: Path) -> Path:
+    """The manifest path of a run's ``.npz``."""
+    return npz.with_name(npz.name + RUN_MANIFEST_SUFFIX)
+
+
+def _kept_result(npz: Path, spec: str) -> Result | None:
+    """The run in ``npz`` when it is complete and current, else ``None``.
+
+    Complete and current: its manifest exists, names ``spec`` (the run's
+    :func:`run_spec_hash`) and the SHA-256 of the ``.npz`` bytes, and the file reads.
+    """
+    try:
+        m = json.loads(_manifest(npz).read_text())
+        if m.get("spec_sha256") != spec or m.get("npz_sha256") != _file_hash(npz):
+            return None
+        return Result.load(npz)
+    except (OSError, ValueError, TypeError, AttributeError):
+        return None
+
+
+def _save_run(result: Result, npz: Path, spec: str) -> Path:
+    """Write the ``.npz``, then its manifest (both atomically): complete and current."""
+    from .fileio import write_text_atomic
+
+    result.save(npz)
+    doc = {"spec_sha256": spec, "npz_sha256": _file_hash(npz),
+           "stop_reason": str(result.stop_reason)}  # fmt: skip
+    write_text_atomic(_manifest(npz), json.dumps(doc, indent=2) + "\n")
+    return npz
+
+
 def run_experiment(
-    exp: Experiment | Prepared, progress: Callable[[str, Result], None] | None = None
+    exp: Experiment | Prepared,
+    progress: Callable[[str, Result], None] | None = None,
+    save: bool = False,
 ) -> ExperimentRun:
     """Prepare (unless given prepared) and run every controller and seed of ``exp``.
 
+    With ``save`` (and ``output.npz``), each run's ``.npz`` and its manifest
+    (``.npz.run.json``: the :func:`run_spec_hash` of the run and the SHA-256 of the
+    file) are written as the run finishes, and a run whose ``.npz`` is complete and
+    current is read back instead of run again: an interrupted command resumes.
+
     Args:
         exp: The experiment, or what :func:`prepare` made of it.
-        progress: Called as ``progress(label, result)`` after each run.
+        progress: Called as ``progress(label, result)`` after each run (and each kept one).
+        save: Write each run as it finishes, and keep the current ones.
 
     Raises:
         ParameterError, ModelError, TrajectoryError, ControllerError: as :func:`prepare`,
             before the first run.
+        RunInterrupted: Ctrl-C; its ``results`` are the runs done (kept, finished), then,
+            when Ctrl-C came inside a run's loop, that run's rows (stop reason
+            ``interrupted``, also written to its ``.npz``, without a manifest).
     """
     prep = exp if isinstance(exp, Prepared) else prepare(exp)
     e = prep.experiment
-    results: dict[str, Result] = {}
+    save = save and e.output.npz
+    done = ExperimentRun(prep, {})
+    kept: list[str] = []
+    try:
+        _run_all(prep, done, kept, progress, save)
+    except RunInterrupted:
+        raise
+    except KeyboardInterrupt:  # between two runs, or before a run's loop started
+        raise RunInterrupted(list(done.results.values())) from None
+    return replace(done, kept=tuple(kept))
+
+
+def _run_all(
+    prep: Prepared, done: ExperimentRun, kept: list[str],
+    progress: Callable[[str, Result], None] | None, save: bool,
+) -> None:  # fmt: skip
+    """The runs of :func:`run_experiment`, into ``done`` (kept labels into ``kept``)."""
+    e = prep.experiment
     for ctrl, seed, label in e.run_labels():
-        res = simulate(
+        npz = Path(e.output.dir) / f"{e.name}_{label}.npz"
+        spec = run_spec_hash(prep, ctrl, seed) if save else ""
+        res = _kept_result(npz, spec) if save else None
+        if res is not None:
+            kept.append(label)
+            done.saved[label] = npz
+        else:
+            res = _run_one(prep, ctrl, seed, done, npz if save else None)
+            if save:
+                done.saved[label] = _save_run(res, npz, spec)
+        done.results[label] = res
+        if progress is not None:
+            progress(label, res)
+
+
+def _run_one(
+    prep: Prepared, ctrl: ControllerChoice, seed: int, done: ExperimentRun, npz: Path | None
+) -> Result:
+    """One run; on Ctrl-C its rows go to ``npz`` (no manifest) and :class:`RunInterrupted`."""
+    e = prep.experiment
+    if npz is not None:
+        _manifest(npz).unlink(missing_ok=True)  # stale until this run is written whole
+    try:
+        return simulate(
             prep.uam, prep.trajectory, ctrl.build(prep.uam, prep.planar),
             options=e.options.with_(planar=prep.planar, task_axes=prep.task_axes),
             plant=e.plant.build(seed), q0=e.q0,
         )  # fmt: skip
-        results[label] = res
-        if progress is not None:
-            progress(label, res)
-    return ExperimentRun(prep, results)
+    except RunInterrupted as stop:
+        partial = stop.result
+        if npz is not None:
+            partial.save(npz)
+        raise RunInterrupted([*done.results.values(), partial]) from None
 
 
 def _finite(obj: Any) -> Any:
@@ -1041,6 +1182,8 @@ def _summary(run: ExperimentRun) -> dict[str, Any]:
             label: {
                 "controller": r.meta.controller,
                 "metrics": r.metrics().as_dict(),
+                "ok": r.ok,
+                "failure": r.failure(),
                 "violations": [v.to_dict() for v in r.violations],
             }
             for label, r in run.results.items()
@@ -1062,7 +1205,10 @@ def write_outputs(run: ExperimentRun, out_dir: str | os.PathLike[str] | None = N
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     if e.output.npz:
-        written += [r.save(out / f"{e.name}_{label}.npz") for label, r in run.results.items()]
+        for label, r in run.results.items():
+            path = out / f"{e.name}_{label}.npz"
+            saved = run.saved.get(label)
+            written.append(path if saved is not None and saved == path else r.save(path))
     if e.output.json:
         text = json.dumps(_finite(_summary(run)), indent=2, allow_nan=False) + "\n"
         written.append(write_text_atomic(out / f"{e.name}.json", text))

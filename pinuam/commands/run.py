@@ -8,9 +8,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import ParameterError
-from ..experiment import load_experiment, prepare, run_experiment, write_outputs
-from .common import print_json, report_run
+from ..errors import ParameterError, RunInterrupted
+from ..experiment import Experiment, load_experiment, prepare, run_experiment, write_outputs
+from .common import EXIT_INTERRUPTED, print_json, report_run
 
 __all__ = ["register", "run"]
 
@@ -39,7 +39,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the experiment; 0, or 3 when a run diverged."""
+    """Run the experiment; 0, 3 when a run is not ok, 130 on Ctrl-C.
+
+    Each run's ``.npz`` (and its manifest) is written as the run finishes; a rerun keeps
+    the runs whose ``.npz`` is complete and current (:func:`~pinuam.experiment.run_experiment`).
+    """
     exp = load_experiment(args.file)
     if args.t_max is not None:
         if not args.t_max > 0:
@@ -52,12 +56,13 @@ def run(args: argparse.Namespace) -> int:
     if args.check:
         print(f"{exp.name}: {prepared.uam.name} · {prepared.trajectory.name} · {n_runs} run(s) OK")
         return 0
-
-    def progress(label: str, result: object) -> None:
-        print(f"  {label}: {getattr(result, 'stop_reason', '')}", file=sys.stderr)
-
     print(f"{exp.name}: {n_runs} run(s) of {prepared.uam.name}", file=sys.stderr)
-    done = run_experiment(prepared, progress=progress)
+    try:
+        done = run_experiment(prepared, progress=_progress, save=True)
+    except RunInterrupted as stop:
+        return _interrupted(exp, stop, n_runs)
+    for label in done.kept:
+        print(f"  {label}: kept {done.saved[label]} (complete and current)", file=sys.stderr)
     for path in write_outputs(done):
         print(f"wrote {path}", file=sys.stderr)
     if args.json:
@@ -67,7 +72,30 @@ def run(args: argparse.Namespace) -> int:
         print(done.table())
     status = 0
     for label, result in done.results.items():
-        if result.violations or str(result.stop_reason) == "diverged":
+        if result.violations or not result.ok:
             print(f"[{label}]", file=sys.stderr)
-        status = max(status, report_run(result, prepared.trajectory))
+        status = max(status, report_run(result, prepared.trajectory, label=label))
     return status
+
+
+def _progress(label: str, result: object) -> None:
+    """One stderr line per run as it ends."""
+    print(f"  {label}: {getattr(result, 'stop_reason', '')}", file=sys.stderr)
+
+
+def _interrupted(exp: Experiment, stop: RunInterrupted, n_runs: int) -> int:
+    """Ctrl-C: one line saying what was written (finished runs, the interrupted one's rows)."""
+    runs = stop.results
+    partial = runs[-1] if runs and str(runs[-1].stop_reason) == "interrupted" else None
+    n_done = len(runs) - (partial is not None)
+    where = f" written to {exp.output.dir}" if exp.output.npz else " (output.npz off: not written)"
+    text = f"interrupted: {n_done} of {n_runs} run(s) complete{where}"
+    if partial is not None:
+        rows = f"{len(partial.t)} rows (t = 0 to {partial.t[-1]:.4g} s)"
+        text += f"; the interrupted run's {rows} " + (
+            "written without a manifest: rerun to resume" if exp.output.npz else "not written"
+        )
+    elif exp.output.npz:
+        text += ": rerun to resume"
+    print(text, file=sys.stderr)
+    return EXIT_INTERRUPTED
