@@ -40,6 +40,7 @@ from .model import UAM
 from .params import PaperParams
 from .posture import default_task_axes
 from .result import Result
+from .run_store import kept_run, manifest_path, save_run, spec_hash
 from .sim import SimOptions, simulate
 from .sim.disturbances import ModelMismatch, SensorNoise, Wind
 from .sim.full_plant import FullPlant
@@ -70,7 +71,6 @@ __all__ = [
     "load_experiment",
     "parse_experiment",
     "prepare",
-    "RUN_MANIFEST_SUFFIX",
     "run_experiment",
     "run_spec_hash",
     "write_outputs",
@@ -1001,20 +1001,15 @@ class ExperimentRun:
         return "\n".join(lines)
 
 
-#: Suffix of the manifest beside a run's ``.npz`` (``NAME_LABEL.npz.run.json``).
-RUN_MANIFEST_SUFFIX = ".run.json"
-
-
 def run_spec_hash(prep: Prepared, ctrl: ControllerChoice, seed: int) -> str:
     """SHA-256 of everything that decides one run's rows (how a kept ``.npz`` is current).
 
     The model (:meth:`~pinuam.model.UAM.spec`, with a URDF's text), the controller's
     and the trajectory's descriptions, the plant of ``seed`` (its description), the
-    options, ``q0``, the seed and the pinuam version, as canonical JSON. Editing any
-    of them in the experiment file (or the URDF it names) changes the hash.
+    options, ``q0``, the seed and the pinuam version, as canonical JSON
+    (:func:`~pinuam.run_store.spec_hash`). Editing any of them in the experiment file
+    (or the URDF it names) changes the hash.
     """
-    import hashlib
-
     from . import __version__
 
     e = prep.experiment
@@ -1029,50 +1024,7 @@ def run_spec_hash(prep: Prepared, ctrl: ControllerChoice, seed: int) -> str:
         "seed": seed,
         "pinuam": __version__,
     }
-    text = json.dumps(_finite(spec), sort_keys=True, default=repr, allow_nan=False)
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def _file_hash(path: Path) -> str:
-    """SHA-256 of a file's bytes."""
-    import hashlib
-
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def _manifest(npz: Path) -> Path:
-    """The manifest path of a run's ``.npz``."""
-    return npz.with_name(npz.name + RUN_MANIFEST_SUFFIX)
-
-
-def _kept_result(npz: Path, spec: str) -> Result | None:
-    """The run in ``npz`` when it is complete and current, else ``None``.
-
-    Complete and current: its manifest exists, names ``spec`` (the run's
-    :func:`run_spec_hash`) and the SHA-256 of the ``.npz`` bytes, and the file reads.
-    """
-    try:
-        m = json.loads(_manifest(npz).read_text())
-        if m.get("spec_sha256") != spec or m.get("npz_sha256") != _file_hash(npz):
-            return None
-        return Result.load(npz)
-    except (OSError, ValueError, TypeError, AttributeError):
-        return None
-
-
-def _save_run(result: Result, npz: Path, spec: str) -> Path:
-    """Write the ``.npz``, then its manifest (both atomically): complete and current."""
-    from .fileio import write_text_atomic
-
-    result.save(npz)
-    doc = {"spec_sha256": spec, "npz_sha256": _file_hash(npz),
-           "stop_reason": str(result.stop_reason)}  # fmt: skip
-    write_text_atomic(_manifest(npz), json.dumps(doc, indent=2) + "\n")
-    return npz
+    return spec_hash(spec)
 
 
 def run_experiment(
@@ -1083,9 +1035,10 @@ def run_experiment(
     """Prepare (unless given prepared) and run every controller and seed of ``exp``.
 
     With ``save`` (and ``output.npz``), each run's ``.npz`` and its manifest
-    (``.npz.run.json``: the :func:`run_spec_hash` of the run and the SHA-256 of the
-    file) are written as the run finishes, and a run whose ``.npz`` is complete and
-    current is read back instead of run again: an interrupted command resumes.
+    (``.npz.run.json``, :mod:`pinuam.run_store`: the :func:`run_spec_hash` of the run
+    and the SHA-256 of the file) are written as the run finishes, and a run whose
+    ``.npz`` is complete and current is read back instead of run again: an
+    interrupted command resumes.
 
     Args:
         exp: The experiment, or what :func:`prepare` made of it.
@@ -1122,14 +1075,14 @@ def _run_all(
     for ctrl, seed, label in e.run_labels():
         npz = Path(e.output.dir) / f"{e.name}_{label}.npz"
         spec = run_spec_hash(prep, ctrl, seed) if save else ""
-        res = _kept_result(npz, spec) if save else None
+        res = kept_run(npz, spec) if save else None
         if res is not None:
             kept.append(label)
             done.saved[label] = npz
         else:
             res = _run_one(prep, ctrl, seed, done, npz if save else None)
             if save:
-                done.saved[label] = _save_run(res, npz, spec)
+                done.saved[label] = save_run(res, npz, spec)
         done.results[label] = res
         if progress is not None:
             progress(label, res)
@@ -1141,7 +1094,7 @@ def _run_one(
     """One run; on Ctrl-C its rows go to ``npz`` (no manifest) and :class:`RunInterrupted`."""
     e = prep.experiment
     if npz is not None:
-        _manifest(npz).unlink(missing_ok=True)  # stale until this run is written whole
+        manifest_path(npz).unlink(missing_ok=True)  # stale until this run is written whole
     try:
         return simulate(
             prep.uam, prep.trajectory, ctrl.build(prep.uam, prep.planar),

@@ -15,13 +15,16 @@ the paper's own tables this gives 56.5 % (base; printed rounded as 57 %) and 66 
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
+from .errors import RunInterrupted
 from .model import UAM
-from .result import Result
+from .result import Result, format_sig
 from .sim import simulate
 
 __all__ = [
@@ -33,6 +36,8 @@ __all__ = [
     "TRAJECTORY_NAMES",
     "Case",
     "CaseKey",
+    "case_file",
+    "case_spec_hash",
     "format_plant_comparison",
     "format_tables",
     "mean_reductions",
@@ -41,6 +46,7 @@ __all__ = [
     "reference",
     "report",
     "run_cases",
+    "stop_cell",
 ]
 
 #: A case's key: ``(trajectory, dof, controller)``.
@@ -97,25 +103,93 @@ def paper_value(case: Case, metric: str) -> float | None:
 def run_cases(
     cases: Iterable[Case] = CASES,
     progress: Callable[[int, int, Case, Result], None] | None = None,
+    save_dir: str | os.PathLike[str] | None = None,
     **sim_kwargs: Any,
 ) -> dict[CaseKey, Result]:
     """Simulate the cases (serially, in order) and return ``{case.key: Result}``.
 
+    With ``save_dir``, each case's ``.npz`` and its manifest are written there as the
+    case finishes (:mod:`pinuam.run_store`), and a case whose ``.npz`` is
+    complete and current (same case, ``sim_kwargs`` and pinuam version:
+    :func:`case_spec_hash`) is read back instead of run again.
+
     Args:
         cases: Which cases (default all 12).
         progress: Called as ``progress(i, total, case, result)`` after each run.
+        save_dir: Folder of the per-case ``.npz`` files (created), or ``None``.
         **sim_kwargs: Passed to :func:`pinuam.simulate` (e.g. ``eq17=``, ``k0=``).
+
+    Raises:
+        RunInterrupted: Ctrl-C; ``results`` are the cases done, then (when Ctrl-C came
+            inside a run's loop) that case's rows, written without a manifest.
     """
     models: dict[int, UAM] = {}
     out: dict[CaseKey, Result] = {}
     cases = tuple(cases)
-    for i, case in enumerate(cases, 1):
-        uam = models.setdefault(case.dof, UAM.planar(case.dof))
-        res = simulate(uam, case.trajectory, case.controller, **sim_kwargs)
-        out[case.key] = res
-        if progress:
-            progress(i, len(cases), case, res)
+    folder = None if save_dir is None else Path(save_dir)
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+    try:
+        for i, case in enumerate(cases, 1):
+            uam = models.setdefault(case.dof, UAM.planar(case.dof))
+            out[case.key] = res = _run_case(uam, case, folder, out, sim_kwargs)
+            if progress:
+                progress(i, len(cases), case, res)
+    except RunInterrupted:
+        raise
+    except KeyboardInterrupt:  # between two cases
+        raise RunInterrupted(list(out.values())) from None
     return out
+
+
+def case_file(case: Case, folder: Path, **sim_kwargs: Any) -> Path:
+    """The ``.npz`` of ``case`` in ``folder``: ``circle_4dof_nullspace[_full].npz``."""
+    plant = sim_kwargs.get("plant", "paper")
+    tail = "" if str(plant) == "paper" else f"_{plant if isinstance(plant, str) else 'plant'}"
+    return folder / f"{case.trajectory}_{case.dof}dof_{case.controller}{tail}.npz"
+
+
+def case_spec_hash(case: Case, **sim_kwargs: Any) -> str:
+    """The spec hash of one case's run (:func:`~pinuam.run_store.spec_hash`).
+
+    The case, the keyword arguments of :func:`pinuam.simulate` but ``engine`` (both
+    engines give the same rows to 1e-12) and the pinuam version.
+    """
+    from . import __version__
+    from .run_store import spec_hash
+
+    kw = {k: repr(v) for k, v in sorted(sim_kwargs.items()) if k != "engine"}
+    return spec_hash({"case": list(case.key), "simulate": kw, "pinuam": __version__})
+
+
+def _run_case(
+    uam: UAM, case: Case, folder: Path | None, done: dict[CaseKey, Result], kw: dict[str, Any]
+) -> Result:
+    """One case: kept from ``folder`` when current, else run (and saved there)."""
+    from .run_store import kept_run, manifest_path, save_run
+
+    if folder is None:
+        return _simulate_case(uam, case, None, done, kw)
+    npz, spec = case_file(case, folder, **kw), case_spec_hash(case, **kw)
+    res = kept_run(npz, spec)
+    if res is not None:
+        return res
+    manifest_path(npz).unlink(missing_ok=True)  # stale until this case is written whole
+    res = _simulate_case(uam, case, npz, done, kw)
+    save_run(res, npz, spec)
+    return res
+
+
+def _simulate_case(
+    uam: UAM, case: Case, npz: Path | None, done: dict[CaseKey, Result], kw: dict[str, Any]
+) -> Result:
+    """:func:`pinuam.simulate` of ``case``; on Ctrl-C its rows go to ``npz`` (no manifest)."""
+    try:
+        return simulate(uam, case.trajectory, case.controller, **kw)
+    except RunInterrupted as stop:
+        if npz is not None:
+            stop.result.save(npz)
+        raise RunInterrupted([*done.values(), stop.result]) from None
 
 
 def mean_reductions(metrics: dict[CaseKey, dict[str, Any]]) -> dict[str, float]:
@@ -163,11 +237,17 @@ def paper_metrics() -> dict[CaseKey, dict[str, Any]]:
 
 
 def report(results: dict[CaseKey, Result]) -> dict[str, Any]:
-    """The ``pinuam paper --json`` object: every case's metrics and the mean reductions."""
+    """The ``pinuam paper --json`` object: every case's metrics and the mean reductions.
+
+    Each case also says whether it ended where it should (``ok``, :attr:`Result.ok`)
+    and, when not, why and when it stopped (``failure``, :meth:`Result.failure`).
+    """
     metrics = {key: r.metrics().as_dict() for key, r in results.items()}
     cases = [
-        {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)]} for (t, d, c) in metrics
-    ]
+        {"trajectory": t, "dof": d, "controller": c, **metrics[(t, d, c)],
+         "ok": results[(t, d, c)].ok, "failure": results[(t, d, c)].failure()}
+        for (t, d, c) in metrics
+    ]  # fmt: skip
     out: dict[str, Any] = {"cases": cases, **mean_reductions(metrics)}
     paper = mean_reductions(paper_metrics())
     out["paper"] = {
@@ -193,15 +273,36 @@ def _fmt(x: float | None, scale: float) -> str:
     return f"{v:.3g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
 
 
+def stop_cell(result: Result | None) -> str:
+    """The ``Stop`` cell of a case: ``completed``, or the reason and time of a failure.
+
+    Example: ``singular @ 2.70 s`` (a run that did not reach the end of its trajectory).
+    """
+    if result is None:
+        return "—"
+    reason = str(result.stop_reason)
+    return reason if result.ok else f"{reason} @ {format_sig(float(result.t[-1]))} s"
+
+
+def _stop_row(results: dict[CaseKey, Result], traj: str, cols: list[tuple[int, str]]) -> list[str]:
+    """The ``Stop`` row of a trajectory's table: how each case ended."""
+    return ["Stop", *(stop_cell(results.get((traj, d, c))) for d, c in cols)]
+
+
 def format_tables(results: dict[CaseKey, Result], markdown: bool = False) -> str:
-    """Tables 4-7 as text: each cell ``ours (paper)``."""
+    """Tables 4-7 as text: each cell ``ours (paper)``; a ``Stop`` row says how each ended.
+
+    The ``Stop`` row (ours only: the paper's runs all completed) shows ``completed``, or
+    for a run that did not end where it should the reason and time (:func:`stop_cell`).
+    """
     metrics = {key: r.metrics().as_dict() for key, r in results.items()}
     cols = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
     head = ["", *(f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in cols)]
     lines: list[str] = []
     for traj in TRAJECTORY_NAMES:
         title = f"Table {TABLE_OF[traj]} — {traj}: ours (paper)"
-        lines += _table(title, head, _trajectory_rows(metrics, traj, cols), markdown)
+        rows = [*_trajectory_rows(metrics, traj, cols), _stop_row(results, traj, cols)]
+        lines += _table(title, head, rows, markdown)
     title = "Table 7 — maximum EE position error: ours (paper)"
     lines += _table(title, head, _ee_error_rows(metrics, cols), markdown)
     lines += _reduction_lines(metrics)
@@ -212,6 +313,8 @@ def format_plant_comparison(
     paper_plant: dict[CaseKey, Result], full_plant: dict[CaseKey, Result], markdown: bool = False
 ) -> str:
     """Tables 4-7 under the full plant beside the paper plant: each cell ``paper → full``.
+
+    A ``Stop`` row says how each run ended (:func:`stop_cell`).
 
     Args:
         paper_plant: The 12 cases under the paper's plant (:func:`run_cases`).
@@ -231,9 +334,12 @@ def format_plant_comparison(
             for d, c in cols:
                 a, b = pm.get((traj, d, c)), fm.get((traj, d, c))
                 cell = f"{_fmt(a[key], scale) if a else '—'} → {_fmt(b[key], scale) if b else '—'}"
-                stop = b["stop_reason"] if b else ""
-                row.append(cell + ("" if stop in ("completed", "") else f" ({stop})"))
+                row.append(cell)
             rows.append(row)
+        rows.append(
+            ["Stop", *(f"{stop_cell(paper_plant.get((traj, d, c)))} → "
+                       f"{stop_cell(full_plant.get((traj, d, c)))}" for d, c in cols)]
+        )  # fmt: skip
         title = f"Table {TABLE_OF[traj]} — {traj}: paper plant → full plant"
         lines += _table(title, head, rows, markdown)
     for name, m in (("paper plant", pm), ("full plant", fm)):

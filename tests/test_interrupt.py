@@ -164,3 +164,21 @@ def test_a_damaged_npz_is_not_kept(tmp_path, capsys, monkeypatch):
         "ns-k", ""
     )
     assert Result.load(npz).ok
+
+
+def test_paper_save_keeps_the_cases_done_and_resumes(tmp_path, capsys):
+    save = tmp_path / "cases"
+    p = _spawn(["-m", "pinuam", "paper", "--engine", "python", "--quiet", "--save", str(save)],
+               tmp_path)  # fmt: skip
+    _wait_until(p, lambda: len(_manifests(save)) >= 3, "finished 3 cases")
+    rc, out, err = _interrupt(p)
+    assert rc == 130, err
+    n = len(_manifests(save))
+    assert 3 <= n < 12 and out == ""
+    assert err.strip().splitlines()[-1].startswith(f"interrupted: {n} of 12 cases done, kept in ")
+    kept = {m: m.stat().st_mtime_ns for m in _manifests(save)}
+    assert main(["paper", "--quiet", "--json", "--save", str(save)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["cases"]) == 12 and all(c["stop_reason"] == "completed" for c in doc["cases"])
+    assert len(_manifests(save)) == 12
+    assert all(m.stat().st_mtime_ns == t for m, t in kept.items())  # not run again

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -127,3 +128,45 @@ def test_paper_cli_writes_its_figures(tmp_path, monkeypatch):
     monkeypatch.setattr(paper_cmd, "CASES", paper_cmd.CASES[:2])
     assert main(["paper", "--quiet", "--figures", str(tmp_path)]) == 0
     assert list(tmp_path.glob("*.png")), "no figure written"
+
+
+# ============================================================================ issue 19
+def test_tables_have_a_stop_row_and_the_report_says_ok(paper_results):
+    from pinuam.paper import stop_cell
+
+    text = format_tables(paper_results)
+    stops = [line for line in text.splitlines() if line.startswith("Stop")]
+    assert len(stops) == 3 and all(line.split()[1:] == ["completed"] * 4 for line in stops)
+    md = format_tables(paper_results, markdown=True)
+    assert "| Stop | completed | completed | completed | completed |" in md
+    rep = report(paper_results)
+    assert all(c["ok"] is True and c["failure"] is None for c in rep["cases"])
+    r = next(iter(paper_results.values()))
+    cut = dataclasses.replace(r, stop_reason="singular", t=r.t[:1351])
+    assert stop_cell(cut) == "singular @ 2.70 s"
+    key = next(iter(paper_results))
+    table = format_tables({**paper_results, key: cut})
+    assert "singular @ 2.70 s" in table
+    bad = report({**paper_results, key: cut})["cases"][0]
+    assert bad["ok"] is False and bad["failure"].startswith("stopped 'singular' at t = 2.70 s")
+
+
+def test_paper_exits_3_when_a_case_fails(monkeypatch, capsys):
+    from pinuam.commands import paper as paper_cmd
+
+    real = paper_cmd.run_cases
+
+    def one_fails(*args, **kwargs):
+        out = real(*args, **kwargs)
+        key = next(iter(out))
+        out[key] = dataclasses.replace(out[key], stop_reason="ee_error")
+        return out
+
+    monkeypatch.setattr(paper_cmd, "CASES", paper_cmd.CASES[:2])
+    monkeypatch.setattr(paper_cmd, "run_cases", one_fails)
+    assert main(["paper", "--quiet"]) == 3
+    err = capsys.readouterr().err.splitlines()
+    assert [x for x in err if x.startswith("error:")] == [
+        "error: horizontal-line 3dof pseudoinverse: stopped 'ee_error' at t = 15.0 s of 15.0 s "
+        "(row 7500)"
+    ]
