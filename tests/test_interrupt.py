@@ -182,3 +182,24 @@ def test_paper_save_keeps_the_cases_done_and_resumes(tmp_path, capsys):
     assert len(doc["cases"]) == 12 and all(c["stop_reason"] == "completed" for c in doc["cases"])
     assert len(_manifests(save)) == 12
     assert all(m.stat().st_mtime_ns == t for m, t in kept.items())  # not run again
+
+
+def test_simulate_both_interrupted_writes_the_finished_run_and_the_rows(tmp_path, capsys):
+    import argparse
+    import dataclasses
+
+    import pinuam
+    from pinuam.commands import simulate as simulate_cmd
+
+    uam = pinuam.UAM.planar(4)
+    done = pinuam.simulate(uam, "horizontal-line", "pseudoinverse", t_max=0.2)
+    cut = pinuam.simulate(uam, "horizontal-line", "nullspace", t_max=0.1)
+    cut = dataclasses.replace(cut, stop_reason="interrupted")
+    args = argparse.Namespace(output=str(tmp_path / "r.npz"))
+    rc = simulate_cmd._interrupted(args, {"pseudoinverse": done}, "nullspace", cut)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 130 and len(err) == 2
+    assert err[1] == (f"interrupted: nullspace: wrote {len(cut.t)} rows (t = 0 to 0.1 s) to "
+                      f"{tmp_path / 'r.nullspace.npz'}")  # fmt: skip
+    assert Result.load(tmp_path / "r.pseudoinverse.npz").ok
+    assert Result.load(tmp_path / "r.nullspace.npz").stop_reason == "interrupted"

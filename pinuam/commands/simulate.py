@@ -316,7 +316,7 @@ def run(args: argparse.Namespace) -> int:
                 task_axes=task_axes,
             )
         except RunInterrupted as stop:
-            return _interrupted(args, name if both else None, stop.result)
+            return _interrupted(args, results, name if both else None, stop.result)
     return _report(args, uam, results, both)
 
 
@@ -325,15 +325,20 @@ def _output_path(args: argparse.Namespace, name: str | None) -> Path:
     return Path(args.output) if name is None else Path(args.output).with_suffix(f".{name}.npz")
 
 
-def _interrupted(args: argparse.Namespace, name: str | None, result: Result) -> int:
+def _interrupted(
+    args: argparse.Namespace, done: dict[str, Result], name: str | None, result: Result
+) -> int:
     """Ctrl-C: write the partial run to ``--output`` (stop reason ``interrupted``); 130.
 
     One line on stderr says where the rows went and how many (or that none were kept,
-    without ``--output``). A run of ``--controller both`` that had finished before is
-    not written: the pair is incomplete.
+    without ``--output``). The run of ``--controller both`` that had finished before
+    is written too (its own ``wrote`` line).
     """
     rows = f"{len(result.t)} rows (t = 0 to {result.t[-1]:.4g} s)"
     who = f"{name}: " if name else ""
+    if args.output is not None:
+        for other, res in done.items():
+            print(f"wrote {res.save(_output_path(args, other))}", file=sys.stderr)
     if args.output is None:
         print(f"interrupted: {who}{rows} computed, not written (no --output)", file=sys.stderr)
     else:
