@@ -1005,21 +1005,20 @@ def run_spec_hash(prep: Prepared, ctrl: ControllerChoice, seed: int) -> str:
     """SHA-256 of everything that decides one run's rows (how a kept ``.npz`` is current).
 
     The model (:meth:`~pinuam.model.UAM.spec`, with a URDF's text), the controller's
-    and the trajectory's descriptions, the plant of ``seed`` (its description), the
-    options, ``q0``, the seed and the pinuam version, as canonical JSON
-    (:func:`~pinuam.run_store.spec_hash`). Editing any of them in the experiment file
-    (or the URDF it names) changes the hash.
+    and the trajectory's descriptions, the ``[plant]`` table (rotors, wind, noise,
+    mismatch, physics step, seeds), the options, ``q0``, the seed and the pinuam
+    version, as canonical JSON (:func:`~pinuam.run_store.spec_hash`). Editing any of
+    them in the experiment file (or the URDF it names) changes the hash.
     """
     from . import __version__
 
     e = prep.experiment
-    plant = e.plant.build(seed)
     spec = {
         "model": prep.uam.spec().to_dict(),
         "controller": ctrl.build(prep.uam, prep.planar).describe(),
         "trajectory": prep.trajectory.describe(),
-        "plant": plant if isinstance(plant, str) else plant.describe(),
-        "options": repr(e.options.with_(planar=prep.planar, task_axes=prep.task_axes)),
+        "plant": e.plant,
+        "options": e.options.with_(planar=prep.planar, task_axes=prep.task_axes),
         "q0": None if e.q0 is None else list(e.q0),
         "seed": seed,
         "pinuam": __version__,

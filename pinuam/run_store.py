@@ -16,11 +16,14 @@ stopped by Ctrl-C is written without a manifest: its rows are kept, and redone.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
-import math
+from enum import Enum
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .fileio import write_text_atomic
 from .result import Result
@@ -31,20 +34,35 @@ __all__ = ["RUN_MANIFEST_SUFFIX", "kept_run", "manifest_path", "save_run", "spec
 RUN_MANIFEST_SUFFIX = ".run.json"
 
 
-def _finite(obj: Any) -> Any:
-    """``obj`` with non-finite floats as ``None`` (strict JSON)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
+def _plain(obj: Any) -> Any:
+    """``obj`` as JSON data: arrays as lists, dataclasses as dicts of their fields.
+
+    Raises:
+        TypeError: an object with none of these forms whose ``repr`` names a memory
+            address (it would differ from one process to the next).
+    """
+    if isinstance(obj, np.ndarray | np.generic):
+        return obj.tolist()
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        d = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        return {"__type__": type(obj).__name__, **d}
+    if isinstance(obj, Enum):
+        return obj.value
+    if isinstance(obj, set | frozenset):
+        return sorted(obj, key=repr)
+    text = repr(obj)
+    if " at 0x" in text:
+        raise TypeError(f"no stable form for a spec: {text}")
+    return text
 
 
 def spec_hash(spec: Any) -> str:
-    """SHA-256 of ``spec`` as canonical JSON (sorted keys; other objects by ``repr``)."""
-    text = json.dumps(_finite(spec), sort_keys=True, default=repr, allow_nan=False)
+    """SHA-256 of ``spec`` as canonical JSON (sorted keys; arrays and dataclasses as data).
+
+    Raises:
+        TypeError: a part of ``spec`` has no form that is the same in every process.
+    """
+    text = json.dumps(spec, sort_keys=True, default=_plain, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
 

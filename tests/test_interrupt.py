@@ -203,3 +203,34 @@ def test_simulate_both_interrupted_writes_the_finished_run_and_the_rows(tmp_path
                       f"{tmp_path / 'r.nullspace.npz'}")  # fmt: skip
     assert Result.load(tmp_path / "r.pseudoinverse.npz").ok
     assert Result.load(tmp_path / "r.nullspace.npz").stop_reason == "interrupted"
+
+
+def test_a_full_plant_experiment_resumes_across_processes(tmp_path, capsys, monkeypatch):
+    """The spec hash of a full-plant run (rotors, wind, seeds) is the same in every process."""
+    toml = tmp_path / "wind.toml"
+    toml.write_text(
+        textwrap.dedent("""\
+        name = "wind"
+        robot = "planar-3dof"
+        controllers = ["pseudoinverse"]
+        [plant]
+        kind = "full"
+        wind = "gusty"
+        seeds = [1, 2]
+        rotors = { layout = "quad_x", arm_length = 0.25, thrust_max = 30.0 }
+        [options]
+        t_max = 0.2
+        [output]
+        dir = "out"
+        plot = false
+    """)
+    )
+    p = _spawn(["-m", "pinuam", "run", str(toml)], tmp_path)
+    _, err = p.communicate(timeout=TIMEOUT_S)
+    assert p.returncode == 0, err
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(toml)]) == 0
+    assert capsys.readouterr().err.count("(complete and current)") == 2
+    toml.write_text(toml.read_text().replace('"gusty"', '"breeze"'))
+    assert main(["run", str(toml)]) == 0
+    assert "(complete and current)" not in capsys.readouterr().err
