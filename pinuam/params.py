@@ -32,6 +32,8 @@ __all__ = [
     "MAX_RUN_BYTES",
     "MAX_STEPS",
     "PAPER_DT",
+    "PAPER_GAINS_INERTIA",
+    "PAPER_GAINS_MASS",
     "PAPER_K0",
     "HoverGains",
     "PIDGains",
@@ -43,6 +45,7 @@ __all__ = [
     "check_rays",
     "check_run_memory",
     "check_steps",
+    "has_paper_airframe",
 ]
 
 #: Standard gravity used throughout [m/s²].
@@ -249,6 +252,31 @@ class PIDGains:
         for name in ("kP", "kD", "kI"):
             check_magnitude(name, require_nonnegative(name, getattr(self, name)))
 
+    def scaled(self, factor: float) -> PIDGains:
+        """The three gains times ``factor`` (the same loop on ``factor`` times the inertia)."""
+        return PIDGains(self.kP * factor, self.kD * factor, self.kI * factor)
+
+    def bandwidth(self, inertia: float) -> tuple[float, float]:
+        r"""Natural frequency [rad/s] and damping ratio of the loop on ``inertia``.
+
+        For ``I e'' = -kP e - kD e' - kI \int e`` (eq. H1 of :class:`HoverGains`):
+        ``omega_n = sqrt(kP / I)``, ``zeta = kD / (2 sqrt(kP I))``.
+
+        Args:
+            inertia: The mass [kg] or moment of inertia [kg·m²] the loop moves.
+
+        Raises:
+            ParameterError: ``inertia`` not positive, or ``kP = 0`` (no natural frequency).
+        """
+        inertia = require_positive("inertia", inertia)
+        if self.kP <= 0:
+            raise ParameterError("a loop with kP = 0 has no natural frequency")
+        return math.sqrt(self.kP / inertia), self.kD / (2.0 * math.sqrt(self.kP * inertia))
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"kP": ..., "kD": ..., "kI": ...}`` as floats (JSON-ready)."""
+        return {"kP": float(self.kP), "kD": float(self.kD), "kI": float(self.kI)}
+
 
 @dataclass(frozen=True)
 class HoverGains:
@@ -266,6 +294,101 @@ class HoverGains:
     phi: PIDGains = field(default_factory=lambda: PIDGains(40.0, 3.0, 35.0))
     roll: PIDGains = field(default_factory=lambda: PIDGains(40.0, 3.0, 35.0))
     yaw: PIDGains = field(default_factory=lambda: PIDGains(40.0, 3.0, 35.0))
+
+    @classmethod
+    def for_robot(
+        cls,
+        mass_kg: float,
+        B_J_diag: tuple[float, float, float] | np.ndarray,
+        reference: HoverGains | None = None,
+    ) -> HoverGains:
+        r"""``reference`` (Table 3) re-derived for a robot of another mass and inertia.
+
+        Each loop of eq. 4-5 moves one inertia: the altitude loop the mass ``m``, the
+        pitch, roll and yaw loops the moments ``J_yy``, ``J_xx``, ``J_zz`` about the
+        base origin in B. About hover, with the feed-forward and the trim holding the
+        equilibrium,
+
+        .. math::
+
+            I\,\ddot e = -k_P e - k_D \dot e - k_I \int_0^t e\,dt
+            \;\Rightarrow\;
+            s^3 + \frac{k_D}{I} s^2 + \frac{k_P}{I} s + \frac{k_I}{I} = 0 \qquad (H1)
+
+        so ``omega_n^2 = kP / I``, ``2 zeta omega_n = kD / I`` and the integral's
+        corner ``kI / kP``. The robot of Table 3 (the paper's 4-DOF UAM,
+        :data:`PAPER_GAINS_MASS` and :data:`PAPER_GAINS_INERTIA`) sets them: altitude
+        ``omega_n = 2.35`` rad/s, ``zeta = 0.57``; pitch ``omega_n = 6.69`` rad/s,
+        ``zeta = 0.25``. The same poles on inertia ``I'`` need every gain of the loop
+        times ``I' / I_ref`` (H2), which is what this returns:
+
+        .. math::
+
+            k' = k\,\frac{m'}{m_{ref}} \ (z), \qquad
+            k' = k\,\frac{J'_{ii}}{J_{ref,ii}} \ (\text{roll, pitch, yaw}) \qquad (H2)
+
+        The pitch loop's explicit damping then keeps its ``kD dt / J`` as well (the
+        discrete stability margin at the same ``dt``).
+
+        Args:
+            mass_kg: Mass of the whole UAM [kg].
+            B_J_diag: Its principal rotational inertias about the base origin, in B
+                (the CRBA's base block at the start) [kg·m²].
+            reference: The gains to carry over (default Table 3).
+
+        Raises:
+            ParameterError: a mass or inertia that is not positive and finite.
+        """
+        ref = reference if reference is not None else cls()
+        m = check_magnitude("mass", require_positive("mass", mass_kg, "kg"), "kg")
+        J = [float(x) for x in np.asarray(B_J_diag, dtype=float).reshape(-1)]
+        if len(J) != 3:
+            raise ParameterError(f"B_J_diag must be 3 principal inertias [kg·m²], got {J}")
+        Jx, Jy, Jz = (
+            check_magnitude("inertia", require_positive("inertia", j, "kg·m²")) for j in J
+        )
+        Rx, Ry, Rz = PAPER_GAINS_INERTIA
+        return cls(
+            z=ref.z.scaled(m / PAPER_GAINS_MASS),
+            phi=ref.phi.scaled(Jy / Ry),
+            roll=ref.roll.scaled(Jx / Rx),
+            yaw=ref.yaw.scaled(Jz / Rz),
+        )
+
+    def to_dict(self) -> dict[str, dict[str, float]]:
+        """``{"z": {...}, "phi": {...}, "roll": {...}, "yaw": {...}}`` (JSON-ready)."""
+        return {name: getattr(self, name).to_dict() for name in ("z", "phi", "roll", "yaw")}
+
+
+#: Total mass of the robot Table 3's gains were tuned on, the paper's 4-DOF UAM of
+#: Table 1 (4.2 kg UAV, four 0.625 kg links) [kg].
+PAPER_GAINS_MASS = 6.7
+
+#: Principal rotational inertias (x, y, z) of that robot about its base origin, in B,
+#: at its start posture (the CRBA's base block; UAV and arm) [kg·m²]. With
+#: :data:`PAPER_GAINS_MASS` it turns Table 3 into natural frequencies and damping
+#: ratios (:meth:`HoverGains.for_robot`); ``tests/test_params.py`` recomputes it.
+PAPER_GAINS_INERTIA = (0.8909, 0.8948, 0.8238)
+
+#: The :class:`PaperParams` fields that make the paper's airframe and links (Table 1):
+#: all but the number of links and the URDF's joint limits.
+_AIRFRAME_FIELDS = (
+    "m_uav", "I_uav_yy", "I_uav_xx", "I_uav_zz", "m_link", "I_link_yy", "I_link_xx",
+    "I_link_zz", "l_link", "a_link_cog", "x0", "z0",
+)  # fmt: skip
+
+
+def has_paper_airframe(params: PaperParams | None) -> bool:
+    """True for the paper's UAV and links (Table 1), whatever the number of links.
+
+    These robots (``UAM.planar(n)``: the paper's 3- and 4-DOF cases and the same
+    airframe with 2 or 5 links) fly Table 3 as published; the 3- and 4-DOF UAMs differ
+    by 10 % in mass and 25 % in pitch inertia, and the paper gives both the same gains.
+    """
+    if params is None:
+        return False
+    paper = PaperParams()
+    return all(getattr(params, f) == getattr(paper, f) for f in _AIRFRAME_FIELDS)
 
 
 #: Simulation settings of Section 4.1.

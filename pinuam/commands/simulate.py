@@ -220,7 +220,8 @@ def _add_task_arguments(p: argparse.ArgumentParser) -> None:
         dest="planar",
         action="store_false",
         default=None,
-        help="3D UAV: z, roll, pitch, yaw PID, CoG objective on x and y (default for URDF robots)",
+        help="3D UAV: z, roll, pitch, yaw PID (--plant full: the SE(3) controller), CoG "
+        "objective on x and y (default for URDF robots)",
     )
     g.add_argument(
         "--task-axes",

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,8 @@ from ..linalg import cross
 from .uav import UAVController
 
 __all__ = ["GeometricController", "SE3Gains"]
+
+_GAIN_FIELDS = ("k_x", "k_v", "k_R", "k_Omega")
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ class SE3Gains:
 
     def __post_init__(self) -> None:
         """Validate: three non-negative finite gains per field."""
-        for name in ("k_x", "k_v", "k_R", "k_Omega"):
+        for name in _GAIN_FIELDS:
             v = tuple(float(x) for x in getattr(self, name))
             if len(v) != 3 or not all(math.isfinite(x) and x >= 0 for x in v):
                 raise ParameterError(f"{name} must be 3 non-negative finite gains, got {v}")
@@ -137,6 +140,11 @@ class GeometricController(UAVController):
         self.tau_trim = (t[0], t[1], t[2])
         self._kx, self._kv = np.array(self.gains.k_x), np.array(self.gains.k_v)
         self._kR, self._kW = np.array(self.gains.k_R), np.array(self.gains.k_Omega)
+
+    def describe(self) -> dict[str, Any]:
+        """The controller as run: ``"se3"`` and its gains per axis."""
+        g = self.gains
+        return {"uav": "se3", "gains": {k: list(getattr(g, k)) for k in _GAIN_FIELDS}}
 
     def command(
         self, q: np.ndarray, v_l: list[float], R_l: list[list[float]], dt: float

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 
@@ -52,6 +53,10 @@ class UAVController(ABC):
             Thrust along +z_B [N] and body torque [N·m].
         """
 
+    def describe(self) -> dict[str, Any]:
+        """A JSON-ready description recorded with the run (``meta.controller_spec["uav"]``)."""
+        return {"uav": type(self).__name__}
+
 
 class HoverController(UAVController):
     r"""PID on altitude and attitude about hover, with the hover thrust as feed-forward.
@@ -76,7 +81,9 @@ class HoverController(UAVController):
     Args:
         m_total: Total UAM mass m_T [kg] (for the feed-forward).
         gravity: g [m/s²].
-        gains: PID gains; defaults to Table 3.
+        gains: PID gains; defaults to Table 3 as published (the runs of
+            :func:`pinuam.simulate` default to Table 3 re-derived for the robot's mass
+            and inertia, :meth:`~pinuam.params.HoverGains.for_robot`).
         planar: Only the z and pitch loops (the paper's planar UAV).
         z_ref: Altitude reference [m] (inertial).
         feedforward: Add ``m_T g`` to U1 (default True).
@@ -84,6 +91,8 @@ class HoverController(UAVController):
             torque that holds the initial hover when the UAM's CoG is not on the thrust
             axis (robots we did not design). Zero for the paper's arms, whose start
             has x_G,man = 0 (see :func:`pinuam.sim.simulate`).
+        gains_from: Where the gains come from, recorded by :meth:`describe` (default
+            ``"table 3"`` without ``gains``, else ``"given"``).
     """
 
     def __init__(
@@ -96,9 +105,13 @@ class HoverController(UAVController):
         z_ref: float = 0.0,
         feedforward: bool = True,
         B_tau_trim: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
+        gains_from: str | None = None,
     ) -> None:
         """Create the controller (see the class docstring for the arguments)."""
+        if gains is not None and not isinstance(gains, HoverGains):
+            raise ParameterError(f"gains must be a HoverGains, got {type(gains).__name__}")
         self.gains = gains or HoverGains()
+        self.gains_from = gains_from or ("table 3" if gains is None else "given")
         g = self.gains
         # plain floats: this runs every step of the hot loop
         self._z = (g.z.kP, g.z.kD, g.z.kI)
@@ -120,6 +133,17 @@ class HoverController(UAVController):
     def pid_gains(self) -> tuple[tuple[float, float, float], ...]:
         """``(kP, kD, kI)`` of the z, pitch, roll and yaw loops, as floats."""
         return self._z, self._pitch, self._roll, self._yaw
+
+    def describe(self) -> dict[str, Any]:
+        """The PID as run: its loops' gains, where they come from, planar or 3D."""
+        loops = ("z", "phi") if self.planar else ("z", "phi", "roll", "yaw")
+        gains = self.gains.to_dict()
+        return {
+            "uav": "hover-pid",
+            "planar": self.planar,
+            "gains_from": self.gains_from,
+            "gains": {name: gains[name] for name in loops},
+        }
 
     def reset(self, z_ref: float | None = None) -> None:
         """Zero the integrators (and optionally set a new altitude reference)."""

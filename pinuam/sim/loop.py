@@ -167,7 +167,7 @@ def simulate(
     objective: Objective | None = None,
     gradient: str | GradientMode | None = None,
     gains: HoverGains | None = None,
-    uav: UAVController | None = None,
+    uav: UAVController | str | None = None,
     dt: float | None = None,
     t_max: float | None = None,
     stop: StopCriteria | None = None,
@@ -197,8 +197,13 @@ def simulate(
             objective of eq. 13).
         gradient: ``"analytic"`` or ``"finite-difference"`` (eq. 15) for the default
             CoG objective.
-        gains: Hover PID gains (Table 3 by default).
-        uav: A UAV controller of your own, used as given (not reset).
+        gains: Hover PID gains; default :func:`~pinuam.sim.setup.default_gains` (Table 3,
+            re-derived for a robot it cannot hold). Refused where the SE(3)
+            controller flies (a 3D robot on the full plant) unless ``uav="hover-pid"``.
+        uav: ``"hover-pid"`` (the hover PID, also on the full plant), ``"se3"`` (the full
+            plant's SE(3) controller, 3D robots) or a UAV controller of your own, used
+            as given (not reset); default the plant's. Recorded in
+            ``meta.controller_spec["uav"]`` with its gains.
         dt: See :class:`SimOptions` (as are the next seven).
         t_max: Simulated-time cap [s].
         stop: Early-stop thresholds.
@@ -274,7 +279,7 @@ def _prepare(
     objective: Objective | None,
     gradient: str | GradientMode | None,
     gains: HoverGains | None,
-    uav: UAVController | None,
+    uav: UAVController | str | None,
 ) -> _Prepared:
     """Resolve, check and reset every part of a run (all errors raised here, before work)."""
     check_uam(uam)
@@ -289,8 +294,10 @@ def _prepare(
     check_task_rank(uam, q_arm0, plan.task_axes)
     q = uam.configuration(q_arm0)
     own = the_plant.uav_controller(uam, q, planar=plan.planar, trim=opts.trim is not False)
-    own = own if gains is None else None
-    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav, own=own)
+    rotors = the_plant.rotor_model(uam) if the_plant.kind is PlantKind.FULL else None
+    lag = max(r.tau_up for r in rotors.rotors) if rotors is not None else None
+    hover = build_uav(uam, q, planar=plan.planar, trim=opts.trim, gains=gains, uav=uav, own=own,
+                      dt=plan.dt, rotor_tau=lag)  # fmt: skip
     engine = fast.resolve_engine(opts.engine, uam, ctrl, hover, the_plant, opts.eq17)
     python = engine is Engine.PYTHON
     run = _assemble(uam, traj, plan, opts, ctrl, hover, the_plant, q, python)
@@ -385,7 +392,7 @@ def start_run(
 def _finish(p: _Prepared, reason: StopReason, last: int, wall: float) -> Result:
     """The :class:`Result` of a run that stopped at row ``last``, checked against limits."""
     run, uam = p.run, p.uam
-    meta = _meta(uam, p.traj, run.ctrl, run.plant, p.opts, run.plan, p.q_arm0, p.engine)
+    meta = _meta(uam, p.traj, run.ctrl, run.plant, p.opts, run.plan, p.q_arm0, p.engine, run.uav)
     res = run.rec.result(last, run.body, run.plan, run.W_p_des, reason, meta, wall, run.plant)
     res.violations = check_run(res, uam, run.plant.limit_set(uam), run.plant.rotor_model(uam))
     return res
@@ -587,14 +594,19 @@ def _meta(
     plan: RunPlan,
     q_arm0: np.ndarray,
     engine: Engine = Engine.PYTHON,
+    uav: UAVController | None = None,
 ) -> RunMeta:
-    """The :class:`RunMeta` of a run (stages clipped to the simulated time)."""
+    """The :class:`RunMeta` of a run (stages clipped to the simulated time).
+
+    ``controller_spec`` holds the IK controller's description and, under ``"uav"``,
+    the UAV controller's (which one flew, its gains).
+    """
     T = float(plan.t[-1])
     obj = ctrl.objective if ctrl.uses_objective else None
     return RunMeta(
         model=uam.spec(),
         controller=ctrl.name,
-        controller_spec=ctrl.describe(),
+        controller_spec={**ctrl.describe(), **({"uav": uav.describe()} if uav else {})},
         trajectory=traj.name,
         trajectory_spec=traj.describe(),
         stages=tuple((a, min(b, T)) for a, b in traj.stages() if a < T),

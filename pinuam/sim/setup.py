@@ -3,7 +3,8 @@
 Options that do not apply raise a :class:`~pinuam.errors.ControllerError` or
 :class:`~pinuam.errors.ParameterError` naming the conflict instead of being ignored: a
 ``k0``, ``objective`` or ``gradient`` given beside a ready-made controller, ``gains``
-or ``trim`` beside a ready-made UAV controller.
+or ``trim`` beside a ready-made UAV controller, the PID's ``gains`` on a run that flies
+the SE(3) controller (ask for the PID with ``uav="hover-pid"``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from ..kinematics import BodyKinematics
 from ..model import UAM
 from ..params import (
     PAPER_DT,
+    PAPER_GAINS_MASS,
     PAPER_K0,
     HoverGains,
     check_dof,
@@ -33,6 +35,7 @@ from ..params import (
     check_magnitude,
     check_run_memory,
     check_steps,
+    has_paper_airframe,
 )
 from ..posture import balanced_posture, default_task_axes, paper_posture
 from ..robots import spec_of
@@ -41,6 +44,8 @@ from .options import SimOptions
 from .plant import Plant
 
 __all__ = [
+    "ROTOR_SEPARATION",
+    "UAV_CHOICES",
     "RunPlan",
     "build_controller",
     "build_uav",
@@ -49,6 +54,8 @@ __all__ = [
     "check_task_rank",
     "check_uam",
     "default_dt",
+    "default_gains",
+    "gains_fault",
     "initial_posture",
     "plan_run",
     "run_columns",
@@ -302,6 +309,133 @@ def initial_posture(
     return check_joint_angles(q0, uam.n_dof, limits=(uam.q_lower, uam.q_upper))
 
 
+#: The UAV controllers ``uav=`` names: the hover PID of eq. 4-5, the plant's SE(3).
+UAV_CHOICES = ("hover-pid", "se3")
+
+#: How much slower than the rotors a PID loop must be: ``omega_n <= 1 / (4 tau_up)``
+#: on a plant with rotor lag (the separation of the SE(3) controller's defaults).
+ROTOR_SEPARATION = 4.0
+
+
+def gains_fault(
+    gains: HoverGains,
+    mass_kg: float,
+    B_J_diag: np.ndarray,
+    dt: float,
+    rotor_tau: float | None = None,
+    planar: bool = False,
+) -> str | None:
+    r"""Why ``gains`` cannot hold a robot of this mass and inertia, or ``None``.
+
+    Each loop ``I e'' = -kP e - kD e' - kI \int e`` (eq. H1 of
+    :meth:`~pinuam.params.HoverGains.for_robot`) moves the inertia ``I`` (``m`` for z,
+    ``J_yy`` pitch, ``J_xx`` roll, ``J_zz`` yaw) and must be
+
+    * stable with its explicit damping at the step ``dt``: ``kD dt < 2 I`` (H3);
+    * where the rotors lag (``rotor_tau``, their slowest rise time constant), slower
+      than them: ``omega_n = sqrt(kP / I) <= 1 / (4 tau_up)`` (H4).
+
+    Measured on a 43 g copy of the paper's 3-DOF UAM on the full plant: Table 3's
+    absolute gains (pitch ``omega_n`` = 89 rad/s against the rotors' 20) saturate the
+    rotors and spin a joint at 7e4 rad/s; the same robot's ideal paper plant holds them.
+
+    Args:
+        gains: The PID gains.
+        mass_kg: Mass of the whole UAM [kg].
+        B_J_diag: Principal inertias about the base origin in B [kg·m²].
+        dt: Control step [s].
+        rotor_tau: The rotors' rise time constant [s]; ``None``: no rotor lag.
+        planar: Only the z and pitch loops run.
+    """
+    loops = [("z", gains.z, mass_kg, "kg"), ("pitch", gains.phi, B_J_diag[1], "kg·m²")]
+    if not planar:
+        loops += [
+            ("roll", gains.roll, B_J_diag[0], "kg·m²"),
+            ("yaw", gains.yaw, B_J_diag[2], "kg·m²"),
+        ]
+    for name, g, inertia, unit in loops:
+        if g.kD * dt >= 2.0 * inertia:
+            return (
+                f"the {name} loop's kD dt = {g.kD * dt:.3g} is not below 2 I = "
+                f"{2.0 * inertia:.3g} {unit} (its explicit damping is unstable at dt = {dt:g} s)"
+            )
+        w_max = math.inf if rotor_tau is None else 1.0 / (ROTOR_SEPARATION * rotor_tau)
+        w = math.sqrt(g.kP / inertia)
+        if w > w_max:
+            return (
+                f"the {name} loop's natural frequency {w:.3g} rad/s exceeds the rotors' "
+                f"1 / (4 tau_up) = {w_max:.3g} rad/s"
+            )
+    return None
+
+
+def default_gains(
+    uam: UAM,
+    q: np.ndarray,
+    dt: float = PAPER_DT,
+    rotor_tau: float | None = None,
+    planar: bool = False,
+) -> tuple[HoverGains, str]:
+    """The hover PID's gains for ``uam`` at the configuration ``q``, and where they come from.
+
+    The paper's airframe and links (:func:`~pinuam.params.has_paper_airframe`: the 12
+    cases of the paper) fly Table 3 as published. Another robot flies Table 3 too while
+    it can hold the robot (:func:`gains_fault`); where it cannot, Table 3 re-derived
+    for the robot's mass and rotational inertia about the base origin at the start (the
+    CRBA's base block), which keeps each loop's natural frequency and damping of the
+    paper's 6.7 kg UAM (:meth:`~pinuam.params.HoverGains.for_robot`, eq. H1-H2).
+
+    Bandwidth scaling is not the default for every robot: a real arm's torque does not
+    shrink with its airframe, and on the hextilt (1.7 kg, J_yy = 0.019 kg·m², an arm
+    like the paper's) the re-derived gains, 46 times softer in pitch, let the
+    pseudoinverse and generalized-Jacobian runs tilt past 1 rad and diverge, where
+    Table 3 holds them to 2-3 mrad.
+
+    Args:
+        uam: The model.
+        q: Its start configuration.
+        dt: Control step [s].
+        rotor_tau: The rotors' rise time constant where the plant models their lag [s].
+        planar: Only the z and pitch loops run.
+    """
+    table3 = HoverGains()
+    if has_paper_airframe(uam.params):
+        return table3, "table 3"
+    J = np.diag(pin.crba(uam.model, uam.model.createData(), q)[3:6, 3:6]).copy()
+    m = float(uam.m_total)
+    fault = gains_fault(table3, m, J, dt, rotor_tau, planar)
+    if fault is None:
+        return table3, "table 3"
+    note = (
+        f"table 3 re-derived for m = {m:.4g} kg, J = ({J[0]:.4g}, {J[1]:.4g}, {J[2]:.4g}) "
+        f"kg·m² from {PAPER_GAINS_MASS:g} kg (as published, {fault})"
+    )
+    return HoverGains.for_robot(m, J), note
+
+
+def _uav_choice(uav: object) -> str | None:
+    """The name ``uav=`` asks for (``None``: the plant's default), or a ControllerError."""
+    if uav is None:
+        return None
+    if isinstance(uav, str) and uav.strip().lower() in UAV_CHOICES:
+        return uav.strip().lower()
+    what = repr(uav) if isinstance(uav, str) else f"a {type(uav).__name__}"
+    raise ControllerError(
+        f"uav must be a UAVController or one of: {', '.join(UAV_CHOICES)}; got {what}"
+    )
+
+
+def _uav_instance(uav: UAVController, gains: object, trim: bool | None) -> UAVController:
+    """A ready-made UAV controller, used as given (``gains``/``trim`` beside it refused)."""
+    given = [n for n, v in (("gains", gains), ("trim", trim)) if v is not None]
+    if given:
+        raise ControllerError(
+            f"{', '.join(given)} given beside a UAV controller instance (uav=); set them "
+            "on the instance"
+        )
+    return uav
+
+
 def build_uav(
     uam: UAM,
     q: np.ndarray,
@@ -309,43 +443,73 @@ def build_uav(
     planar: bool,
     trim: bool | None,
     gains: HoverGains | None,
-    uav: UAVController | None,
+    uav: UAVController | str | None,
     own: UAVController | None = None,
+    dt: float = PAPER_DT,
+    rotor_tau: float | None = None,
 ) -> UAVController:
-    """The hover PID of the run (eq. 4-5), trimmed for the initial posture.
-
-    At rest the base rows need ``f_ctrl = g_b`` (generalized gravity, in B): with
-    ``trim`` the attitude loops hold its torque. The planar (z, pitch) PID runs only
-    for a model that cannot leave its xz plane; a 3D robot run with ``planar=True``
-    keeps its roll and yaw loops (planar = task and objective only).
-
-    Raises:
-        ControllerError: ``uav`` is not a UAVController, or ``gains``/``trim`` are
-            given beside it (a ready-made controller is used as given).
-        ParameterError: ``gains`` is not a :class:`~pinuam.params.HoverGains`.
+    """The run's UAV controller: the plant's own, or the hover PID (eq. 4-5), trimmed.
 
     ``own`` is the plant's controller (the SE(3) controller of the full plant for a 3D
-    robot), used when neither ``uav`` nor ``gains`` (the PID's) is given.
+    robot), flown unless ``uav="hover-pid"`` asks for the PID; without ``own`` the PID
+    flies (``dt``, ``rotor_tau``: the run's step and rotor lag, for
+    :func:`default_gains`).
+    ``gains`` are the PID's, so they are refused where the SE(3) controller flies: an
+    option never swaps the controller by itself. The PID's default gains are
+    :func:`default_gains`. At rest the base rows need ``f_ctrl = g_b`` (generalized
+    gravity, in B): with ``trim`` the attitude loops hold its torque. The planar (z,
+    pitch) PID runs only for a model that cannot leave its xz plane; a 3D robot run
+    with ``planar=True`` keeps its roll and yaw loops (planar = task and objective
+    only).
+
+    Raises:
+        ControllerError: ``uav`` is neither a UAVController nor ``"hover-pid"``/``"se3"``,
+            ``gains``/``trim`` beside an instance, or ``"se3"`` where the plant has no
+            SE(3) controller.
+        ParameterError: ``gains`` is not a :class:`~pinuam.params.HoverGains`, or
+            ``gains`` where the SE(3) controller flies.
     """
-    if uav is not None:
-        if not isinstance(uav, UAVController):
-            raise ControllerError(f"uav must be a UAVController, got {type(uav).__name__}")
-        given = [n for n, v in (("gains", gains), ("trim", trim)) if v is not None]
-        if given:
-            raise ControllerError(
-                f"{', '.join(given)} given beside a UAV controller instance (uav=); set them "
-                "on the instance"
-            )
-        return uav
+    if isinstance(uav, UAVController):
+        return _uav_instance(uav, gains, trim)
+    choice = _uav_choice(uav)
     if gains is not None and not isinstance(gains, HoverGains):
         raise ParameterError(f"gains must be a HoverGains, got {type(gains).__name__}")
-    if own is not None:
+    if choice == "se3" and own is None:
+        raise ControllerError(
+            f"uav='se3': only the full plant flies a 3D robot with the SE(3) controller, "
+            f"and {uam.name} on this plant flies the hover PID; leave uav out"
+        )
+    if own is not None and choice != "hover-pid":
+        if gains is not None:
+            raise ParameterError(
+                f"gains= sets the hover PID, but this run of {uam.name} flies the SE(3) "
+                "controller; pass uav='hover-pid' to fly the PID with them, or leave gains out"
+            )
         return own
+    planar_uav = planar and uam.is_planar
+    if gains is None:
+        gains, origin = default_gains(uam, q, dt, rotor_tau, planar_uav)
+    else:
+        origin = "given"
+    if choice is not None and own is not None:
+        origin += "; uav='hover-pid' replaces the plant's SE(3) controller"
+    return _hover_pid(uam, q, planar_uav, trim, gains, origin)
+
+
+def _hover_pid(
+    uam: UAM,
+    q: np.ndarray,
+    planar_uav: bool,
+    trim: bool | None,
+    gains: HoverGains,
+    origin: str,
+) -> HoverController:
+    """The hover PID trimmed for ``q`` (see :func:`build_uav`)."""
     g_b0 = pin.computeGeneralizedGravity(uam.model, uam.model.createData(), q)[:6]
     tau_trim = g_b0[3:6] if (trim is None or trim) else np.zeros(3)
-    planar_uav = planar and uam.is_planar
     if planar_uav:
         tau_trim = np.array([0.0, tau_trim[1], 0.0])
     return HoverController(
-        uam.m_total, uam.gravity, gains, planar=planar_uav, z_ref=q[2], B_tau_trim=tau_trim
-    )
+        uam.m_total, uam.gravity, gains, planar=planar_uav, z_ref=q[2], B_tau_trim=tau_trim,
+        gains_from=origin,
+    )  # fmt: skip
