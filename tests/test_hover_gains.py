@@ -224,3 +224,31 @@ def test_the_cli_records_the_uav_controller_and_has_no_silent_swap(tmp_path):
     # no CLI option sets the PID's gains, so none can swap the SE(3) controller for it
     p = _cli("simulate", "--robot", "hextilt_flying_arm_5", "--plant", "full", "--gains", "1")
     assert p.returncode == 2 and p.stderr.strip().splitlines()[-1].endswith("--gains 1")
+
+
+def test_a_hover_controller_refuses_gains_that_are_not_hover_gains():
+    from pinuam.control import HoverController
+
+    with pytest.raises(ParameterError, match="gains must be a HoverGains, got dict"):
+        HoverController(1.0, 9.81, {"z": (37, 18, 8)})  # type: ignore[arg-type]
+
+
+def test_a_user_uav_controller_is_recorded(uam3):
+    from pinuam.control import HoverController, UAVController
+
+    class Mine(HoverController):
+        pass
+
+    r = pinuam.simulate(uam3, STILL, uav=Mine(uam3.m_total, 9.81), t_max=0.02)
+    uav = r.meta.controller_spec["uav"]
+    assert uav["uav"] == "hover-pid" and uav["gains_from"] == "table 3"
+    assert r.meta.controller_spec["controller"] == "nullspace"
+
+    class Thrust(UAVController):
+        hover_thrust = uam3.m_total * 9.81
+
+        def command(self, q, v_l, R_l, dt):
+            return self.hover_thrust, 0.0, 0.0, 0.0
+
+    r = pinuam.simulate(uam3, STILL, uav=Thrust(), t_max=0.02, engine="python")
+    assert r.meta.controller_spec["uav"] == {"uav": "Thrust"}
