@@ -252,3 +252,17 @@ def test_a_user_uav_controller_is_recorded(uam3):
 
     r = pinuam.simulate(uam3, STILL, uav=Thrust(), t_max=0.02, engine="python")
     assert r.meta.controller_spec["uav"] == {"uav": "Thrust"}
+
+
+def test_a_batch_asks_for_the_pid_by_name(hextilt):
+    from pinuam.sim.loop import RunSpec, simulate_runs
+
+    gains = HoverGains.for_robot(hextilt.m_total, (0.02, 0.02, 0.004))
+    opts = pinuam.SimOptions(t_max=0.01)
+    with pytest.raises(ParameterError, match="gains= sets the hover PID"):
+        simulate_runs(hextilt, [RunSpec(trajectory=STILL, plant="full", gains=gains, options=opts)])
+    spec = RunSpec(trajectory=STILL, plant="full", gains=gains, uav="hover-pid", options=opts)
+    (r,) = simulate_runs(hextilt, [spec])
+    assert r.meta.controller_spec["uav"]["gains"]["phi"] == gains.phi.to_dict()
+    with pytest.raises(ParameterError, match="RunSpec.uav must be"):
+        RunSpec(uav=object())  # type: ignore[arg-type]

@@ -470,7 +470,9 @@ class RunSpec:
         q0: Initial joint angles [rad]; ``None``: as :func:`simulate`.
         k0: Null-space weight of eq. 11 for a controller given by name.
         gradient: Gradient mode of the default CoG objective.
-        gains: Hover PID gains (Table 3 by default).
+        gains: Hover PID gains (default as :func:`simulate`).
+        uav: ``"hover-pid"`` or ``"se3"``, as :func:`simulate` (a controller instance
+            is refused: the runs of a batch would share its state).
     """
 
     trajectory: str | Trajectory = "horizontal-line"
@@ -481,9 +483,15 @@ class RunSpec:
     k0: float | None = None
     gradient: str | GradientMode | None = None
     gains: HoverGains | None = None
+    uav: str | None = None
 
     def __post_init__(self) -> None:
-        """Refuse a plant instance (runs would share its state) and non-SimOptions."""
+        """Refuse a plant or UAV controller instance (runs would share its state)."""
+        if self.uav is not None and not isinstance(self.uav, str):
+            raise ParameterError(
+                f"RunSpec.uav must be 'hover-pid' or 'se3' (each run of a batch builds its "
+                f"own), got a {type(self.uav).__name__}"
+            )
         p = self.plant
         if isinstance(p, Plant) or not (p is None or isinstance(p, str) or callable(p)):
             raise ParameterError(
@@ -527,7 +535,7 @@ def simulate_runs(uam: UAM, specs: Sequence[RunSpec]) -> list[Result]:
         if not isinstance(sp, RunSpec):
             raise ParameterError(f"simulate_runs takes RunSpec records, got {type(sp).__name__}")
         p = _prepare(uam, sp.trajectory, sp.controller, sp.options, sp.make_plant(), sp.q0,
-                     sp.k0, None, sp.gradient, sp.gains, None)  # fmt: skip
+                     sp.k0, None, sp.gradient, sp.gains, sp.uav)  # fmt: skip
         prepared.append(p)
         rows += p.run.plan.n_steps + 1
         columns = max(columns, run_columns(uam, p.run.plant.kind is PlantKind.FULL))
