@@ -120,6 +120,7 @@ nav:
       - pinuam.errors: api/pinuam.errors.md
       - pinuam.result: api/pinuam.result.md
       - pinuam.result_io: api/pinuam.result_io.md
+      - pinuam.run_store: api/pinuam.run_store.md
       - pinuam.trajectories: api/pinuam.trajectories.md
       - pinuam.posture: api/pinuam.posture.md
       - pinuam.violations: api/pinuam.violations.md

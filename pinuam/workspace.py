@@ -786,7 +786,8 @@ def _probe_settings(
     """
     if dt is None:
         dt = default_dt(uam)
-    check_run_size(uam, t_cap, float(dt))  # every ray may run to t_cap: bounded before any
+    dt = require_positive("dt", dt, "s")
+    check_run_size(uam, t_cap, dt)  # every ray may run to t_cap: bounded before any
     probe = simulate(
         uam,
         ray0,
