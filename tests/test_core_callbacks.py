@@ -283,4 +283,12 @@ def test_the_compiled_allocation_against_its_python_oracle(robot, data) -> None:
     ref = alloc.allocate(w)
     T, saturated = fast._fastloop.allocate(alloc.A, np.diag(alloc.W), lb, ub, w)
     assert saturated == ref.saturated
-    np.testing.assert_allclose(T, ref.thrust, rtol=0, atol=1e-9 * float(np.max(ub - lb)))
+    tol = 1e-9 * float(np.max(ub - lb))
+    assert np.all(T >= lb - tol) and np.all(T <= ub + tol)
+    if alloc.rank == r:  # a unique optimum: the same thrusts
+        np.testing.assert_allclose(T, ref.thrust, rtol=0, atol=tol)
+    else:  # thrusts in the null space of A are free: the same wrench, the same optimum
+        wrench = alloc.A @ T
+        np.testing.assert_allclose(wrench, ref.wrench, rtol=0, atol=tol * np.abs(alloc.A).max())
+        cost = lambda x: float(np.linalg.norm(alloc.W @ (alloc.A @ x - w)))  # noqa: E731
+        assert cost(T) == pytest.approx(cost(ref.thrust), rel=1e-9, abs=tol)
