@@ -132,3 +132,29 @@ def test_solver_settings_are_validated_before_any_work():
             cls(knot_dt=0.0)
         with pytest.raises(ParameterError, match="max_iter must be a whole number"):
             cls(max_iter=0)
+
+
+def test_crocoddyl_computes_with_the_pinocchio_that_runs():
+    """libcrocoddyl links an unversioned libpinocchio: the pair must agree (issue 21)."""
+    from pinuam.extras import CROCODDYL_TOL, crocoddyl_status
+
+    st = crocoddyl_status()
+    assert st["available"] is True
+    assert st["ok"], f"crocoddyl {st['crocoddyl']} vs Pinocchio {st['pinocchio']}: {st}"
+    assert st["aba_error"] <= CROCODDYL_TOL
+
+
+def test_a_crocoddyl_on_another_pinocchio_is_refused_in_one_line(monkeypatch, capsys):
+    from pinuam import extras
+    from pinuam.cli import main
+
+    bad = {"available": True, "crocoddyl": "3.2.1", "pinocchio": "4.1.0", "aba_error": 14.7}
+    monkeypatch.setattr(extras, "crocoddyl_status", lambda: {**bad, "ok": False})
+    with pytest.raises(extras.MissingExtra, match="disagrees with Pinocchio 4.1.0 by 14.7"):
+        extras.require_crocoddyl()
+    from pinuam.commands import info
+
+    monkeypatch.setattr(info, "crocoddyl_status", lambda: {**bad, "ok": False})
+    assert main(["info", "--dof", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "Crocoddyl 3.2.1 on Pinocchio 4.1.0: WRONG" in out and "pin 4.0.x" in out

@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from ..dynamics import partition
+from ..extras import crocoddyl_status
 from ..sim import fast
 from .common import add_robot_arguments, print_json, uam_from_args
 
@@ -44,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
                 "H_b": part.H_b.tolist(),
                 "H_bm": part.H_bm.tolist(),
                 "compiled_loop": fast.build_info(),
+                "crocoddyl": crocoddyl_status(),
             }
         )
         return 0
@@ -60,4 +62,16 @@ def run(args: argparse.Namespace) -> int:
               f"Eigen {info['eigen']})")  # fmt: skip
     else:
         print(f"\nCompiled loop: not available: {info['reason']}; runs use the Python loop")
+    print(_crocoddyl_line(crocoddyl_status()))
     return 0
+
+
+def _crocoddyl_line(st: dict) -> str:
+    """One line on the optimal-control extra: absent, or whether it agrees with pin.aba."""
+    if not st["available"]:
+        return 'Crocoddyl: not installed (pip install "pinuam[ocp]" for optimal control)'
+    head = f"Crocoddyl {st['crocoddyl']} on Pinocchio {st['pinocchio']}"
+    if st["ok"]:
+        return f"{head}: its forward dynamics match pin.aba ({st['aba_error']:.1e})"
+    return (f"{head}: WRONG, its forward dynamics differ from pin.aba by {st['aba_error']:.3g}; "
+            'reinstall with pip install "pinuam[ocp]" (pin 4.0.x)')  # fmt: skip

@@ -6,14 +6,16 @@ arm's motion is optimised (``pinuam optimal --problem redundancy``, ``docs/optim
 (``--problem whole-body``). :class:`MPCController`: a receding-horizon redundancy
 controller for :func:`pinuam.simulate`.
 
-Importing this package without Crocoddyl raises :class:`~pinuam.extras.MissingExtra`.
+Importing this package without Crocoddyl, or with a Crocoddyl that computes with another
+Pinocchio than the one that runs (:func:`~pinuam.extras.crocoddyl_status`), raises
+:class:`~pinuam.extras.MissingExtra`.
 """
 
 from __future__ import annotations
 
-from ..extras import require
+from ..extras import require_crocoddyl
 
-require("crocoddyl")
+require_crocoddyl()  # installed, and computing with the Pinocchio that runs here
 
 from .mpc import MPCController  # noqa: E402
 from .planar import PlanarPaperStep, planar_state, state_from_result  # noqa: E402

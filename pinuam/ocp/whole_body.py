@@ -30,12 +30,14 @@ a lower estimate of what *any* controller of this hardware can reach.
   the gravity compensation), or the null-space run's states at the knots with the hover
   controls (infeasible start, gaps closed by Box-FDDP).
 
-Why not Crocoddyl's multibody models (``StateMultibody``,
+Why not (yet) Crocoddyl's multibody models (``StateMultibody``,
 ``ActuationModelFloatingBaseThrusters``, ``DifferentialActionModelFreeFwdDynamics``):
-the installed ``libcrocoddyl`` 3.2.1 wheel is not ABI-compatible with Pinocchio 4.1
-(its ABA returns uninitialised values and ``ResidualModelFrameTranslation`` segfaults,
-even on ``pin.buildSampleModelManipulator()``), so the dynamics and kinematics are
-evaluated by this package's Pinocchio and only the solver is Crocoddyl's.
+they were written when pinuam ran on Pinocchio 4.1, which the ``libcrocoddyl`` 3.2.1
+wheel was not built for (its ABA 14.7 off, ``ResidualModelFrameTranslation`` zeros, even
+on ``pin.buildSampleModelManipulator()``). pinuam now pins Pinocchio 4.0.x, with which
+they agree (:func:`pinuam.extras.crocoddyl_status`, ``docs/optimal.md``); until this
+problem moves onto them (issue 21), the dynamics and kinematics are evaluated by this
+package's Pinocchio and only the solver is Crocoddyl's.
 
 The result is an ordinary :class:`~pinuam.result.Result` **recorded at the knot rate**
 (``meta.dt = knot_dt``; row ``k`` = knot ``k`` and the inputs applied from it, the last
