@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 namespace pinuam {
@@ -48,6 +49,8 @@ struct Allocator {
   Allocator() = default;
   Allocator(const MatX& A_, const Vec6& W_, const VecX& lb_, const VecX& ub_)
       : A(A_), W(W_), lb(lb_), ub(ub_) {
+    if (A.rows() != 6 || lb.size() != A.cols() || ub.size() != A.cols())
+      throw std::invalid_argument("allocation: A (6 x r), lb and ub (r)");
     WA = W.asDiagonal() * A;
     WA_pinv = WA.completeOrthogonalDecomposition().pseudoInverse();
     P = WA * WA_pinv;

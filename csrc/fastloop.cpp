@@ -369,6 +369,9 @@ class Loop {
     if (drift < 0 || drift > 2) throw std::invalid_argument("drift: 0..2");
     if (!(dt > 0)) throw std::invalid_argument("dt must be > 0");
     gj_ = true;
+    gj_G_ = MatX::Zero(6, n_);
+    gj_Jmid_ = Mat6X::Zero(6, nv_);
+    gj_Jstar_ = Mat3X::Zero(3, n_);
     gj_drift_ = drift;
     gj_second_ = second_order;
     gj_dt_ = dt;
@@ -1008,9 +1011,10 @@ class Loop {
     const VecX& v = v_obs_;
     pin::crba(model_, data_, q_body_, pin::Convention::LOCAL);  // q_body_: kinematics(q)
     const Mat6 Hinv = data_.Ycrb[1].inverse();
-    const MatX G = Hinv * data_.M.topRightCorner(6, n_);
+    MatX& G = gj_G_;  // work arrays of the Loop: no allocation per step
+    G.noalias() = Hinv * data_.M.topRightCorner(6, n_);
     const Vec6 nu = v.head<6>();
-    const VecX qd_prev = v.tail(n_);
+    const auto qd_prev = v.tail(n_);
     Vec6 dnu = G * qd_prev;
     if (gj_drift_ == 0) {  // this step's control wrench, known before the IK (step 4)
       const Vec6 rhs = f_gj_ - pin::rnea(model_, data_, q, v, zero_nv_).head<6>();
@@ -1022,15 +1026,17 @@ class Loop {
       r->gj_have_prev = true;
     }
     const auto Jb0 = J_.topLeftCorner<3, 6>();
-    Mat6X Jmid;
     if (gj_second_) {  // the Jacobians at the midpoint of the step
       q_fd_.tail(n_) = q.tail(n_) + (0.5 * gj_dt_) * qd_prev;
-      Jmid = Mat6X::Zero(6, nv_);
-      pin::computeFrameJacobian(model_, data_fd_, q_fd_, fid_, pin::LOCAL_WORLD_ALIGNED, Jmid);
+      gj_Jmid_.setZero();
+      pin::computeFrameJacobian(model_, data_fd_, q_fd_, fid_, pin::LOCAL_WORLD_ALIGNED,
+                                gj_Jmid_);
     }
-    const Mat6X& Jsrc = gj_second_ ? Jmid : J_;
+    const Mat6X& Jsrc = gj_second_ ? gj_Jmid_ : J_;
     const Eigen::Matrix<double, 3, 6> Jb = Jsrc.topLeftCorner<3, 6>();
-    const Mat3X Jstar = Jsrc.block(0, 6, 3, n_) - Jb * G;
+    Mat3X& Jstar = gj_Jstar_;
+    Jstar = Jsrc.block(0, 6, 3, n_);
+    Jstar.noalias() -= Jb * G;
     Vec3 corr = Jb * dnu;
     if (gj_second_) corr += (Jb - Jb0) * nu;
     for (int i = 0; i < m_; ++i) {
@@ -1150,6 +1156,9 @@ class Loop {
   int gj_drift_ = 0;
   double gj_dt_ = 0;
   Vec6 f_gj_ = Vec6::Zero();  // this step's control wrench, for the drift
+  MatX gj_G_;                 // H_b^-1 H_bm (6 x n)
+  Mat6X gj_Jmid_;             // the EE Jacobian at the step's midpoint (6 x nv)
+  Mat3X gj_Jstar_;            // J* (3 x n)
   VecX zero_nv_;
   Mat3 R_;
   Vec6 f_view_;
@@ -1177,8 +1186,6 @@ PYBIND11_MODULE(_fastloop, m) {
   // (pinuam.actuation.allocation.Allocator.allocate): (thrusts, saturated)
   m.def("allocate",
         [](const MatX& A, const Vec6& W, const VecX& lb, const VecX& ub, const Vec6& w) {
-          if (A.rows() != 6 || lb.size() != A.cols() || ub.size() != A.cols())
-            throw std::invalid_argument("allocation: A (6 x r), lb and ub (r)");
           bool saturated = false;
           const VecX T = pinuam::Allocator(A, W, lb, ub).allocate(w, &saturated);
           return py::make_tuple(T, saturated);
@@ -1212,8 +1219,6 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("allocate", &FullPlant::allocate)
       .def("set_allocator",
            [](FullPlant& P, const MatX& A, const Vec6& W, const VecX& lb, const VecX& ub) {
-             if (A.rows() != 6 || lb.size() != A.cols() || ub.size() != A.cols())
-               throw std::invalid_argument("allocation: A (6 x r), lb and ub (r)");
              P.allocator = pinuam::Allocator(A, W, lb, ub);
              P.compiled_allocation = true;
            })

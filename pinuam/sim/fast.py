@@ -397,6 +397,12 @@ def _callbacks(loop: Any, r: Any, kin: StepKinematics, ctrl: IKController, uav: 
     compiled loop's buffers (:meth:`Loop.views`): the loop fills them before each call,
     so a callback costs one Python call, not a copy of the state.
     """
+    kind = _compiled_ik(ctrl)
+    python_ik = kind == _PYTHON
+    python_objective = _with_objective(ctrl, kind) and type(ctrl.objective) is not CogOffset
+    python_uav = type(uav) not in (HoverController, GeometricController)
+    if not (python_ik or python_objective or python_uav):
+        return  # every part compiled: nothing to call back, no views to make
     views = loop.views()
     rows = kin.task_rows
     n = kin.uam.n_dof
@@ -425,15 +431,14 @@ def _callbacks(loop: Any, r: Any, kin: StepKinematics, ctrl: IKController, uav: 
             live.B_J_task = J[index]
         return live
 
-    kind = _compiled_ik(ctrl)
-    if kind == _PYTHON:
+    if python_ik:
         task = B_v_e[rows] if sliced else None
         r.ik = lambda k: ctrl.joint_velocity(at(k), B_v_e[rows] if task is None else task)
-    elif _with_objective(ctrl, kind) and type(ctrl.objective) is not CogOffset:
+    elif python_objective:
         objective, k0 = ctrl.objective, float(ctrl.k0)
         assert objective is not None
         r.objective = lambda k: objective.scaled_gradient(at(k), k0)
-    if type(uav) not in (HoverController, GeometricController):
+    if python_uav:
         q_view, v_view, R_view = views["q"], views["v"], views["W_R_B"]
         dt = float(kin.dt)
         r.uav = lambda k: uav.command(q_view, v_view.tolist(), R_view.tolist(), dt)
