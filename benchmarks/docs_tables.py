@@ -1,0 +1,473 @@
+#!/usr/bin/env python3
+"""Write every table of the docs that quotes a run from the benchmarks' JSON files.
+
+Usage::
+
+    python benchmarks/docs_tables.py           # rewrite the tables in place
+    python benchmarks/docs_tables.py --check   # exit 1 when a doc's table differs
+
+A generated table sits between two marker comments in the Markdown::
+
+    <!-- table:NAME:begin -->
+    ...generated, do not edit...
+    <!-- table:NAME:end -->
+
+``NAME`` is a key of :data:`TABLES`: a function of the loaded JSON files that returns the
+table's Markdown. The prose around the markers stays hand-written. A doc that names a table
+this script does not know, or a table the docs never place, is an error.
+
+A run is **chaotic** (:func:`chaotic_reasons`) when it saturates a rotor, a servo or a joint
+rate command, when it stops before the end it was asked for, or when a 1e-9 relative change
+of the plant's masses (``perturbed`` in ``real_plant.json``) changes its stop, its stop time
+by more than a control step or one of its metrics by more than 1 %. A chaotic run is quoted
+only by its stop reason and time and the order of magnitude of its metrics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import json
+import math
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from pinuam.paper import (
+    CONTROLLER_NAMES,
+    DOFS,
+    TABLE_OF,
+    TRAJECTORY_NAMES,
+    Case,
+    mean_reductions,
+    paper_value,
+)
+from pinuam.result import format_sig
+from pinuam.violations import SATURATION_KINDS, Violation, summary_lines
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+#: The Markdown files that may hold generated tables.
+DOCS = (*sorted((ROOT / "docs").glob("*.md")), ROOT / "README.md", HERE / "README.md")
+
+#: What a chaotic run's metric may change under the 1e-9 mass perturbation (relative).
+CHAOS_REL = 0.01
+#: ... and its stop time [s].
+CHAOS_DT_S = 2e-3
+
+MARK = "†"  # noqa: RUF001  (the mark of a chaotic run in the tables)
+
+_SUP = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")  # noqa: RUF001
+
+
+def load(name: str) -> Any:
+    """``benchmarks/NAME.json``."""
+    with open(HERE / f"{name}.json", encoding="utf-8") as f:
+        return json.load(f)
+
+
+# ---------------------------------------------------------------------- chaos and precision
+def chaotic_reasons(row: dict[str, Any]) -> list[str]:
+    """Why a ``real_plant.json`` run row is chaotic (empty: it is not). See the module doc."""
+    reasons = []
+    sat = sorted(k.split("_")[0] for k in row["violation_kinds"] if k in SATURATION_KINDS)
+    if sat:
+        reasons.append(f"saturates ({', '.join(sat)})")
+    if not row["ok"]:
+        reasons.append("stops early")
+    p = row.get("perturbed")
+    if p is not None:
+        if p["stop"] != row["stop"] or abs(p["t_end_s"] - row["t_end_s"]) > CHAOS_DT_S:
+            reasons.append(f"1e-9 mass: {p['stop']} at {p['t_end_s']:.1f} s")
+        else:
+            worst = max(_METRIC_KEYS, key=lambda k: _rel(p[k], row[k]))
+            if _rel(p[worst], row[worst]) > CHAOS_REL:
+                reasons.append(
+                    f"1e-9 mass: {_METRIC_NAME[worst]} {100 * _rel(p[worst], row[worst]):.0f} % off"
+                )
+    return reasons
+
+
+_METRIC_KEYS = ("translation_mm", "rotation_mrad", "torque_Nm", "ee_error_mm")
+_METRIC_NAME = {
+    "translation_mm": "translation",
+    "rotation_mrad": "rotation",
+    "torque_Nm": "torque",
+    "ee_error_mm": "EE error",
+}
+
+
+def _rel(a: float, b: float) -> float:
+    scale = max(abs(a), abs(b))
+    return 0.0 if scale == 0 else abs(a - b) / scale
+
+
+def magnitude(x: float) -> str:
+    """The order of magnitude of ``x``: ``~10²`` for 66.7 (what a chaotic run reproduces)."""
+    if not math.isfinite(x) or x <= 0:
+        return str(x)
+    return "~10" + str(round(math.log10(x))).translate(_SUP)
+
+
+def sig(x: float) -> str:
+    """``x`` to 3 significant figures (:func:`pinuam.result.format_sig`)."""
+    return format_sig(x)
+
+
+def _given(x: float) -> str:
+    """A number the paper prints, as it prints it (no trailing zeros)."""
+    return f"{x:.3g}"
+
+
+def printed_tolerance(text: str) -> float:
+    """Half a unit of the last digit ``text`` prints: ``139.5`` → 0.05, ``1.25e-04`` → 5e-7.
+
+    A number without a decimal point counts 3 significant figures (``12300`` → 50).
+    """
+    text = text.strip()
+    mant, _, exp = text.lower().partition("e")
+    e = int(exp) if exp else 0
+    if "." in mant:
+        unit = 10.0 ** -len(mant.split(".")[1])
+    else:
+        digits = len(mant.lstrip("-"))
+        unit = 10.0 ** max(digits - 3, 0)
+    return 0.5 * unit * 10.0**e
+
+
+# ---------------------------------------------------------------------- real_plant.json
+def _stop_cell(row: dict[str, Any], chaotic: bool) -> str:
+    if row["ok"]:
+        return str(row["stop"])
+    return f"**{row['stop']}** at {row['t_end_s']:.1f} s"
+
+
+def run_table(rows: list[dict[str, Any]]) -> str:
+    """The table of a section of run rows (robots, disturbances, rotor time constants)."""
+    out = [
+        "| run | stop | max translation [mm] | max rotation [mrad] | max EE error [mm] "
+        "| limits crossed | chaotic |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        why = chaotic_reasons(r)
+        fmt = magnitude if why else sig
+        label = f"{r['label']} {MARK}" if why else r["label"]
+        out.append(
+            f"| {label} | {_stop_cell(r, bool(why))} | {fmt(r['translation_mm'])} "
+            f"| {fmt(r['rotation_mrad'])} | {fmt(r['ee_error_mm'])} "
+            f"| {', '.join(r['violation_kinds']) or '—'} | {'; '.join(why) or '—'} |"
+        )
+    return "\n".join(out)
+
+
+def _case_rows(rows: list[dict[str, Any]], plant: str) -> dict[tuple, dict[str, Any]]:
+    out = {}
+    for r in rows:
+        s = r["spec"]
+        if s["plant"] == plant:
+            out[(s["trajectory"], int(s["robot"].split(":")[1]), s["controller"])] = r
+    return out
+
+
+def _paper_metrics(r: dict[str, Any]) -> dict[str, float]:
+    """A ``real_plant.json`` row as a :func:`pinuam.paper.mean_reductions` metrics dict."""
+    return {
+        "max_rotation_rad": 1e-3 * r["rotation_mrad"],
+        "max_translation_right_m": r["translation_right_m"],
+        "max_translation_left_m": r["translation_left_m"],
+        "max_torque_Nm": r["torque_Nm"],
+        "max_ee_error_m": 1e-3 * r["ee_error_mm"],
+    }
+
+
+#: Rows of Tables 4-6: label, unit, the metric of ``real_plant.json``, and of the paper.
+_CASE_ROWS = (
+    ("Maximum rotation", "mrad", "rotation_mrad", "max_rotation_rad", 1e3),
+    ("Max translation right", "m", "translation_right_m", "max_translation_right_m", 1.0),
+    ("Max translation left", "m", "translation_left_m", "max_translation_left_m", 1.0),
+    ("Max arm torque on UAV", "N·m", "torque_Nm", "max_torque_Nm", 1.0),
+)
+_EE_ROW = ("Max EE error", "mm", "ee_error_mm", "max_ee_error_m", 1e3)
+_COLS = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
+_HEAD = "|  | " + " | ".join(
+    f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in _COLS
+) + " |\n|---|---|---|---|---|"  # fmt: skip
+
+
+def _cell(r: dict[str, Any] | None, key: str) -> str:
+    if r is None:
+        return "—"
+    return (magnitude if chaotic_reasons(r) else sig)(r[key])
+
+
+def _case_stop(r: dict[str, Any] | None) -> str:
+    if r is None:
+        return "—"
+    return r["stop"] if r["ok"] else f"{r['stop']} @ {r['t_end_s']:.1f} s"
+
+
+def plant_comparison(data: dict[str, Any]) -> str:
+    """docs/real_plant.md, table 1: the 12 cases, each cell ``paper plant → full plant``."""
+    paper = _case_rows(data["paper_cases"], "paper")
+    full = _case_rows(data["paper_cases"], "full")
+    lines: list[str] = []
+    for traj in TRAJECTORY_NAMES:
+        lines += [f"#### Table {TABLE_OF[traj]} — {traj}: paper plant → full plant", "", _HEAD]
+        for label, unit, key, _, _ in (*_CASE_ROWS, _EE_ROW):
+            cells = [
+                f"{_cell(paper.get((traj, d, c)), key)} → {_cell(full.get((traj, d, c)), key)}"
+                for d, c in _COLS
+            ]
+            lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
+        stops = [
+            f"{_case_stop(paper.get((traj, d, c)))} → {_case_stop(full.get((traj, d, c)))}"
+            for d, c in _COLS
+        ]
+        lines += ["| Stop | " + " | ".join(stops) + " |", ""]
+    for name, rows in (("paper plant", paper), ("full plant", full)):
+        red = mean_reductions({k: _paper_metrics(r) for k, r in rows.items()})
+        lines.append(
+            f"Mean reduction of the max horizontal base displacement, {name}: "
+            f"{red['mean_reduction_base_displacement']:.0%}  "
+        )
+    chaotic = [r["label"] for r in data["paper_cases"] if chaotic_reasons(r)]
+    lines.append(f"Chaotic runs among the 24: {', '.join(chaotic) or 'none'}.")
+    return "\n".join(lines)
+
+
+def paper_side_by_side(data: dict[str, Any]) -> str:
+    """docs/reproduction.md: Tables 4-7 of the paper plant, each cell ``ours (paper)``."""
+    ours = _case_rows(data["paper_cases"], "paper")
+    lines: list[str] = []
+    for traj in TRAJECTORY_NAMES:
+        lines += [f"#### Table {TABLE_OF[traj]} — {traj}: ours (paper)", "", _HEAD]
+        for label, unit, key, pkey, scale in _CASE_ROWS:
+            cells = [
+                f"{_cell(ours.get((traj, d, c)), key)} "
+                f"({_given(scale * paper_value(Case(traj, d, c), pkey))})"
+                for d, c in _COLS
+            ]
+            lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
+        lines += ["| Stop | " + " | ".join(_case_stop(ours.get((traj, *k))) for k in _COLS) + " |"]
+        lines.append("")
+    lines += ["#### Table 7 — maximum EE position error: ours (paper)", "", _HEAD]
+    for traj in TRAJECTORY_NAMES:
+        cells = [
+            f"{_cell(ours.get((traj, d, c)), 'ee_error_mm')} "
+            f"({_given(1e3 * paper_value(Case(traj, d, c), 'max_ee_error_m'))})"
+            for d, c in _COLS
+        ]
+        lines.append(f"| {traj} [mm] | " + " | ".join(cells) + " |")
+    red = mean_reductions({k: _paper_metrics(r) for k, r in ours.items()})
+    from pinuam.paper import paper_metrics
+
+    pap = mean_reductions(paper_metrics())
+    lines += [
+        "",
+        f"Mean reduction of the max horizontal base displacement: "
+        f"{red['mean_reduction_base_displacement']:.0%} "
+        f"(paper {pap['mean_reduction_base_displacement']:.0%})  ",
+        f"Mean reduction of the max EE position error: {red['mean_reduction_ee_error']:.0%} "
+        f"(paper {pap['mean_reduction_ee_error']:.0%})",
+    ]
+    return "\n".join(lines)
+
+
+def eq17_table(data: dict[str, Any]) -> str:
+    """docs/reproduction.md: the 12 cases' EE error and reductions under readings of eq. 17."""
+    from pinuam.paper import paper_metrics
+
+    readings = [("full (default, as printed)", _case_rows(data["paper_cases"], "paper"))]
+    names = {"no-rotation": "no rotation into body axes", "no-omega": "without omega x r"}
+    for v, label in names.items():
+        rows = [r for r in data["eq17_variants"] if r["spec"]["options"]["eq17"] == v]
+        readings.append((label, _case_rows(rows, "paper")))
+    out = [
+        "| eq. 17 reading | EE error range [mm] | mean EE reduction | mean base reduction |",
+        "|---|---|---|---|",
+    ]
+    for label, rows in readings:
+        ee = [r["ee_error_mm"] for r in rows.values()]
+        red = mean_reductions({k: _paper_metrics(r) for k, r in rows.items()})
+        chaotic = any(chaotic_reasons(r) for r in rows.values())
+        out.append(
+            f"| {label}{' ' + MARK if chaotic else ''} | {min(ee):.2f}-{max(ee):.2f} "
+            f"| {red['mean_reduction_ee_error']:.0%} "
+            f"| {red['mean_reduction_base_displacement']:.0%} |"
+        )
+    pm = paper_metrics()
+    ee = [1e3 * m["max_ee_error_m"] for m in pm.values()]
+    red = mean_reductions(pm)
+    out.append(
+        f"| paper | {min(ee):.1f}-{max(ee):.1f} | {red['mean_reduction_ee_error']:.0%} "
+        f"| {red['mean_reduction_base_displacement']:.0%} |"
+    )
+    return "\n".join(out)
+
+
+def convergence_table(data: dict[str, Any]) -> str:
+    """docs/real_plant.md, table 5: the physics integrator's error against its step."""
+    out = [
+        "| physics step h [ms] | error of the final state vs h = 0.025 ms "
+        "| ratio to the next coarser |",
+        "|---|---|---|",
+    ]
+    prev = None
+    for row in data["convergence"]:
+        e = row["error"]
+        ratio = "" if prev is None else f"{prev / e:.2f}"
+        out.append(f"| {1e3 * row['h_s']:g} | {e:.3e} | {ratio} |")
+        prev = e
+    return "\n".join(out)
+
+
+def timing_table(data: dict[str, Any]) -> str:
+    """docs/real_plant.md: the 4-DOF null-space circle's wall time under both plants."""
+    t = data["timing"]
+    return "\n".join(
+        [
+            "| 4-DOF null-space circle, 15 s | loop wall time [s] | real-time factor |",
+            "|---|---|---|",
+            f"| paper plant | {t['paper']['wall_s']:.3f} | {t['paper']['rtf']:.0f}x |",
+            f"| full plant (1 kHz physics, 500 Hz control) | {t['full']['wall_s']:.3f} "
+            f"| {t['full']['rtf']:.0f}x |",
+            "",
+            f"The whole `benchmarks/real_plant.py` took {data['runtime_s']:.0f} s "
+            f"({data['cpus']} CPUs, Python {data['python']}, pinuam {data['pinuam_version']}).",
+        ]
+    )
+
+
+def _row(data: dict[str, Any], label: str) -> dict[str, Any]:
+    for key in ("robots", "disturbances", "rotor_tau", "paper_cases", "limits"):
+        for r in data[key]:
+            if r["label"] == label:
+                return r
+    raise KeyError(label)
+
+
+#: The run whose warnings docs/real_plant.md shows.
+WARNINGS_RUN = "hextilt_flying_arm_5 · nullspace · full"
+
+
+#: The hextilt's circle under the paper plant (``pinuam simulate --robot ... --trajectory circle``).
+CIRCLE_RUN = "hextilt_flying_arm_5 · nullspace · paper · circle"
+
+
+def warnings_block(data: dict[str, Any], label: str = WARNINGS_RUN) -> str:
+    """docs/real_plant.md: the CLI's warning lines of run ``label``, from its record."""
+    r = _row(data, label)
+    lines = summary_lines([Violation.from_dict(v) for v in r["violations"]])
+    if r["failure"]:
+        lines.append(f"error: {r['failure']}")
+    return "```\n" + "\n".join(lines) + "\n```"
+
+
+# ---------------------------------------------------------------------- ee_error_dt.json
+def ee_error_dt_table(data: dict[str, Any]) -> str:
+    """docs/controllers.md: the max EE error against the time step (``ee_error_dt.py``)."""
+    rows = data["rows"]
+    dts = sorted({r["dt_ms"] for r in rows}, reverse=True)
+    ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+    out = [
+        "| controller | " + " | ".join(f"dt = {dt:g} ms" for dt in dts) + " | e(dt) / e(dt/2) |",
+        "|---|" + "---|" * (len(dts) + 1),
+    ]
+    for c in ctrls:
+        cells = []
+        for dt in dts:
+            (r,) = [r for r in rows if r["controller"] == c and r["dt_ms"] == dt]
+            if r["stop_reason"] in ("completed", "time_cap"):
+                cells.append(sig(r["max_ee_error_mm"]))
+            else:
+                cells.append(f"{r['stop_reason']} at {r['sim_time_s']:.2f} s")
+        ratios = data["halving_ratios"][c]
+        lo, hi = min(ratios), max(ratios)
+        ratio = f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f}-{hi:.2f}"
+        out.append(f"| {c} | " + " | ".join(cells) + f" | {ratio} |")
+    return "\n".join(out)
+
+
+#: Every generated table: name → (JSON file in benchmarks/, renderer).
+TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
+    "real_plant:cases": ("real_plant", plant_comparison),
+    "real_plant:robots": ("real_plant", lambda d: run_table(d["robots"])),
+    "real_plant:disturbances": ("real_plant", lambda d: run_table(d["disturbances"])),
+    "real_plant:rotor_tau": ("real_plant", lambda d: run_table(d["rotor_tau"])),
+    "real_plant:convergence": ("real_plant", convergence_table),
+    "real_plant:timing": ("real_plant", timing_table),
+    "real_plant:warnings": ("real_plant", warnings_block),
+    "real_plant:warnings_circle": ("real_plant", lambda d: warnings_block(d, CIRCLE_RUN)),
+    "reproduction:tables": ("real_plant", paper_side_by_side),
+    "reproduction:eq17": ("real_plant", eq17_table),
+    "ee_error_dt": ("ee_error_dt", ee_error_dt_table),
+}
+
+_BLOCK = re.compile(
+    r"(<!-- table:(?P<name>[\w:.-]+):begin -->\n)(?P<body>.*?)(<!-- table:(?P=name):end -->)",
+    re.S,
+)
+
+
+def render(name: str, cache: dict[str, Any] | None = None) -> str:
+    """The Markdown of table ``name`` (the JSON files read once per ``cache``)."""
+    cache = {} if cache is None else cache
+    source, fn = TABLES[name]
+    if source not in cache:
+        cache[source] = load(source)
+    return fn(cache[source])
+
+
+def rewrite(text: str, cache: dict[str, Any], seen: set[str]) -> str:
+    """``text`` with every marked table regenerated."""
+
+    def sub(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in TABLES:
+            raise SystemExit(f"unknown table {name!r} (known: {', '.join(TABLES)})")
+        seen.add(name)
+        note = "<!-- generated by benchmarks/docs_tables.py: edit the JSON, not this -->\n"
+        return f"{m.group(1)}{note}{render(name, cache)}\n{m.group(4)}"
+
+    return _BLOCK.sub(sub, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 when a table is out of date")
+    args = ap.parse_args(argv)
+    cache: dict[str, Any] = {}
+    seen: set[str] = set()
+    stale = []
+    for path in DOCS:
+        old = path.read_text(encoding="utf-8")
+        new = rewrite(old, cache, seen)
+        if new == old:
+            continue
+        rel = path.relative_to(ROOT)
+        if args.check:
+            stale.append(str(rel))
+            sys.stdout.writelines(
+                difflib.unified_diff(
+                    old.splitlines(True), new.splitlines(True), f"{rel} (now)", f"{rel} (JSON)"
+                )
+            )
+        else:
+            path.write_text(new, encoding="utf-8")
+            print(f"rewrote {rel}")
+    missing = sorted(set(TABLES) - seen)
+    if missing:
+        print(f"tables no doc places: {', '.join(missing)}", file=sys.stderr)
+        return 1
+    if stale:
+        print(f"out of date: {', '.join(stale)}; run python benchmarks/docs_tables.py")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
