@@ -44,7 +44,7 @@ from pinuam.paper import (
     mean_reductions,
     paper_value,
 )
-from pinuam.result import format_sig
+from pinuam.result import OK_STOP_REASONS, format_sig
 from pinuam.violations import SATURATION_KINDS, Violation, summary_lines
 
 HERE = Path(__file__).resolve().parent
@@ -367,6 +367,68 @@ def warnings_block(data: dict[str, Any], label: str = WARNINGS_RUN) -> str:
     return "```\n" + "\n".join(lines) + "\n```"
 
 
+# ---------------------------------------------------------------------- controllers.json
+_SHORT = {
+    "pseudoinverse": "pinv",
+    "nullspace": "nullspace",
+    "generalized-jacobian": "GJ",
+    "generalized-jacobian-nullspace": "GJ + nullspace",
+}
+
+
+def cli_chaotic_reasons(row: dict[str, Any]) -> list[str]:
+    """:func:`chaotic_reasons` of a ``pinuam simulate --json`` row (``controllers.json``).
+
+    These are paper-plant runs, without rotors or servos and without a perturbed rerun: a
+    saturated joint rate command or an early stop makes them chaotic.
+    """
+    reasons = []
+    if any("saturated" in line for line in row["stderr"]):
+        reasons.append("saturates")
+    if row["stop_reason"] not in OK_STOP_REASONS:
+        reasons.append("stops early")
+    return reasons
+
+
+def controller_values(r: dict[str, Any]) -> tuple[float, ...]:
+    """The numbers of a ``controllers.json`` row, in the table's units and column order."""
+    return (1e3 * r["max_rotation_rad"], r["max_translation_right_m"],
+            r["max_translation_left_m"], r["max_torque_Nm"], 1e3 * r["max_ee_error_m"],
+            r["max_joint_speed_radps"])  # fmt: skip
+
+
+def controllers_table(rows: list[dict[str, Any]]) -> str:
+    """A table of docs/controllers.md: one ``pinuam simulate`` command per row."""
+    out = [
+        "| case | controller | max rotation [mrad] | max transl. right [m] "
+        "| max transl. left [m] | max torque [N·m] | max EE error [mm] "
+        "| max joint speed [rad/s] | stop |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ctrl = _SHORT[r["controller"]]
+        if "stop_reason" not in r:
+            why = "not redundant" if "redundant" in " ".join(r["stderr"]) else "refused"
+            out.append(f"| {r['case']} | {ctrl} | refused: {why} | | | | | | |")
+            continue
+        chaotic = cli_chaotic_reasons(r)
+        values = controller_values(r)
+        if chaotic:
+            ctrl += f" {MARK}"
+            cells = [magnitude(v) for v in values]
+        else:
+            formats = (sig, "{:.3f}".format, "{:.3f}".format, "{:.3f}".format, sig,
+                       "{:.2f}".format)  # fmt: skip
+            cells = [f(v) for f, v in zip(formats, values, strict=True)]
+        if r["stop_reason"] in OK_STOP_REASONS:
+            crossed = any("joint position limits crossed" in line for line in r["stderr"])
+            stop = r["stop_reason"] + ("*" if crossed else "")
+        else:
+            stop = f"{r['stop_reason']} ({r['sim_time_s']:.2f} s)"
+        out.append(f"| {r['case']} | {ctrl} | " + " | ".join(cells) + f" | {stop} |")
+    return "\n".join(out)
+
+
 # ---------------------------------------------------------------------- ee_error_dt.json
 def ee_error_dt_table(data: dict[str, Any]) -> str:
     """docs/controllers.md: the max EE error against the time step (``ee_error_dt.py``)."""
@@ -405,6 +467,9 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "reproduction:tables": ("real_plant", paper_side_by_side),
     "reproduction:eq17": ("real_plant", eq17_table),
     "ee_error_dt": ("ee_error_dt", ee_error_dt_table),
+    "controllers:paper_cases": ("controllers", lambda d: controllers_table(d["paper_cases"])),
+    "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
+    "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
 }
 
 _BLOCK = re.compile(

@@ -113,3 +113,41 @@ def test_sample_rows_are_in_the_docs(tables, data):
     # the paper cases: the cell of the 3-DOF pseudoinverse's EE error in table 4
     old = tables._row(data, SAMPLE[0])
     assert f"| Max EE error [mm] | {tables.sig(old['ee_error_mm'])} → " in real_plant_md
+
+
+#: controllers.json rows the test reruns (the ``pinuam simulate`` command of each).
+CLI_SAMPLE = (
+    ("paper_cases", "3 DOF horizontal-line", "generalized-jacobian"),
+    ("robots", "hextilt tilted-line", "pseudoinverse"),
+    ("robots", "borinot horizontal-line", "nullspace"),  # refused
+    ("robots_limits", "hextilt circle", "pseudoinverse"),  # chaotic: stops at a joint limit
+)
+
+
+@pytest.fixture(scope="module")
+def controllers():
+    return _load("controllers_table")
+
+
+@pytest.mark.parametrize(("section", "case", "controller"), CLI_SAMPLE)
+def test_documented_command_reruns(tables, controllers, section, case, controller):
+    (old,) = [
+        r
+        for r in tables.load("controllers")[section]
+        if (r["case"], r["controller"]) == (case, controller)
+    ]
+    new = controllers.run_argv(old["argv"])
+    assert new["exit"] == old["exit"]
+    line = tables.controllers_table([old]).splitlines()[-1]
+    assert line in (ROOT / "docs" / "controllers.md").read_text(encoding="utf-8")
+    if "stop_reason" not in old:  # a refusal: the same one line
+        assert new["stderr"] == old["stderr"]
+        return
+    assert new["stop_reason"] == old["stop_reason"]
+    assert abs(new["sim_time_s"] - old["sim_time_s"]) <= 0.005  # printed to 0.01 s
+    printed = [c.strip() for c in line.split("|")[3:9]]
+    for text, value in zip(printed, tables.controller_values(new), strict=True):
+        if text.startswith("~"):
+            assert tables.magnitude(value) == text
+        else:
+            assert abs(value - float(text)) <= tables.printed_tolerance(text) * (1 + 1e-9)
