@@ -454,6 +454,148 @@ def ee_error_dt_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+# ---------------------------------------------------------------------- timings (not rerun)
+def _by_engine(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, dict[str, dict]]:
+    out: dict[tuple, dict[str, dict]] = {}
+    for r in rows:
+        out.setdefault(tuple(r[k] for k in keys), {})[r["engine"]] = r
+    return out
+
+
+def fast_cases_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the 12 paper cases in both engines (``realtime.py``)."""
+    out = [
+        "| trajectory | DOF | controller | python | compiled | speed-up | compiled, whole call |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for (t, n, c), e in _by_engine(data["cases"], "trajectory", "dof", "controller").items():
+        p, f = e["python"], e["compiled"]
+        out.append(
+            f"| {t} | {n} | {c} | {1e3 * p['wall_s']:.1f} ms, {p['rtf']:.0f}x, "
+            f"{p['us_per_step']:.2f} us | {1e3 * f['wall_s']:.2f} ms, {f['rtf']:.0f}x, "
+            f"{f['us_per_step']:.2f} us | {p['wall_s'] / f['wall_s']:.1f}x "
+            f"| {1e3 * f['call_s']:.1f} ms ({f['rtf_call']:.0f}x) |"
+        )
+    return "\n".join(out)
+
+
+def fast_targets_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: issue 14's targets against what ``realtime.py`` measured."""
+    tg, ws = data["targets"], data["workspace"]
+    (circle,) = [
+        r for r in data["cases"]
+        if (r["trajectory"], r["dof"], r["controller"], r["engine"])
+        == ("circle", 4, "nullspace", "compiled")
+    ]  # fmt: skip
+    full = data["full_plant_4dof_nullspace_circle"]["compiled"]
+    met = lambda ok: "met" if ok else "**not met**"  # noqa: E731
+    floor = data["floor_us"]["4"]["floor"]
+    return "\n".join(
+        [
+            "| target (issue 14) | measured | |",
+            "| --- | --- | --- |",
+            f"| a paper-plant step <= 3x the bare-Pinocchio floor | {circle['us_per_step']:.2f} us "
+            f"against {floor:.2f} us: {tg['step_over_floor']:.2f}x "
+            f"| {met(tg['step_over_floor_met'])} |",
+            f"| a paper-plant run >= 300x real time (4-DOF null-space circle) "
+            f"| {tg['rtf_4dof_nullspace_circle']:.0f}x ({1e3 * circle['wall_s']:.1f} ms for 15 s; "
+            f"the whole `simulate` call {1e3 * circle['call_s']:.1f} ms, "
+            f"{circle['rtf_call']:.0f}x) | {met(tg['rtf_met'])} |",
+            f"| a full-plant run >= 150x real time (1 kHz physics, 500 Hz control) "
+            f"| {tg['rtf_full_plant']:.0f}x ({1e3 * full['wall_s']:.1f} ms, "
+            f"{full['us_per_step']:.1f} us per control step; whole call "
+            f"{1e3 * full['call_s']:.1f} ms) | {met(tg['rtf_full_plant_met'])} |",
+            f"| {ws['rays']} rays x {{3, 4}} DOF <= 10 s together on {ws['cores']} cores "
+            f"| {ws['all_cores_3_and_4dof_s']:.1f} s ({ws['all_cores_3dof_s']:.1f} + "
+            f"{ws['all_cores_4dof_s']:.1f} s; 1 core {ws['1_core_3_and_4dof_s']:.1f} s) "
+            f"| {met(tg['workspace_met'])} |",
+        ]
+    )
+
+
+def fast_scaling_dof_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the step's cost against the number of arm joints."""
+    out = [
+        "| n | controller | floor [us] | python [us/step] | compiled [us/step] |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for (n, c), e in _by_engine(data["scaling_dof"], "n_dof", "controller").items():
+        p, f = e["python"], e["compiled"]
+        out.append(
+            f"| {n} | {c} | {p['floor_us']:.2f} | {p['us_per_step']:.2f} "
+            f"({p['step_over_floor']:.1f}x) | {f['us_per_step']:.2f} "
+            f"({f['step_over_floor']:.2f}x) |"
+        )
+    return "\n".join(out)
+
+
+def fast_scaling_batch_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the compiled batch's cost per step against the batch size."""
+    out = [
+        "| runs | steps in all | loop [us/step] | whole call [us/step] |",
+        "| --- | --- | --- | --- |",
+    ]
+    for r in data["scaling_batch"]:
+        out.append(
+            f"| {r['batch']} | {r['steps']} | {r['loop_us_per_step']:.2f} "
+            f"| {r['call_us_per_step']:.2f} |"
+        )
+    return "\n".join(out)
+
+
+#: The user IK controllers of ``core_callbacks.py``, as the README names them.
+_USER_IK = {
+    "user-gram": "eq. 9 in numpy (`J^T (J J^T)^-1 b`: a 2x2 `solve`, two products)",
+    "user-zero": "returns zeros (the loop's own cost around a Python call)",
+}
+_HEXTILT = {
+    "pseudoinverse": "pseudoinverse",
+    "nullspace": "nullspace (CoG)",
+    "generalized-jacobian": "generalized Jacobian",
+}
+
+
+def callbacks_user_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: a Python IK controller called back by the compiled loop."""
+    out = [
+        "| controller | python loop | compiled loop, called back | speed-up |",
+        "| --- | --- | --- | --- |",
+    ]
+    for key, label in _USER_IK.items():
+        e = data["user_ik"][key]
+        out.append(
+            f"| {label} | {e['python']['us_per_step']:.2f} us/step "
+            f"| {e['compiled']['us_per_step']:.2f} us/step | {e['speedup']:.2f}x |"
+        )
+    return "\n".join(out)
+
+
+def _timing_stop(r: dict[str, Any]) -> str:
+    if r["stop"] in OK_STOP_REASONS:
+        return r["stop"]
+    return f"{r['stop']} at {r['simulated_s']:.1f} s"
+
+
+def callbacks_hextilt_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the hextilt's full plant in both engines."""
+    out = [
+        "| controller | python loop | compiled loop | compiled, whole call | speed-up (loop) "
+        "| stop (python / compiled) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for key, label in _HEXTILT.items():
+        e = data["hextilt_full_plant"][key]
+        p, f = e["python"], e["compiled"]
+        chaotic = any(r["stop"] not in OK_STOP_REASONS for r in (p, f))
+        out.append(
+            f"| {label}{' ' + MARK if chaotic else ''} | {p['us_per_step']:.1f} us/step, "
+            f"{p['realtime_factor']:.1f}x | {f['us_per_step']:.1f} us/step, "
+            f"{f['realtime_factor']:.1f}x | {f['whole_call_realtime_factor']:.1f}x "
+            f"| {e['speedup']:.1f}x | {_timing_stop(p)} / {_timing_stop(f)} |"
+        )
+    return "\n".join(out)
+
+
 #: Every generated table: name → (JSON file in benchmarks/, renderer).
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "real_plant:cases": ("real_plant", plant_comparison),
@@ -467,6 +609,12 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "reproduction:tables": ("real_plant", paper_side_by_side),
     "reproduction:eq17": ("real_plant", eq17_table),
     "ee_error_dt": ("ee_error_dt", ee_error_dt_table),
+    "realtime:cases": ("results_fast", fast_cases_table),
+    "realtime:targets": ("results_fast", fast_targets_table),
+    "realtime:scaling_dof": ("results_fast", fast_scaling_dof_table),
+    "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
+    "core_callbacks:user_ik": ("core_callbacks", callbacks_user_table),
+    "core_callbacks:hextilt": ("core_callbacks", callbacks_hextilt_table),
     "controllers:paper_cases": ("controllers", lambda d: controllers_table(d["paper_cases"])),
     "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
     "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
