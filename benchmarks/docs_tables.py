@@ -454,6 +454,80 @@ def ee_error_dt_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+# ---------------------------------------------------------------------- workspace.json
+_REASON = {
+    "joint_speed": "joint speed",
+    "uav_translation": "UAV translation",
+    "ee_error": "EE error",
+    "time_cap": "time cap",
+}
+
+
+def _minus(text: str) -> str:
+    return text.replace("-", "\u2212")  # the typographic minus of the doc
+
+
+def _ws_rows(s: dict[str, Any]) -> list[str]:
+    """One scan's column of :func:`workspace_table`, after the stop counts."""
+    x0, _, z0 = s["ee_start_m"]
+    ext, reach = s["extent"], s["reach_m"]
+    return [
+        f"({round(x0, 3) + 0.0:.0f}, {_minus(f'{z0:.3f}')}) m",  # + 0.0: no "-0"
+        f"{reach['0']:.3f} / {reach['180']:.3f} m",
+        f"{reach['270']:.3f} m",
+        _minus(f"{ext['x_min_m']:+.3f} … {ext['x_max_m']:+.3f} m"),
+        _minus(f"{ext['z_min_m']:+.3f} … {ext['z_max_m']:+.3f} m"),
+        f"{s['mean_distance_m']:.3f} / {s['min_distance_m']:.3f} / {s['max_distance_m']:.3f} m",
+        f"{1e3 * s['max_ee_error_m']:.2f} mm",
+    ]
+
+
+_WS_LABELS = (
+    "EE start in W (x, z)",
+    "reach along +x / \u2212x (ray 0° / 180°)",
+    "reach straight down (270°, the arm stretched)",
+    "extent from the start, x",
+    "extent from the start, z",
+    "mean / min / max distance",
+    "largest EE error on any ray",
+)
+
+
+def workspace_table(data: dict[str, Any]) -> str:
+    """docs/workspace.md: the 720-ray scans of the 3- and 4-DOF UAMs."""
+    a, b = data["scans"]["3"], data["scans"]["4"]
+    rows = [("rays", str(a["rays"]), str(b["rays"]))]
+    colours = {"joint_speed": "green", "uav_translation": "red", "ee_error": "blue",
+               "time_cap": "grey"}  # fmt: skip
+    keys = list(colours) + sorted((set(a["stop_counts"]) | set(b["stop_counts"])) - set(colours))
+    for key in keys:
+        label = f"`{key}` ({colours[key]})" if key in colours else f"`{key}`"
+        rows.append((label, str(a["stop_counts"].get(key, 0)), str(b["stop_counts"].get(key, 0))))
+
+    def area(s: dict[str, Any]) -> str:
+        return f"**{s['area_m2']:.4f} m²** ({1e4 * s['area_m2']:.0f} cm²)"
+
+    rows.append(("**area**", area(a), f"{area(b)}, **×{data['compare']['area_ratio']:.2f}**"))
+    rows += list(zip(_WS_LABELS, _ws_rows(a), _ws_rows(b), strict=True))
+    out = ["| | 3 DOF | 4 DOF |", "| --- | --- | --- |"]
+    out += [f"| {k} | {x} | {y} |" for k, x, y in rows]
+    return "\n".join(out)
+
+
+def workspace_sectors_table(data: dict[str, Any]) -> str:
+    """docs/workspace.md: stop reasons and mean distance per sector of ray directions."""
+
+    def cell(sec: dict[str, Any]) -> str:
+        counts = sorted(sec["stop_counts"].items(), key=lambda kv: -kv[1])
+        reasons = ", ".join(f"{n} {_REASON.get(k, k)}" for k, n in counts)
+        return f"{reasons} · {sec['mean_distance_m']:.3f} m"
+
+    a, b = data["scans"]["3"]["sectors"], data["scans"]["4"]["sectors"]
+    out = ["| sector | 3 DOF | 4 DOF |", "| --- | --- | --- |"]
+    out += [f"| {name} | {cell(a[name])} | {cell(b[name])} |" for name in a]
+    return "\n".join(out)
+
+
 # ---------------------------------------------------------------------- timings (not rerun)
 def _by_engine(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, dict[str, dict]]:
     out: dict[tuple, dict[str, dict]] = {}
@@ -615,6 +689,8 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
     "core_callbacks:user_ik": ("core_callbacks", callbacks_user_table),
     "core_callbacks:hextilt": ("core_callbacks", callbacks_hextilt_table),
+    "workspace:scans": ("workspace", workspace_table),
+    "workspace:sectors": ("workspace", workspace_sectors_table),
     "controllers:paper_cases": ("controllers", lambda d: controllers_table(d["paper_cases"])),
     "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
     "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),

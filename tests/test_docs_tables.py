@@ -151,3 +151,23 @@ def test_documented_command_reruns(tables, controllers, section, case, controlle
             assert tables.magnitude(value) == text
         else:
             assert abs(value - float(text)) <= tables.printed_tolerance(text) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("dof", [3, 4])
+def test_documented_workspace_rays_rerun(tables, dof):
+    """The rays whose reach docs/workspace.md prints (0°, 180°, 270°), rerun one by one."""
+    import math
+
+    import pinuam
+    from pinuam import workspace
+
+    old = tables.load("workspace")["scans"][str(dof)]
+    degrees = [int(d) for d in old["reach_m"]]
+    angles = workspace.ray_angles(old["rays"])[[d * old["rays"] // 360 for d in degrees]]
+    assert [math.degrees(a) for a in angles] == pytest.approx(degrees)
+    scan = workspace.scan(pinuam.UAM.planar(dof), angles=angles, workers=1)
+    table = tables.workspace_table(tables.load("workspace"))
+    for deg, ray in zip(degrees, scan.rays, strict=True):
+        printed = f"{old['reach_m'][str(deg)]:.3f}"
+        assert printed in table
+        assert abs(ray.distance_m - float(printed)) <= 5e-4 * (1 + 1e-9), (deg, ray.distance_m)
