@@ -528,6 +528,93 @@ def workspace_sectors_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+# ---------------------------------------------------------------------- optimal_table.json
+def optimal_methods_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: the paper's controllers beside the redundancy bound (not rerun)."""
+    out = [
+        "| trajectory | DOF | method | max translation [mm] | max rotation [mrad] "
+        "| max arm torque [N·m] | max EE error [mm] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for k, m in r["metrics"].items():
+            if k == "whole-body":
+                continue  # its own table
+            out.append(
+                f"| {r['trajectory']} | {r['dof']} | {k} | {1e3 * m['max_translation_m']:.2f} "
+                f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
+                f"| {1e3 * m['max_ee_error_m']:.3f} |"
+            )
+    return "\n".join(out)
+
+
+def optimal_bound_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: how the redundancy bound's FDDP solves went."""
+    out = [
+        "| trajectory | DOF | null-space share of the bound's reduction | FDDP iterations "
+        "| converged | cost (warm → optimal) | solve time [s] | bound ≤ null space | EE ≤ 1 mm |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['trajectory']} | {r['dof']} | {100 * r['nullspace_share']:.1f} % "
+            f"| {r['iterations']} | {r['converged']} "
+            f"| {r['warm_start_cost']:.3g} → {r['cost']:.3g} | {r['solve_time_s']:.1f} "
+            f"| {r['bound_le_nullspace']} | {r['bound_ee_le_1mm']} |"
+        )
+    return "\n".join(out)
+
+
+def optimal_whole_body_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: the whole-body optimum (thrusts and joint torques as controls)."""
+    out = [
+        "| trajectory | DOF | whole body: max translation [mm] | max rotation [mrad] "
+        "| max arm torque [N·m] | max EE error [mm] | thrusts [N] | max joint torque [N·m] "
+        "| solve time [s] | Box-FDDP iterations | converged |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        m, w = r["metrics"]["whole-body"], r["whole_body"]
+        lo, hi = w["rotor_thrust_range_N"]
+        out.append(
+            f"| {r['trajectory']} | {r['dof']} | {1e3 * m['max_translation_m']:.2f} "
+            f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
+            f"| {1e3 * m['max_ee_error_m']:.3f} | {lo:.2f}-{hi:.2f} "
+            f"| {w['max_abs_joint_torque_Nm']:.3f} | {w['solve_time_s']:.1f} "
+            f"| {w['iterations']} | {w['converged']} |"
+        )
+    return "\n".join(out)
+
+
+def mpc_table(d: dict[str, Any]) -> str:
+    """docs/optimal.md: the receding-horizon controller beside the null-space one."""
+    c, t = d["controller"], d["timing"]
+    label = (
+        f"MPC ({c['horizon_s']:g} s, {1e3 * c['knot_dt_s']:g} ms knots, {c['rate_hz']:g} Hz, "
+        f"{c['max_iter']} it.)"
+    )
+    out = [
+        "| | max translation [mm] | max rotation [mrad] | max arm torque [N·m] "
+        "| max EE error [mm] |",
+        "|---|---|---|---|---|",
+    ]
+    for key, name in (("mpc", label), ("nullspace", "null space (k0 = 2e3)")):
+        m = d["metrics"][key]
+        out.append(
+            f"| {name} | {1e3 * d['max_translation_m'][key]:.2f} "
+            f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
+            f"| {1e3 * m['max_ee_error_m']:.3f} |"
+        )
+    out += [
+        "",
+        f"Solve time ({t['solves']} solves): median {1e3 * t['solve_time_median_s']:.1f} ms, "
+        f"max {1e3 * t['solve_time_max_s']:.1f} ms against the {1e3 * t['budget_s']:.0f} ms "
+        f"budget (the median {'within' if t['real_time_median'] else 'past'} it, the max "
+        f"{'within' if t['real_time_max'] else 'past'} it).",
+    ]
+    return "\n".join(out)
+
+
 # ---------------------------------------------------------------------- timings (not rerun)
 def _by_engine(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, dict[str, dict]]:
     out: dict[tuple, dict[str, dict]] = {}
@@ -644,6 +731,20 @@ def callbacks_user_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def callbacks_cost_text(data: dict[str, Any]) -> str:
+    """docs/architecture.md: what a callback costs, in one paragraph (``core_callbacks.json``)."""
+    zero, gram = data["user_ik"]["user-zero"], data["user_ik"]["user-gram"]
+    return (
+        "Measured by `python benchmarks/core_callbacks.py --json benchmarks/core_callbacks.json`:"
+        " a Python controller that returns zeros runs the compiled loop at "
+        f"{zero['compiled']['us_per_step']:.2f} µs per step, against "
+        f"{zero['python']['us_per_step']:.1f} µs for the Python loop around the same controller. "
+        "A real controller's own numpy work (a 2x2 `np.linalg.solve` and two products: "
+        f"{gram['compiled']['us_per_step']:.2f} against {zero['compiled']['us_per_step']:.2f} µs "
+        "in the compiled loop) then dominates both loops."
+    )
+
+
 def _timing_stop(r: dict[str, Any]) -> str:
     if r["stop"] in OK_STOP_REASONS:
         return r["stop"]
@@ -689,8 +790,13 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
     "core_callbacks:user_ik": ("core_callbacks", callbacks_user_table),
     "core_callbacks:hextilt": ("core_callbacks", callbacks_hextilt_table),
+    "core_callbacks:cost": ("core_callbacks", callbacks_cost_text),
     "workspace:scans": ("workspace", workspace_table),
     "workspace:sectors": ("workspace", workspace_sectors_table),
+    "optimal:methods": ("optimal_table", optimal_methods_table),
+    "optimal:bound": ("optimal_table", optimal_bound_table),
+    "optimal:whole_body": ("optimal_table", optimal_whole_body_table),
+    "optimal:mpc": ("mpc", mpc_table),
     "controllers:paper_cases": ("controllers", lambda d: controllers_table(d["paper_cases"])),
     "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
     "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
@@ -720,7 +826,8 @@ def rewrite(text: str, cache: dict[str, Any], seen: set[str]) -> str:
             raise SystemExit(f"unknown table {name!r} (known: {', '.join(TABLES)})")
         seen.add(name)
         note = "<!-- generated by benchmarks/docs_tables.py: edit the JSON, not this -->\n"
-        return f"{m.group(1)}{note}{render(name, cache)}\n{m.group(4)}"
+        # blank lines around the content: the comments stay HTML blocks of their own
+        return f"{m.group(1)}{note}\n{render(name, cache)}\n\n{m.group(4)}"
 
     return _BLOCK.sub(sub, text)
 
