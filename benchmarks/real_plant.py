@@ -139,6 +139,7 @@ def row_of(r: pinuam.Result) -> dict[str, Any]:
     return {
         "stop": str(r.stop_reason),
         "ok": bool(r.ok),
+        "engine": str(r.meta.engine),
         "failure": r.failure(),
         "t_end_s": float(r.t[-1]),
         **metrics_of(r),
