@@ -443,10 +443,10 @@ def ee_error_dt_table(data: dict[str, Any]) -> str:
         cells = []
         for dt in dts:
             (r,) = [r for r in rows if r["controller"] == c and r["dt_ms"] == dt]
-            if r["stop_reason"] in ("completed", "time_cap"):
+            if r["stop_reason"] in OK_STOP_REASONS:
                 cells.append(sig(r["max_ee_error_mm"]))
-            else:
-                cells.append(f"{r['stop_reason']} at {r['sim_time_s']:.2f} s")
+            else:  # chaotic: the stop, its time to the second (it moves by tenths)
+                cells.append(f"{r['stop_reason']} {MARK} at ~{r['sim_time_s']:.0f} s")
         ratios = data["halving_ratios"][c]
         lo, hi = min(ratios), max(ratios)
         ratio = f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f}-{hi:.2f}"
