@@ -528,6 +528,21 @@ def workspace_sectors_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def workspace_variants_table(data: dict[str, Any]) -> str:
+    """docs/workspace.md: the Section 5 scans beside the other settings' (stop counts, area)."""
+
+    def cell(v: dict[str, Any]) -> str:
+        c = v["stop_counts"]
+        counts = " / ".join(str(c.get(k, 0)) for k in _REASON)
+        return f"{counts} · {v['area_m2']:.4f} m²"
+
+    rows = [("Section 5 settings (above)", data["scans"])]
+    rows += list(data["variants"].items())
+    out = ["| run | 3 DOF | 4 DOF |", "| --- | --- | --- |"]
+    out += [f"| {name} | {cell(v['3'])} | {cell(v['4'])} |" for name, v in rows]
+    return "\n".join(out)
+
+
 # ---------------------------------------------------------------------- optimal_table.json
 def optimal_methods_table(rows: list[dict[str, Any]]) -> str:
     """docs/optimal.md: the paper's controllers beside the redundancy bound (not rerun)."""
@@ -793,6 +808,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "core_callbacks:cost": ("core_callbacks", callbacks_cost_text),
     "workspace:scans": ("workspace", workspace_table),
     "workspace:sectors": ("workspace", workspace_sectors_table),
+    "workspace:variants": ("workspace", workspace_variants_table),
     "optimal:methods": ("optimal_table", optimal_methods_table),
     "optimal:bound": ("optimal_table", optimal_bound_table),
     "optimal:whole_body": ("optimal_table", optimal_whole_body_table),

@@ -8,8 +8,9 @@ Usage::
 Runs ``pinuam.workspace.scan`` (720 rays, null-space controller, Section 5 thresholds) for
 the 3- and 4-DOF planar UAMs, the runs of ``pinuam workspace --dof N``, and writes their
 summaries (``WorkspaceScan.to_dict``), the reach of the rays the doc names, the largest EE
-error on any ray and ``workspace.compare`` of the two to ``benchmarks/workspace.json``
-(default). ``benchmarks/docs_tables.py`` writes the tables.
+error on any ray and ``workspace.compare`` of the two, and the other scans of the doc's
+"Other runs" table (:data:`VARIANTS`) to ``benchmarks/workspace.json`` (default).
+``benchmarks/docs_tables.py`` writes the tables.
 """
 
 from __future__ import annotations
@@ -24,11 +25,21 @@ from typing import Any
 
 import pinuam
 from pinuam import workspace
+from pinuam.posture import paper_posture
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "workspace.json"
 
 RAYS = 720
+#: The other scans of the doc's "Other runs" table: keywords of ``workspace.scan``
+#: (``mirrored``: from ``q0 = -paper_posture(uam)``).
+VARIANTS: dict[str, dict[str, Any]] = {
+    "time cap 30 s": {"t_cap": 30.0},
+    "mirrored start posture": {"mirrored": True},
+    "pseudoinverse (eq. 9)": {"controller": "pseudoinverse"},
+    "eq. 17 without omega x r": {"eq17": "no-omega"},
+}
+
 #: The ray directions the doc quotes the reach of [deg].
 NAMED_RAYS_DEG = (0, 180, 270)
 
@@ -48,10 +59,24 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default all)")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    scans = {
-        n: workspace.scan(pinuam.UAM.planar(n), rays=RAYS, workers=args.workers) for n in (3, 4)
-    }
+    uams = {n: pinuam.UAM.planar(n) for n in (3, 4)}
+    scans = {n: workspace.scan(uam, rays=RAYS, workers=args.workers) for n, uam in uams.items()}
     cmp = workspace.compare(scans[3], scans[4])
+    variants: dict[str, dict[str, Any]] = {}
+    for name, kw in VARIANTS.items():
+        variants[name] = {}
+        for n, uam in uams.items():
+            opts = {k: v for k, v in kw.items() if k != "mirrored"}
+            if kw.get("mirrored"):
+                opts["q0"] = -paper_posture(uam)
+            s = workspace.scan(uam, rays=RAYS, workers=args.workers, **opts)
+            variants[name][str(n)] = {
+                "options": kw,
+                "stop_counts": s.stop_counts(),
+                "area_m2": s.area_m2,
+                "extent": s.extent(),
+            }
+            print(f"  {name}, {n} DOF: {s.stop_counts()}, {s.area_m2:.4f} m²", flush=True)
     out: dict[str, Any] = {
         "command": "python benchmarks/workspace_table.py",
         "pinuam_version": pinuam.__version__,
@@ -59,6 +84,7 @@ def main() -> int:
         "cpus": os.cpu_count(),
         "scans": {str(n): summary(s) for n, s in scans.items()},
         "compare": cmp,
+        "variants": variants,
         "runtime_s": time.perf_counter() - t0,
     }
     with open(args.json, "w", encoding="utf-8") as f:
