@@ -19,8 +19,9 @@ this script does not know, or a table the docs never place, is an error.
 A run is **chaotic** (:func:`chaotic_reasons`) when it saturates a rotor, a servo or a joint
 rate command, when it stops before the end it was asked for, or when a 1e-9 relative change
 of the plant's masses (``perturbed`` in ``real_plant.json``) changes its stop, its stop time
-by more than a control step or one of its metrics by more than 1 %. A chaotic run is quoted
-only by its stop reason and time and the order of magnitude of its metrics.
+by more than 2 ms (a control step at 500 Hz) or one of its metrics by more than 1 %. A
+chaotic run is quoted only by its stop reason and time and the order of magnitude of its
+metrics.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from pinuam.paper import (
     TRAJECTORY_NAMES,
     Case,
     mean_reductions,
+    paper_metrics,
     paper_value,
 )
 from pinuam.result import OK_STOP_REASONS, format_sig
@@ -139,7 +141,7 @@ def printed_tolerance(text: str) -> float:
 
 
 # ---------------------------------------------------------------------- real_plant.json
-def _stop_cell(row: dict[str, Any], chaotic: bool) -> str:
+def _stop_cell(row: dict[str, Any]) -> str:
     if row["ok"]:
         return str(row["stop"])
     return f"**{row['stop']}** at {row['t_end_s']:.1f} s"
@@ -157,7 +159,7 @@ def run_table(rows: list[dict[str, Any]]) -> str:
         fmt = magnitude if why else sig
         label = f"{r['label']} {MARK}" if why else r["label"]
         out.append(
-            f"| {label} | {_stop_cell(r, bool(why))} | {fmt(r['translation_mm'])} "
+            f"| {label} | {_stop_cell(r)} | {fmt(r['translation_mm'])} "
             f"| {fmt(r['rotation_mrad'])} | {fmt(r['ee_error_mm'])} "
             f"| {', '.join(r['violation_kinds']) or '—'} | {'; '.join(why) or '—'} |"
         )
@@ -263,8 +265,6 @@ def paper_side_by_side(data: dict[str, Any]) -> str:
         ]
         lines.append(f"| {traj} [mm] | " + " | ".join(cells) + " |")
     red = mean_reductions({k: _paper_metrics(r) for k, r in ours.items()})
-    from pinuam.paper import paper_metrics
-
     pap = mean_reductions(paper_metrics())
     lines += [
         "",
@@ -279,8 +279,6 @@ def paper_side_by_side(data: dict[str, Any]) -> str:
 
 def eq17_table(data: dict[str, Any]) -> str:
     """docs/reproduction.md: the 12 cases' EE error and reductions under readings of eq. 17."""
-    from pinuam.paper import paper_metrics
-
     readings = [("full (default, as printed)", _case_rows(data["paper_cases"], "paper"))]
     names = {"no-rotation": "no rotation into body axes", "no-omega": "without omega x r"}
     for v, label in names.items():
@@ -342,7 +340,7 @@ def timing_table(data: dict[str, Any]) -> str:
     )
 
 
-def _row(data: dict[str, Any], label: str) -> dict[str, Any]:
+def row_by_label(data: dict[str, Any], label: str) -> dict[str, Any]:
     for key in ("robots", "disturbances", "rotor_tau", "paper_cases", "limits"):
         for r in data[key]:
             if r["label"] == label:
@@ -360,7 +358,7 @@ CIRCLE_RUN = "hextilt_flying_arm_5 · nullspace · paper · circle"
 
 def warnings_block(data: dict[str, Any], label: str = WARNINGS_RUN) -> str:
     """docs/real_plant.md: the CLI's warning lines of run ``label``, from its record."""
-    r = _row(data, label)
+    r = row_by_label(data, label)
     lines = summary_lines([Violation.from_dict(v) for v in r["violations"]])
     if r["failure"]:
         lines.append(f"error: {r['failure']}")

@@ -85,7 +85,7 @@ SAMPLE = (
 
 @pytest.mark.parametrize("label", SAMPLE)
 def test_documented_row_reruns(tables, real_plant, data, label):
-    old = tables._row(data, label)
+    old = tables.row_by_label(data, label)
     new = real_plant.measure(label, old["spec"], perturb=True)  # and the 1e-9 mass rerun
     assert new["stop"] == old["stop"]
     assert new["violation_kinds"] == old["violation_kinds"]
@@ -108,10 +108,10 @@ def test_sample_rows_are_in_the_docs(tables, data):
     """The sampled rows are the ones the docs print (so the rerun checks the docs)."""
     real_plant_md = (ROOT / "docs" / "real_plant.md").read_text(encoding="utf-8")
     for label in SAMPLE[2:]:
-        line = tables.run_table([tables._row(data, label)]).splitlines()[-1]
+        line = tables.run_table([tables.row_by_label(data, label)]).splitlines()[-1]
         assert line in real_plant_md, line
     # the paper cases: the cell of the 3-DOF pseudoinverse's EE error in table 4
-    old = tables._row(data, SAMPLE[0])
+    old = tables.row_by_label(data, SAMPLE[0])
     assert f"| Max EE error [mm] | {tables.sig(old['ee_error_mm'])} → " in real_plant_md
 
 
