@@ -118,7 +118,37 @@ def plant_of(s: dict[str, Any], mass_factor: float = 1.0) -> FullPlant | str:
         kw["rotors"] = RotorSet(
             tuple(dataclasses.replace(r, tau_up=up, tau_down=down) for r in base.rotors)
         )
-    return FullPlant(**kw) if kw or s["plant"] == "full" else "full"
+    return FullPlant(**kw) if kw else "full"
+
+
+def call_text(s: dict[str, Any]) -> str:
+    """Spec ``s`` as the Python call :func:`run_spec` makes (for a reader of the JSON)."""
+    r = s["robot"]
+    uam = (
+        f"UAM.planar({r.split(':')[1]})"
+        if r.startswith("planar:")
+        else f"UAM.from_example_robot_data({r!r})"
+    )
+    f = s.get("full_plant", {})
+    parts = []
+    for key, cls in (("wind", "Wind"), ("noise", "SensorNoise")):
+        if key in f:
+            name, seed = f[key]
+            parts.append(
+                f"{key}={cls}.preset({name!r}" + ("" if seed is None else f", seed={seed}") + ")"
+            )
+    if "mismatch" in f:
+        args = ", ".join(f"{k}={v!r}" for k, v in f["mismatch"].items())
+        parts.append(f"mismatch=ModelMismatch({args})")
+    if "tau" in f:
+        up, down = f["tau"]
+        parts.append(f"rotors=<for_robot({r!r}) with tau_up={up!r}, tau_down={down!r}>")
+    if s["plant"] == "paper":
+        plant = "'paper'"
+    else:
+        plant = f"FullPlant({', '.join(parts)})" if parts else "'full'"
+    opts = "".join(f", {k}={v!r}" for k, v in s.get("options", {}).items())
+    return f"pinuam.simulate({uam}, {s['trajectory']!r}, {s['controller']!r}, plant={plant}{opts})"
 
 
 def run_spec(s: dict[str, Any], mass_factor: float = 1.0) -> pinuam.Result:
@@ -152,7 +182,8 @@ def row_of(r: pinuam.Result) -> dict[str, Any]:
 def measure(label: str, s: dict[str, Any], perturb: bool) -> dict[str, Any]:
     """One row: label, spec, the run's row and (full plant) the perturbed run's metrics."""
     r = run_spec(s)
-    out = {"label": label, "spec": s, **row_of(r), "wall_s": float(r.wall_time_s)}
+    out = {"label": label, "spec": s, "call": call_text(s), **row_of(r)}
+    out["wall_s"] = float(r.wall_time_s)
     if perturb and s["plant"] == "full":
         p = run_spec(s, mass_factor=1.0 + PERTURBATION)
         out["perturbed"] = {"stop": str(p.stop_reason), "t_end_s": float(p.t[-1]), **metrics_of(p)}
