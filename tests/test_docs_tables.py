@@ -171,3 +171,80 @@ def test_documented_workspace_rays_rerun(tables, dof):
         printed = f"{old['reach_m'][str(deg)]:.3f}"
         assert printed in table
         assert abs(ray.distance_m - float(printed)) <= 5e-4 * (1 + 1e-9), (deg, ray.distance_m)
+
+
+def test_real_plant_reading_claims(tables, data):
+    """The "Reading" bullets of docs/real_plant.md, against the JSON they summarise."""
+    rows = {r["label"]: r for key in ("robots", "disturbances", "rotor_tau") for r in data[key]}
+    chaotic = {label for label, r in rows.items() if tables.chaotic_reasons(r)}
+    # the 12 cases complete under the full plant, within every limit, none chaotic
+    full = [r for r in data["paper_cases"] if r["spec"]["plant"] == "full"]
+    assert len(full) == 12
+    assert all(r["ok"] and not r["violation_kinds"] and not tables.chaotic_reasons(r) for r in full)
+    # ... the pseudoinverse's EE error shrinks a little under the full plant
+    paper = {
+        r["label"].rsplit(" · ", 1)[0]: r
+        for r in data["paper_cases"]
+        if r["spec"]["plant"] == "paper"
+    }
+    for r in full:
+        key = r["label"].rsplit(" · ", 1)[0]
+        if r["spec"]["controller"] == "pseudoinverse":
+            assert r["ee_error_mm"] < paper[key]["ee_error_mm"], key
+    # ... the null space still cuts the base displacement about as much as under the paper
+    # plant, and still lowers the rotation and the arm torque in all six pairs
+    from pinuam.paper import mean_reductions
+
+    red = {
+        plant: mean_reductions(
+            {
+                (r["spec"]["trajectory"], int(r["spec"]["robot"][-1]), r["spec"]["controller"]):
+                tables._paper_metrics(r)
+                for r in data["paper_cases"] if r["spec"]["plant"] == plant
+            }
+        )["mean_reduction_base_displacement"]
+        for plant in ("paper", "full")
+    }  # fmt: skip
+    assert abs(red["full"] - red["paper"]) < 0.05 and red["full"] > 0.5
+    for r in full:
+        if r["spec"]["controller"] == "nullspace":
+            pinv = next(
+                x for x in full if x["label"] == r["label"].replace("nullspace", "pseudoinverse")
+            )
+            assert r["rotation_mrad"] < pinv["rotation_mrad"]
+            assert r["torque_Nm"] < pinv["torque_Nm"]
+    # the paper's UAV cannot fly in wind: the planar breeze run diverges
+    assert rows["planar 4-DOF · nullspace · wind breeze"]["stop"] == "diverged"
+    # the SE(3) loop holds the base: every full-plant translation below its paper-plant one
+    for label, r in rows.items():
+        if label.endswith(" · full") and label not in chaotic:
+            assert r["translation_mm"] < rows[label[: -len("full")] + "paper"]["translation_mm"]
+    # the hextilt's null space saturates under RotorS time constants and does not finish
+    ns = rows["hextilt_flying_arm_5 · nullspace · full"]
+    assert not ns["ok"] and "servo_saturation" in ns["violation_kinds"]
+    # ... with faster motors it still saturates; only the fastest keeps the EE at ~1 mm
+    taus = [label for label in rows if label.startswith("tau_up") and label.endswith("nullspace")]
+    assert all(label in chaotic for label in taus)
+    assert tables.magnitude(rows[taus[0]]["ee_error_mm"]) == "~10⁰"
+    assert all(rows[label]["ee_error_mm"] > 10 for label in taus[1:])
+    # the generalized Jacobian never saturates there, hundredths of a millimetre
+    gj = [label for label in rows if label.startswith("tau_up") and label.endswith("-jacobian")]
+    assert len(gj) == 5 and not chaotic & set(gj)
+    assert all(0.01 < rows[label]["ee_error_mm"] < 0.1 for label in gj)
+    # disturbances: model errors cost millimetres, a joint limit crossed at +10 % mass
+    mass = rows["hextilt · generalized-jacobian · mass +10 %"]
+    inertia = rows["hextilt · generalized-jacobian · inertia -20 %, CoG +20 %"]
+    assert 1 < mass["ee_error_mm"] < 10 and "joint_position" in mass["violation_kinds"]
+    assert 1 < inertia["ee_error_mm"] < 10 and inertia["label"] not in chaotic
+    # noise and wind saturate the servos; the wind's EE error is ~100 mm, >10 % off at 1e-9
+    for label in ("noise low", "noise high", "wind breeze", "wind gusty"):
+        assert f"hextilt · generalized-jacobian · {label}" in chaotic
+    for label in ("wind breeze", "wind gusty"):
+        r = rows[f"hextilt · generalized-jacobian · {label}"]
+        assert tables.magnitude(r["ee_error_mm"]) == "~10²"
+        assert "joint_position" in r["violation_kinds"]
+        p = r["perturbed"]
+        assert max(tables._rel(p[k], r[k]) for k in tables._METRIC_KEYS) > 0.1
+    # the integrator is first order below 0.5 ms: the error halves with the step
+    errors = [c["error"] for c in data["convergence"]]
+    assert 1.8 < errors[-3] / errors[-2] < 2.2 and 1.8 < errors[-2] / errors[-1] < 2.2
