@@ -222,6 +222,11 @@ def test_real_plant_reading_claims(tables, data):
     # the hextilt's null space saturates under RotorS time constants and does not finish
     ns = rows["hextilt_flying_arm_5 · nullspace · full"]
     assert not ns["ok"] and "servo_saturation" in ns["violation_kinds"]
+    # (the limits table: its positions crossed, saturations, no joint torque past a limit)
+    assert {"joint_position", "rotor_saturation"} <= set(ns["violation_kinds"])
+    assert "joint_torque" not in ns["violation_kinds"]
+    circle = tables.row_by_label(data, tables.CIRCLE_RUN)
+    assert circle["ok"] and circle["violation_kinds"] == ["joint_position"]
     # ... with faster motors it still saturates; only the fastest keeps the EE at ~1 mm
     taus = [label for label in rows if label.startswith("tau_up") and label.endswith("nullspace")]
     assert all(label in chaotic for label in taus)
