@@ -87,6 +87,8 @@ SAMPLE = (
 def test_documented_row_reruns(tables, real_plant, data, label):
     old = tables.row_by_label(data, label)
     new = real_plant.measure(label, old["spec"], perturb=True)  # and the 1e-9 mass rerun
+    if new["engine"] != old["engine"] and tables.chaotic_reasons(old):
+        pytest.skip(f"chaotic row of the {old['engine']} engine, rerun by {new['engine']}")
     assert new["stop"] == old["stop"]
     assert new["violation_kinds"] == old["violation_kinds"]
     assert bool(tables.chaotic_reasons(new)) == bool(tables.chaotic_reasons(old))
