@@ -123,7 +123,10 @@ def _extensions() -> list[Extension]:
         Extension(
             "pinuam._fastloop",
             sources=[SOURCE],
-            depends=sorted(str(p) for p in Path("csrc").glob("*.hpp")),
+            # every other file of csrc/ (the parts' headers): an edited one is a new stamp
+            depends=sorted(
+                str(p) for p in Path("csrc").iterdir() if p.is_file() and str(p) != SOURCE
+            ),
             # third-party headers as system headers: -Wall -Wextra judge pinuam's code only
             include_dirs=[],
             language="c++",

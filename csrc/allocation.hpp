@@ -12,8 +12,9 @@
 //
 // Frames: A (6 x r) maps thrusts [N] to the wrench at the base origin in B [N; N m].
 // Least squares are minimum-norm (complete orthogonal decomposition), as numpy's lstsq.
-// Included by fastloop.cpp after its type aliases (VecX, MatX, Vec6).
 #pragma once
+
+#include "common.hpp"
 
 #include <Eigen/QR>
 #include <Eigen/SVD>

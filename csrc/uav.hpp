@@ -3,9 +3,10 @@
 // entries (U1 along +z_B [N], body torque [N·m]); step 4 of Section 3.2.
 //
 // Frames: q[0:3] is the base origin in W, R = W_R_B, v[0:3] and v[3:6] the LOCAL (B)
-// linear and angular velocity of the base. SI units. Included by fastloop.cpp after its
-// type aliases (Vec3, Mat3, VecX).
+// linear and angular velocity of the base. SI units.
 #pragma once
+
+#include "common.hpp"
 
 #include <algorithm>
 #include <cmath>

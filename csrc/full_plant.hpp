@@ -1,0 +1,212 @@
+// The full plant (pinuam.sim.full_plant.FullPlant): rotors with first-order lag and
+// limits, computed-torque servos on the floating-base model, ABA with the rotor (and
+// wind) wrench on the base, semi-implicit Euler at the physics step h. FullPlant holds
+// one run's settings, rows and state; FullPlantStep is the loop's part that steps it
+// (its methods are the loop's, moved here unchanged: they read the controllers' model
+// and Data, the IK's joint rates qd_ and a buffer of their own, q_next_).
+#pragma once
+
+#include "allocation.hpp"
+#include "common.hpp"
+#include "model.hpp"
+#include "run.hpp"
+
+// The full plant of one run (pinuam.sim.full_plant.FullPlant): rotors with first-order
+// lag and limits, computed-torque servos on the floating-base model, ABA with the rotor
+// (and wind) wrench on the base, semi-implicit Euler at the physics step h.
+struct FullPlant {
+  std::shared_ptr<Dynamics> dyn;  // the plant's bodies (read-only)
+  std::unique_ptr<Data> data;     // this run's Data of dyn->model (made by prepare)
+  bool touched = false;           // a step began: its state is read back
+  int n_sub = 1;
+  double h = 0;
+  MatX A, demand_map;             // allocation matrix (6 x r) and its weighted pinv (r x 6)
+  VecX lb, ub, alpha_up, alpha_down, vel_lim, eff_lim;
+  double v_min = INFINITY, kp = 0, kd = 0;
+  Vec3 c_base = Vec3::Zero();
+  py::object allocate = py::none();   // B_f_ctrl[2:] -> thrusts, for a saturated demand
+  bool compiled_allocation = false;   // the saturated demand by `allocator` (allocation.hpp)
+  pinuam::Allocator allocator;
+  py::object wind = py::none();       // () -> W_f (3), one draw per physics step
+  // rows (FullPlant._Rows), filled at row k-1 by step k
+  CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a,
+      r_quat, r_nu, r_f_applied;
+  // state, read back into the Python plant after the run
+  VecX thrust, q_ref, qd_cmd_prev, tau, tau_cmd, qd_raw, hold_sp, hold_qd, q_end, v_end;
+  Vec6 B_f_ext = Vec6::Zero(), B_f_applied = Vec6::Zero(), hold_f = Vec6::Zero();
+  int steps = 0;  // control steps run
+  // the servos' floating-base model at the control rate (JointServos.floating_base_model)
+  MatX M_eff, G_T;
+  VecX h_m, tau_full;
+  Vec6 h_b = Vec6::Zero();
+  ForceVector fext;
+};
+
+struct FullPlantStep {
+  const Model& model_;
+  Data& data_;      // the loop's Data of model_ (the servos' floating-base model)
+  const VecX& qd_;  // the IK's joint rates of this step (n) [rad/s]
+  int nq_, nv_, n_;
+  VecX q_next_;
+
+  FullPlantStep(const Model& model, Data& data, const VecX& qd)
+      : model_(model),
+        data_(data),
+        qd_(qd),
+        nq_(model.nq),
+        nv_(model.nv),
+        n_(model.nv - 6),
+        q_next_(VecX::Zero(model.nq)) {}
+
+  void prepare_full(FullPlant& P, py::ssize_t rows) {
+    if (!P.dyn || P.dyn->model.nq != nq_ || P.dyn->model.nv != nv_)
+      throw std::invalid_argument("the full plant's model must have the controllers' nq and nv");
+    const py::ssize_t nr = P.A.cols();
+    if (P.A.rows() != 6 || P.demand_map.rows() != nr || P.demand_map.cols() != 6 ||
+        P.lb.size() != nr || P.ub.size() != nr || P.alpha_up.size() != nr ||
+        P.alpha_down.size() != nr || P.thrust.size() != nr)
+      throw std::invalid_argument("rotor arrays of inconsistent sizes");
+    if (P.vel_lim.size() != n_ || P.eff_lim.size() != n_ || P.q_ref.size() != n_ ||
+        P.qd_cmd_prev.size() != n_)
+      throw std::invalid_argument("joint arrays must have one entry per joint");
+    if (P.n_sub < 1 || !(P.h > 0)) throw std::invalid_argument("n_sub >= 1 and h > 0");
+    rows_of(P.r_thrust, rows, nr, "rotor_thrust");
+    rows_of(P.r_thrust_cmd, rows, nr, "rotor_thrust_cmd");
+    rows_of(P.r_thrust_sp, rows, nr, "rotor_thrust_setpoint");
+    rows_of(P.r_tau, rows, n_, "joint_torque");
+    rows_of(P.r_tau_cmd, rows, n_, "joint_torque_cmd");
+    rows_of(P.r_rate_cmd, rows, n_, "joint_rate_cmd");
+    rows_of(P.r_f_ext, rows, 6, "B_f_ext");
+    rows_of(P.r_a, rows, nv_, "a");
+    rows_of(P.r_quat, rows, 4, "quat");
+    rows_of(P.r_nu, rows, 6, "nu");
+    rows_of(P.r_f_applied, rows, 6, "B_f_applied");
+    P.fext.assign(P.dyn->model.njoints, pin::Force::Zero());
+    P.data = std::make_unique<Data>(P.dyn->model);
+    P.touched = false;
+    P.tau_full = VecX::Zero(nv_);
+    P.tau = VecX::Zero(n_);
+    P.tau_cmd = VecX::Zero(n_);
+    P.qd_raw = VecX::Zero(n_);
+    P.steps = 0;
+  }
+
+
+  // ---------------------------------------------------------------- the full plant
+  // One control step of pinuam.sim.full_plant.FullPlant.step: allocation, then n_sub
+  // physics steps of h. Advances r.q, r.v; returns the first physics step's base
+  // acceleration.
+  Vec6 full_plant(Run& r, int k) {
+    FullPlant& P = *r.full;
+    P.touched = true;
+    P.qd_raw = qd_;  // the IK's command, before the speed limits
+    VecX qd_cmd = qd_;
+    if (qd_.cwiseAbs().maxCoeff() > P.v_min) qd_cmd = qd_.cwiseMax(-P.vel_lim).cwiseMin(P.vel_lim);
+    const VecX qdd_ref = (qd_cmd - P.qd_cmd_prev) / r.dt;
+    P.qd_cmd_prev = qd_cmd;
+    const VecX demand = fixed_mv(P.demand_map, r.f_ctrl);  // the pseudoinverse thrusts, unsaturated
+    VecX setpoint;
+    if ((demand.array() < P.lb.array()).any() || (demand.array() > P.ub.array()).any()) {
+      if (P.compiled_allocation) {  // attitude before altitude (allocation.hpp)
+        Vec6 w = Vec6::Zero();
+        w.tail<4>() = r.f_ctrl.tail<4>();
+        setpoint = P.allocator.allocate(w);
+      } else {  // an allocator of the user's own, called back
+        py::gil_scoped_acquire gil;
+        setpoint = P.allocate(Eigen::Vector4d(r.f_ctrl.tail<4>())).cast<VecX>();
+      }
+    } else {
+      setpoint = demand;
+    }
+    P.hold_f = r.f_ctrl;
+    P.hold_sp = setpoint;
+    P.hold_qd = qd_cmd;
+    VecX& q = r.q;
+    VecX& v = r.v;
+    Vec6 a_first = Vec6::Zero();
+    for (int s = 0; s < P.n_sub; ++s) {
+      for (Eigen::Index i = 0; i < P.thrust.size(); ++i) {  // motor_step, held setpoint
+        const double alpha = setpoint[i] > P.thrust[i] ? P.alpha_up[i] : P.alpha_down[i];
+        P.thrust[i] = P.thrust[i] + alpha * (setpoint[i] - P.thrust[i]);
+      }
+      if (s == 0) servo_model(P, q, v);  // at the control rate, from the state k-1
+      const VecX q_ref = P.q_ref + qd_cmd * (static_cast<double>(s) * P.h);
+      const VecX a = physics(P, q, v, q_ref, qd_cmd, qdd_ref);
+      if (s == 0) {
+        record_row(P, k - 1, q, v, a, demand, setpoint);
+        a_first = a.head<6>();
+      }
+      v += a * P.h;
+      pin::integrate(P.dyn->model, q, v * P.h, q_next_);
+      q.swap(q_next_);  // no allocation per step: the two buffers trade places
+    }
+    P.q_ref = P.q_ref + qd_cmd * r.dt;
+    P.q_end = q;
+    P.v_end = v;
+    P.steps = k;
+    return a_first;
+  }
+
+  // JointServos.floating_base_model at (q, v), on the controllers' model.
+  void servo_model(FullPlant& P, const VecX& q, const VecX& v) {
+    pin::crba(model_, data_, q, pin::Convention::LOCAL);
+    const MatX M = data_.M.selfadjointView<Eigen::Upper>();
+    const Mat6 Hinv = data_.Ycrb[1].inverse();
+    const VecX& h = pin::nonLinearEffects(model_, data_, q, v);
+    const MatX H_bm = M.topRightCorner(6, n_);
+    const MatX G = fixed_mm(Hinv, H_bm);  // H_b^-1 H_bm
+    P.M_eff = M.bottomRightCorner(n_, n_) - fixed_mm(MatX(H_bm.transpose()), G);
+    P.G_T = G.transpose();
+    P.h_m = h.tail(n_);
+    P.h_b = h.head<6>();
+  }
+
+  // FullPlant._physics: servo torques, rotor (and wind) wrench, ABA at (q, v).
+  VecX physics(FullPlant& P, const VecX& q, const VecX& v, const VecX& q_ref,
+               const VecX& qd_ref, const VecX& qdd_ref) {
+    const Vec6 F_rotor = fixed_mv(P.A, P.thrust);
+    const VecX a_cmd = qdd_ref + P.kp * (q_ref - q.tail(n_)) + P.kd * (qd_ref - v.tail(n_));
+    const VecX tau = fixed_mv(P.M_eff, a_cmd) + P.h_m - fixed_mv(P.G_T, Vec6(P.h_b - F_rotor));
+    const VecX sat = tau.cwiseMax(-P.eff_lim).cwiseMin(P.eff_lim);
+    if (!P.wind.is_none()) {
+      const Mat3 R = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
+      Vec3 W_f;
+      {
+        py::gil_scoped_acquire gil;
+        W_f = P.wind().cast<Vec3>();
+      }
+      const Vec3 B_f = fixed_mv(Mat3(R.transpose()), W_f);  // wind at the UAV CoG
+      P.B_f_ext.head<3>() = B_f;
+      P.B_f_ext.tail<3>() = P.c_base.cross(B_f);
+      P.B_f_applied = F_rotor + P.B_f_ext;
+    } else {
+      P.B_f_applied = F_rotor;
+    }
+    P.fext[1] = pin::Force(P.B_f_applied);
+    P.tau_full.tail(n_) = sat;
+    P.tau = sat;
+    P.tau_cmd = tau;
+    return pin::aba(P.dyn->model, *P.data, q, v, P.tau_full, P.fext);
+  }
+
+  // FullPlant._record_row: row k, its state, the inputs applied from it, ABA's a.
+  void record_row(FullPlant& P, int k, const VecX& q, const VecX& v, const VecX& a,
+                  const VecX& demand, const VecX& setpoint) {
+    auto put = [k](CArray& arr, const auto& x) {
+      const py::ssize_t c = arr.shape(1);
+      double* row = arr.mutable_data() + static_cast<size_t>(k) * c;
+      for (py::ssize_t i = 0; i < c; ++i) row[i] = x[i];
+    };
+    put(P.r_thrust_cmd, demand);
+    put(P.r_thrust_sp, setpoint);
+    put(P.r_thrust, P.thrust);
+    put(P.r_tau, P.tau);
+    put(P.r_tau_cmd, P.tau_cmd);
+    put(P.r_rate_cmd, P.qd_raw);
+    put(P.r_f_ext, P.B_f_ext);
+    put(P.r_a, a);
+    put(P.r_quat, q.segment<4>(3));
+    put(P.r_nu, v.head<6>());
+    put(P.r_f_applied, P.B_f_applied);
+  }
+};

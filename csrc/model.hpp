@@ -1,0 +1,118 @@
+// The Pinocchio model of the compiled loop, rebuilt from its joints, inertias and EE
+// frame (pinuam/sim/fast.py exports them), header-only: no Pinocchio library is linked,
+// so the extension depends on the pip Pinocchio's headers only at build time.
+#pragma once
+
+#include "common.hpp"
+
+// The joint types pinuam's arms use (the compiled model refuses any other), plus the
+// mimic joint Pinocchio 4's model code requires: 10 types instead of Pinocchio's 25, so
+// every algorithm is instantiated for fewer types. Measured on the 2-core machine: 73 s
+// and 2.8 GB peak for the compile, against about 180 s and 7-9 GB with the default.
+template <typename Scalar, int Options>
+struct UamJointCollectionTpl {
+  typedef pin::JointModelFreeFlyerTpl<Scalar, Options> JointModelFreeFlyer;
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
+  typedef pin::JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
+  typedef pin::JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
+  typedef pin::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
+  typedef pin::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
+  typedef pin::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
+  typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelFreeFlyer,
+                         JointModelRevoluteUnaligned, JointModelPX, JointModelPY, JointModelPZ,
+                         JointModelPrismaticUnaligned,
+                         boost::recursive_wrapper<
+                             pin::JointModelMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
+      JointModelVariant;
+  typedef boost::variant<
+      pin::JointDataRevoluteTpl<Scalar, Options, 0>, pin::JointDataRevoluteTpl<Scalar, Options, 1>,
+      pin::JointDataRevoluteTpl<Scalar, Options, 2>, pin::JointDataFreeFlyerTpl<Scalar, Options>,
+      pin::JointDataRevoluteUnalignedTpl<Scalar, Options>,
+      pin::JointDataPrismaticTpl<Scalar, Options, 0>, pin::JointDataPrismaticTpl<Scalar, Options, 1>,
+      pin::JointDataPrismaticTpl<Scalar, Options, 2>,
+      pin::JointDataPrismaticUnalignedTpl<Scalar, Options>,
+      boost::recursive_wrapper<pin::JointDataMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
+      JointDataVariant;
+};
+
+using Model = pin::ModelTpl<double, 0, UamJointCollectionTpl>;
+using Data = pin::DataTpl<double, 0, UamJointCollectionTpl>;
+
+// ------------------------------------------------------------------------------ model
+// Rebuild a Pinocchio model from its joints (1..njoints-1), their inertias and the EE
+// frame. kinds: Pinocchio's shortname() of each joint.
+struct ModelBuilder {
+  static Model build(const std::vector<std::string>& kinds, const std::vector<int>& parents,
+                     const std::vector<Eigen::Matrix4d>& placements,
+                     const std::vector<Vec3>& axes, const std::vector<double>& masses,
+                     const std::vector<Vec3>& levers, const std::vector<Mat3>& inertias,
+                     const Vec3& gravity, int ee_parent, const Eigen::Matrix4d& ee_placement,
+                     const VecX& armature, pin::FrameIndex& fid) {
+    Model model;
+    const size_t nj = kinds.size();
+    if (parents.size() != nj || placements.size() != nj || axes.size() != nj ||
+        masses.size() != nj || levers.size() != nj || inertias.size() != nj)
+      throw std::invalid_argument("joint descriptions of different lengths");
+    for (size_t j = 0; j < nj; ++j) {
+      const std::string& k = kinds[j];
+      const pin::SE3 M = se3_of(placements[j]);
+      const std::string name = "j" + std::to_string(j + 1);
+      const pin::JointIndex parent = static_cast<pin::JointIndex>(parents[j]);
+      pin::JointIndex id;
+      if (k == "JointModelFreeFlyer")
+        id = model.addJoint(parent, pin::JointModelFreeFlyer(), M, name);
+      else if (k == "JointModelRX")
+        id = model.addJoint(parent, pin::JointModelRX(), M, name);
+      else if (k == "JointModelRY")
+        id = model.addJoint(parent, pin::JointModelRY(), M, name);
+      else if (k == "JointModelRZ")
+        id = model.addJoint(parent, pin::JointModelRZ(), M, name);
+      else if (k == "JointModelRevoluteUnaligned")
+        id = model.addJoint(parent, pin::JointModelRevoluteUnaligned(axes[j]), M, name);
+      else if (k == "JointModelPX")
+        id = model.addJoint(parent, pin::JointModelPX(), M, name);
+      else if (k == "JointModelPY")
+        id = model.addJoint(parent, pin::JointModelPY(), M, name);
+      else if (k == "JointModelPZ")
+        id = model.addJoint(parent, pin::JointModelPZ(), M, name);
+      else if (k == "JointModelPrismaticUnaligned")
+        id = model.addJoint(parent, pin::JointModelPrismaticUnaligned(axes[j]), M, name);
+      else
+        throw std::invalid_argument("joint type " + k + " is not supported by the compiled loop");
+      model.inertias[id] = pin::Inertia(masses[j], levers[j], inertias[j]);
+    }
+    model.gravity = pin::Motion(gravity, Vec3::Zero());
+    if (armature.size() != model.nv) throw std::invalid_argument("armature must have nv entries");
+    model.armature = armature;  // CRBA, RNEA and ABA add it on the diagonal
+    fid = model.addFrame(pin::Frame("ee", static_cast<pin::JointIndex>(ee_parent),
+                                    se3_of(ee_placement), pin::OP_FRAME));
+    return model;
+  }
+};
+
+
+// ------------------------------------------------------------------------------ plant model
+// The model the full plant integrates (the controllers' model, or one with the bodies
+// of a ModelMismatch), with its own data.
+// Read-only once built (shared between runs and threads; each run has its own Data).
+struct Dynamics {
+  Model model;
+  pin::FrameIndex fid;
+  Dynamics(const std::vector<std::string>& kinds, const std::vector<int>& parents,
+           const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
+           const std::vector<double>& masses, const std::vector<Vec3>& levers,
+           const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
+           const Eigen::Matrix4d& ee_placement, const VecX& armature)
+      : model(ModelBuilder::build(kinds, parents, placements, axes, masses, levers, inertias,
+                                  gravity, ee_parent, ee_placement, armature, fid)) {}
+  // ABA with an external wrench on the base body (joint 1, LOCAL): for the self-check.
+  VecX aba(const VecX& q, const VecX& v, const VecX& tau, const Vec6& B_f) const {
+    Data data(model);
+    ForceVector fext(model.njoints, pin::Force::Zero());
+    fext[1] = pin::Force(B_f);
+    return pin::aba(model, data, q, v, tau, fext);
+  }
+};
+
