@@ -42,7 +42,7 @@ inline VecX lstsq(const MatX& C, const VecX& d) {
 }
 
 struct Allocator {
-  MatX A, WA, WA_pinv;  // (6 x r), W A, (W A)^+
+  MatX A, WA, WA_pinv;            // (6 x r), W A, (W A)^+
   Eigen::Matrix<double, 6, 6> P;  // projector on the range of W A
   Vec6 W = Vec6::Ones();
   VecX lb, ub;
@@ -133,8 +133,10 @@ struct Allocator {
       for (int i = 0; i < m; ++i) {
         const int j = idx[i];
         const double dz = z[i] - x[j];
-        if (z[i] < lb[j]) alpha[i] = (lb[j] - x[j]) / dz;
-        else if (z[i] > ub[j]) alpha[i] = (ub[j] - x[j]) / dz;
+        if (z[i] < lb[j])
+          alpha[i] = (lb[j] - x[j]) / dz;
+        else if (z[i] > ub[j])
+          alpha[i] = (ub[j] - x[j]) / dz;
         if (std::isnan(alpha[i])) alpha[i] = std::numeric_limits<double>::infinity();
         if (alpha[i] < a) {
           a = alpha[i];

@@ -59,9 +59,9 @@ enum Reason : int {
 };
 
 // The StopReason values of the codes above (pinuam.enums.StopReason), for a callback's stop.
-inline const char* const REASON_NAMES[] = {"",         "joint_speed", "uav_translation",
-                                           "ee_error", "singular",    "diverged",
-                                           "joint_limit", "interrupted"};
+inline const char* const REASON_NAMES[] = {
+    "",         "joint_speed", "uav_translation", "ee_error",
+    "singular", "diverged",    "joint_limit",     "interrupted"};
 
 enum Eq17 : int { EQ17_FULL = 0, EQ17_NO_OMEGA = 1, EQ17_NO_ROTATION = 2, EQ17_NO_BASE = 3 };
 

@@ -14,8 +14,8 @@ struct Eq17Part {
 
   // Vd: W_v_des of row k (3) [m/s]; Pd: W_p_des of row k-1 (3) [m]; R = W_R_B; (q, v) the
   // state k-1 whose kinematics `kin` holds.
-  Vec3 operator()(const double* Vd, const double* Pd, const Mat3& R, const VecX& q,
-                  const VecX& v, const BodyKinematics& kin) const {
+  Vec3 operator()(const double* Vd, const double* Pd, const Mat3& R, const VecX& q, const VecX& v,
+                  const BodyKinematics& kin) const {
     const Vec3& ee_ = kin.B_r_EE;
     if (variant == EQ17_FULL && ee_gain == 0.0) {  // eq17_fast, in floats
       const double dx = Vd[0], dy = Vd[1], dz = Vd[2];

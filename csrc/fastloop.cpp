@@ -51,9 +51,8 @@ PYBIND11_MODULE(_fastloop, m) {
   py::class_<Dynamics, std::shared_ptr<Dynamics>>(m, "Dynamics")
       .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
                     const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
-                    const std::vector<double>&, const std::vector<Vec3>&,
-                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&,
-                    const VecX&>())
+                    const std::vector<double>&, const std::vector<Vec3>&, const std::vector<Mat3>&,
+                    const Vec3&, int, const Eigen::Matrix4d&, const VecX&>())
       .def("aba", &Dynamics::aba);
 
   py::class_<FullPlant, std::shared_ptr<FullPlant>>(m, "FullPlant")
@@ -176,10 +175,10 @@ PYBIND11_MODULE(_fastloop, m) {
   py::class_<Loop>(m, "Loop")
       .def(py::init<const std::vector<std::string>&, const std::vector<int>&,
                     const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
-                    const std::vector<double>&, const std::vector<Vec3>&,
-                    const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&,
-                    const VecX&, int, const Vec3&, const std::vector<int>&, int, double,
-                    const std::vector<int>&, bool, double, int, double, double>())
+                    const std::vector<double>&, const std::vector<Vec3>&, const std::vector<Mat3>&,
+                    const Vec3&, int, const Eigen::Matrix4d&, const VecX&, int, const Vec3&,
+                    const std::vector<int>&, int, double, const std::vector<int>&, bool, double,
+                    int, double, double>())
       .def_property_readonly("nq", &Loop::nq)
       .def_property_readonly("nv", &Loop::nv)
       .def("evaluate", &Loop::evaluate)

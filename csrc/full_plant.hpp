@@ -20,17 +20,17 @@ struct FullPlant {
   bool touched = false;           // a step began: its state is read back
   int n_sub = 1;
   double h = 0;
-  MatX A, demand_map;             // allocation matrix (6 x r) and its weighted pinv (r x 6)
+  MatX A, demand_map;  // allocation matrix (6 x r) and its weighted pinv (r x 6)
   VecX lb, ub, alpha_up, alpha_down, vel_lim, eff_lim;
   double v_min = INFINITY, kp = 0, kd = 0;
   Vec3 c_base = Vec3::Zero();
-  py::object allocate = py::none();   // B_f_ctrl[2:] -> thrusts, for a saturated demand
-  bool compiled_allocation = false;   // the saturated demand by `allocator` (allocation.hpp)
+  py::object allocate = py::none();  // B_f_ctrl[2:] -> thrusts, for a saturated demand
+  bool compiled_allocation = false;  // the saturated demand by `allocator` (allocation.hpp)
   pinuam::Allocator allocator;
-  py::object wind = py::none();       // () -> W_f (3), one draw per physics step
+  py::object wind = py::none();  // () -> W_f (3), one draw per physics step
   // rows (FullPlant._Rows), filled at row k-1 by step k
-  CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a,
-      r_quat, r_nu, r_f_applied;
+  CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a, r_quat,
+      r_nu, r_f_applied;
   // state, read back into the Python plant after the run
   VecX thrust, q_ref, qd_cmd_prev, tau, tau_cmd, qd_raw, hold_sp, hold_qd, q_end, v_end;
   Vec6 B_f_ext = Vec6::Zero(), B_f_applied = Vec6::Zero(), hold_f = Vec6::Zero();
@@ -90,7 +90,6 @@ struct FullPlantStep {
     P.qd_raw = VecX::Zero(n_);
     P.steps = 0;
   }
-
 
   // ---------------------------------------------------------------- the full plant
   // One control step of pinuam.sim.full_plant.FullPlant.step: allocation, then n_sub
@@ -162,8 +161,8 @@ struct FullPlantStep {
   }
 
   // FullPlant._physics: servo torques, rotor (and wind) wrench, ABA at (q, v).
-  VecX physics(FullPlant& P, const VecX& q, const VecX& v, const VecX& q_ref,
-               const VecX& qd_ref, const VecX& qdd_ref) {
+  VecX physics(FullPlant& P, const VecX& q, const VecX& v, const VecX& q_ref, const VecX& qd_ref,
+               const VecX& qdd_ref) {
     const Vec6 F_rotor = fixed_mv(P.A, P.thrust);
     const VecX a_cmd = qdd_ref + P.kp * (q_ref - q.tail(n_)) + P.kd * (qd_ref - v.tail(n_));
     const VecX tau = fixed_mv(P.M_eff, a_cmd) + P.h_m - fixed_mv(P.G_T, Vec6(P.h_b - F_rotor));

@@ -52,8 +52,8 @@ struct MinNorm {
       const double y0 = (a11 * b0 - a01 * b1) * inv;
       const double y1 = (a00 * b1 - a01 * b0) * inv;
       for (int j = 0; j < n_; ++j)
-        qd_[j] = with0 ? qd0_[j] + y0 * Jt_(0, j) + y1 * Jt_(1, j)
-                       : y0 * Jt_(0, j) + y1 * Jt_(1, j);
+        qd_[j] =
+            with0 ? qd0_[j] + y0 * Jt_(0, j) + y1 * Jt_(1, j) : y0 * Jt_(0, j) + y1 * Jt_(1, j);
       return true;
     }
     if (m_ == 3) return ik3(with0);  // linalg._min_norm_3, in floats
@@ -131,13 +131,13 @@ struct MinNorm {
 //   (+ (J_b - J_b0) nu with the second-order midpoint Jacobians at q + dt qd_prev / 2).
 struct GeneralizedTask {
   const Model& model_;
-  Data& data_;     // the loop's Data (CRBA at the kinematics' configuration)
-  Data data_fd_;   // its own Data for the midpoint Jacobians
+  Data& data_;    // the loop's Data (CRBA at the kinematics' configuration)
+  Data data_fd_;  // its own Data for the midpoint Jacobians
   pin::FrameIndex fid_;
   int n_;
   bool on = false, gj_second_ = true;
-  int gj_drift_ = 0;  // 0 control, 1 previous step, 2 none (momentum)
-  double gj_dt_ = 0;  // the control step [s]
+  int gj_drift_ = 0;          // 0 control, 1 previous step, 2 none (momentum)
+  double gj_dt_ = 0;          // the control step [s]
   Vec6 f_gj_ = Vec6::Zero();  // this step's control wrench, for the drift
   MatX gj_G_;                 // H_b^-1 H_bm (6 x n)
   Mat6X gj_Jmid_;             // the EE Jacobian at the step's midpoint (6 x nv)
@@ -193,8 +193,7 @@ struct GeneralizedTask {
     if (gj_second_) {  // the Jacobians at the midpoint of the step
       q_fd_.tail(n_) = q.tail(n_) + (0.5 * gj_dt_) * qd_prev;
       gj_Jmid_.setZero();
-      pin::computeFrameJacobian(model_, data_fd_, q_fd_, fid_, pin::LOCAL_WORLD_ALIGNED,
-                                gj_Jmid_);
+      pin::computeFrameJacobian(model_, data_fd_, q_fd_, fid_, pin::LOCAL_WORLD_ALIGNED, gj_Jmid_);
     }
     const Mat6X& Jsrc = gj_second_ ? gj_Jmid_ : J_;
     const Eigen::Matrix<double, 3, 6> Jb = Jsrc.topLeftCorner<3, 6>();

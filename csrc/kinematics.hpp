@@ -15,10 +15,10 @@ struct BodyKinematics {
   pin::JointIndex root;  // the arm's first joint: its subtree is the arm
   Vec3 c_base;           // the base body's CoG in B, subtracted from the arm's CoM
   bool has_c;
-  int n;                  // arm joints
-  VecX q_body;            // q with the base at the identity
-  Mat6X B_J;              // EE Jacobian in B (6 x nv): linear rows 0-2, angular rows 3-5
-  Mat3X B_J_G;            // Jacobian of B_p_G (3 x nv)
+  int n;        // arm joints
+  VecX q_body;  // q with the base at the identity
+  Mat6X B_J;    // EE Jacobian in B (6 x nv): linear rows 0-2, angular rows 3-5
+  Mat3X B_J_G;  // Jacobian of B_p_G (3 x nv)
   Vec3 B_r_EE = Vec3::Zero(), B_p_G = Vec3::Zero();  // [m]
 
   BodyKinematics(const Model& m, Data& d, pin::FrameIndex ee, int arm_root, const Vec3& c)

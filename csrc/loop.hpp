@@ -30,8 +30,8 @@ class Loop {
        const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
        const std::vector<double>& masses, const std::vector<Vec3>& levers,
        const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
-       const Eigen::Matrix4d& ee_placement, const VecX& armature, int arm_root,
-       const Vec3& c_base, const std::vector<int>& task_rows, int controller, double k0,
+       const Eigen::Matrix4d& ee_placement, const VecX& armature, int arm_root, const Vec3& c_base,
+       const std::vector<int>& task_rows, int controller, double k0,
        const std::vector<int>& cog_axes, bool finite_difference, double epsilon, int eq17,
        double ee_gain, double singular_tol)
       : model_(ModelBuilder::build(kinds, parents, placements, axes, masses, levers, inertias,
@@ -210,7 +210,6 @@ class Loop {
     advance(runs, std::numeric_limits<long long>::max(), block);
   }
 
-
  private:
   // Bind a run's rows and clear its state (and its full plant's).
   void prepare(Run& r) {
@@ -246,7 +245,7 @@ class Loop {
     const Vec3 B_v_e = eq17_(r.pVd + static_cast<size_t>(k) * 3,  // step 2
                              r.pPd + static_cast<size_t>(k - 1) * 3, R, q, v, kin_);
     if (r.ik.is_none() && r.objective.is_none() && r.uav.is_none()) {
-      hover(r, q, v, R);                                  // step 4 -> f_ctrl[2:]
+      hover(r, q, v, R);  // step 4 -> f_ctrl[2:]
       gj_.f_gj_ = r.f_ctrl;
       if (!ik(B_v_e, q, &r)) return stop(r, SINGULAR, k - 1);  // steps 1 and 3 -> qd_
     } else {  // a Python part among them: its StopSimulation is a stop reason
@@ -261,7 +260,7 @@ class Loop {
         return stop(r, code, k - 1);
       }
     }
-    Vec6 a_b;                                             // step 5
+    Vec6 a_b;  // step 5
     if (r.full) {
       if (!r.f_ctrl.allFinite()) return stop(r, DIVERGED, k - 1);
       try {
@@ -278,12 +277,10 @@ class Loop {
     return recorder::after_step(r, k, ik_.qd_);
   }
 
-
   // Steps 4, 1 and 3 when a Python part is among the UAV controller, the IK controller
   // and the objective: each compiled part runs in C++, each Python one is called back
   // with the GIL held only around its call. RUNNING, or SINGULAR from the compiled IK.
-  int mixed_control(Run& r, int k, const Vec3& B_v_e, const VecX& q, const VecX& v,
-                    const Mat3& R) {
+  int mixed_control(Run& r, int k, const Vec3& B_v_e, const VecX& q, const VecX& v, const Mat3& R) {
     if (r.uav.is_none()) {
       hover(r, q, v, R);
     } else {

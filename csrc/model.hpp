@@ -20,17 +20,17 @@ struct UamJointCollectionTpl {
   typedef pin::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
   typedef pin::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
   typedef pin::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
-  typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelFreeFlyer,
-                         JointModelRevoluteUnaligned, JointModelPX, JointModelPY, JointModelPZ,
-                         JointModelPrismaticUnaligned,
-                         boost::recursive_wrapper<
-                             pin::JointModelMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
+  typedef boost::variant<
+      JointModelRX, JointModelRY, JointModelRZ, JointModelFreeFlyer, JointModelRevoluteUnaligned,
+      JointModelPX, JointModelPY, JointModelPZ, JointModelPrismaticUnaligned,
+      boost::recursive_wrapper<pin::JointModelMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
       JointModelVariant;
   typedef boost::variant<
       pin::JointDataRevoluteTpl<Scalar, Options, 0>, pin::JointDataRevoluteTpl<Scalar, Options, 1>,
       pin::JointDataRevoluteTpl<Scalar, Options, 2>, pin::JointDataFreeFlyerTpl<Scalar, Options>,
       pin::JointDataRevoluteUnalignedTpl<Scalar, Options>,
-      pin::JointDataPrismaticTpl<Scalar, Options, 0>, pin::JointDataPrismaticTpl<Scalar, Options, 1>,
+      pin::JointDataPrismaticTpl<Scalar, Options, 0>,
+      pin::JointDataPrismaticTpl<Scalar, Options, 1>,
       pin::JointDataPrismaticTpl<Scalar, Options, 2>,
       pin::JointDataPrismaticUnalignedTpl<Scalar, Options>,
       boost::recursive_wrapper<pin::JointDataMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
@@ -45,11 +45,11 @@ using Data = pin::DataTpl<double, 0, UamJointCollectionTpl>;
 // frame. kinds: Pinocchio's shortname() of each joint.
 struct ModelBuilder {
   static Model build(const std::vector<std::string>& kinds, const std::vector<int>& parents,
-                     const std::vector<Eigen::Matrix4d>& placements,
-                     const std::vector<Vec3>& axes, const std::vector<double>& masses,
-                     const std::vector<Vec3>& levers, const std::vector<Mat3>& inertias,
-                     const Vec3& gravity, int ee_parent, const Eigen::Matrix4d& ee_placement,
-                     const VecX& armature, pin::FrameIndex& fid) {
+                     const std::vector<Eigen::Matrix4d>& placements, const std::vector<Vec3>& axes,
+                     const std::vector<double>& masses, const std::vector<Vec3>& levers,
+                     const std::vector<Mat3>& inertias, const Vec3& gravity, int ee_parent,
+                     const Eigen::Matrix4d& ee_placement, const VecX& armature,
+                     pin::FrameIndex& fid) {
     Model model;
     const size_t nj = kinds.size();
     if (parents.size() != nj || placements.size() != nj || axes.size() != nj ||
@@ -92,7 +92,6 @@ struct ModelBuilder {
   }
 };
 
-
 // ------------------------------------------------------------------------------ plant model
 // The model the full plant integrates (the controllers' model, or one with the bodies
 // of a ModelMismatch), with its own data.
@@ -115,4 +114,3 @@ struct Dynamics {
     return pin::aba(model, data, q, v, tau, fext);
   }
 };
-

@@ -36,8 +36,8 @@ struct Run {
   int last = 0;
   // working state
   VecX q, v, qd_prev, q_dyn, a, f_ctrl;
-  double *pQ = nullptr, *pV = nullptr, *pA = nullptr, *pF = nullptr, *pEE = nullptr,
-         *pPG = nullptr, *pTAU = nullptr;
+  double *pQ = nullptr, *pV = nullptr, *pA = nullptr, *pF = nullptr, *pEE = nullptr, *pPG = nullptr,
+         *pTAU = nullptr;
   const double *pVd = nullptr, *pPd = nullptr;
   // the full plant (None: the paper's plant) and the sensor-noise callback
   std::shared_ptr<FullPlant> full;

@@ -62,7 +62,7 @@ struct HoverPid {
 struct Geometric {
   Vec3 k_x = Vec3::Zero(), k_v = Vec3::Zero(), k_R = Vec3::Zero(), k_Omega = Vec3::Zero();
   double mass = 0, g = 0;
-  Mat3 B_J = Mat3::Zero();   // rotational inertia about the base origin, in B [kg m^2]
+  Mat3 B_J = Mat3::Zero();  // rotational inertia about the base origin, in B [kg m^2]
   Vec3 W_p_ref = Vec3::Zero();
   Vec3 b1d = Vec3::UnitX();  // the heading to hold, in W
   Vec3 tau_trim = Vec3::Zero();
