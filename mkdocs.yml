@@ -111,7 +111,6 @@ nav:
       - pinuam.actuation: api/pinuam.actuation.md
       - pinuam.kinematics: api/pinuam.kinematics.md
       - pinuam.dynamics: api/pinuam.dynamics.md
-      - pinuam.linalg: api/pinuam.linalg.md
       - pinuam.model: api/pinuam.model.md
       - pinuam.compose: api/pinuam.compose.md
       - pinuam.validation: api/pinuam.validation.md

@@ -139,15 +139,13 @@ def _extensions() -> list[Extension]:
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
             ],
             # -O3 (after Python's own flags, so it wins), no -march=native or -ffast-math:
-            # the wheel runs on any CPU of its architecture; no fused multiply-adds, so an
-            # aarch64 build rounds as an x86-64 one does; no debug information (-g0:
+            # the wheel runs on any CPU of its architecture; no debug information (-g0:
             # Python's own CFLAGS carry -g, which doubles the memory the compile needs)
             extra_compile_args=[
                 *(f for d in (*pybind, *includes) for f in ("-isystem", d)),
                 "-std=c++17",
                 "-O3",
                 "-g0",
-                "-ffp-contract=off",
                 "-fvisibility=hidden",
                 "-Wall",
                 "-Wextra",

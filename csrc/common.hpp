@@ -77,25 +77,3 @@ inline double* rows_of(CArray& a, py::ssize_t rows, py::ssize_t cols, const char
 inline pin::SE3 se3_of(const Eigen::Ref<const Eigen::Matrix4d>& M) {
   return pin::SE3(Mat3(M.topLeftCorner<3, 3>()), Vec3(M.topRightCorner<3, 1>()));
 }
-
-// Products in the fixed order of pinuam.linalg.matvec / matmul: column by column,
-// j = 0, 1, ..., one rounding per multiply and per add (built with -ffp-contract=off).
-template <class M, class V>
-VecX fixed_mv(const M& A, const V& x) {
-  VecX out(A.rows());
-  for (Eigen::Index i = 0; i < A.rows(); ++i) out[i] = A(i, 0) * x[0];
-  for (Eigen::Index j = 1; j < A.cols(); ++j)
-    for (Eigen::Index i = 0; i < A.rows(); ++i) out[i] = out[i] + A(i, j) * x[j];
-  return out;
-}
-
-template <class MA, class MB>
-MatX fixed_mm(const MA& A, const MB& B) {
-  MatX out(A.rows(), B.cols());
-  for (Eigen::Index i = 0; i < A.rows(); ++i)
-    for (Eigen::Index l = 0; l < B.cols(); ++l) out(i, l) = A(i, 0) * B(0, l);
-  for (Eigen::Index k = 1; k < A.cols(); ++k)
-    for (Eigen::Index i = 0; i < A.rows(); ++i)
-      for (Eigen::Index l = 0; l < B.cols(); ++l) out(i, l) = out(i, l) + A(i, k) * B(k, l);
-  return out;
-}

@@ -103,7 +103,7 @@ struct FullPlantStep {
     if (qd_.cwiseAbs().maxCoeff() > P.v_min) qd_cmd = qd_.cwiseMax(-P.vel_lim).cwiseMin(P.vel_lim);
     const VecX qdd_ref = (qd_cmd - P.qd_cmd_prev) / r.dt;
     P.qd_cmd_prev = qd_cmd;
-    const VecX demand = fixed_mv(P.demand_map, r.f_ctrl);  // the pseudoinverse thrusts, unsaturated
+    const VecX demand = P.demand_map * r.f_ctrl;  // the pseudoinverse thrusts, unsaturated
     VecX setpoint;
     if ((demand.array() < P.lb.array()).any() || (demand.array() > P.ub.array()).any()) {
       if (P.compiled_allocation) {  // attitude before altitude (allocation.hpp)
@@ -153,8 +153,8 @@ struct FullPlantStep {
     const Mat6 Hinv = data_.Ycrb[1].inverse();
     const VecX& h = pin::nonLinearEffects(model_, data_, q, v);
     const MatX H_bm = M.topRightCorner(6, n_);
-    const MatX G = fixed_mm(Hinv, H_bm);  // H_b^-1 H_bm
-    P.M_eff = M.bottomRightCorner(n_, n_) - fixed_mm(MatX(H_bm.transpose()), G);
+    const MatX G = Hinv * H_bm;  // H_b^-1 H_bm
+    P.M_eff = M.bottomRightCorner(n_, n_) - H_bm.transpose() * G;
     P.G_T = G.transpose();
     P.h_m = h.tail(n_);
     P.h_b = h.head<6>();
@@ -163,9 +163,9 @@ struct FullPlantStep {
   // FullPlant._physics: servo torques, rotor (and wind) wrench, ABA at (q, v).
   VecX physics(FullPlant& P, const VecX& q, const VecX& v, const VecX& q_ref, const VecX& qd_ref,
                const VecX& qdd_ref) {
-    const Vec6 F_rotor = fixed_mv(P.A, P.thrust);
+    const Vec6 F_rotor = P.A * P.thrust;
     const VecX a_cmd = qdd_ref + P.kp * (q_ref - q.tail(n_)) + P.kd * (qd_ref - v.tail(n_));
-    const VecX tau = fixed_mv(P.M_eff, a_cmd) + P.h_m - fixed_mv(P.G_T, Vec6(P.h_b - F_rotor));
+    const VecX tau = P.M_eff * a_cmd + P.h_m - P.G_T * (P.h_b - F_rotor);
     const VecX sat = tau.cwiseMax(-P.eff_lim).cwiseMin(P.eff_lim);
     if (!P.wind.is_none()) {
       const Mat3 R = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
@@ -174,7 +174,7 @@ struct FullPlantStep {
         py::gil_scoped_acquire gil;
         W_f = P.wind().cast<Vec3>();
       }
-      const Vec3 B_f = fixed_mv(Mat3(R.transpose()), W_f);  // wind at the UAV CoG
+      const Vec3 B_f = R.transpose() * W_f;  // wind at the UAV CoG
       P.B_f_ext.head<3>() = B_f;
       P.B_f_ext.tail<3>() = P.c_base.cross(B_f);
       P.B_f_applied = F_rotor + P.B_f_ext;

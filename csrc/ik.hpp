@@ -19,9 +19,25 @@ struct MinNorm {
   MatX Jt_;                // the task's Jacobian (m x n)
   Vec3 b_ = Vec3::Zero();  // the task's right-hand side (m entries used)
   VecX qd_, qd0_;          // the joint rates (n) [rad/s] and eq. 11's qd0 (n)
+  // the m x m Gram system J J^T y = b - J qd0, at most 3 x 3: no heap in the step
+  using Gram = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1>;
+  Gram gram_;
+  Small y_;
+  Eigen::PartialPivLU<Gram> lu_;
 
   MinNorm(int m, int n, double tol)
-      : m_(m), n_(n), tol_(tol), Jt_(MatX::Zero(m, n)), qd_(VecX::Zero(n)), qd0_(VecX::Zero(n)) {}
+      : m_(m),
+        n_(n),
+        tol_(tol),
+        Jt_(MatX::Zero(m, n)),
+        qd_(VecX::Zero(n)),
+        qd0_(VecX::Zero(n)),
+        gram_(Gram::Zero(m, m)),
+        y_(Small::Zero(m)),
+        lu_(m) {
+    if (m < 1 || m > 3) throw std::invalid_argument("a task has 1 to 3 rows");
+  }
 
   // The task of the EE Jacobian: the arm's columns and B_v_e on the task rows.
   void plain_task(const BodyKinematics& kin, const std::vector<int>& rows_, const Vec3& B_v_e) {
@@ -30,94 +46,17 @@ struct MinNorm {
   }
 
   // Eq. 9 / eq. 10 as qd0 + J^T (J J^T)^{-1} (b - J qd0) (pinuam.control.linalg
-  // min_norm_solution / solve_gram), into qd_.
+  // min_norm_solution / solve_gram), into qd_, by an LU of the m x m Gram matrix.
   bool solve(bool with0) {
-    if (m_ == 2) {  // the planar task: closed form in floats, as in Python
-      double a00 = 0, a11 = 0, a01 = 0;
-      for (int j = 0; j < n_; ++j) a00 += Jt_(0, j) * Jt_(0, j);
-      for (int j = 0; j < n_; ++j) a11 += Jt_(1, j) * Jt_(1, j);
-      for (int j = 0; j < n_; ++j) a01 += Jt_(0, j) * Jt_(1, j);
-      const double det = a00 * a11 - a01 * a01;
-      const double tr = 0.5 * (a00 + a11);
-      if (!(det > tol_ * tr * tr)) return false;
-      double b0 = b_[0], b1 = b_[1];
-      if (with0) {
-        double s0 = 0, s1 = 0;
-        for (int j = 0; j < n_; ++j) s0 += Jt_(0, j) * qd0_[j];
-        for (int j = 0; j < n_; ++j) s1 += Jt_(1, j) * qd0_[j];
-        b0 -= s0;
-        b1 -= s1;
-      }
-      const double inv = 1.0 / det;
-      const double y0 = (a11 * b0 - a01 * b1) * inv;
-      const double y1 = (a00 * b1 - a01 * b0) * inv;
-      for (int j = 0; j < n_; ++j)
-        qd_[j] =
-            with0 ? qd0_[j] + y0 * Jt_(0, j) + y1 * Jt_(1, j) : y0 * Jt_(0, j) + y1 * Jt_(1, j);
-      return true;
-    }
-    if (m_ == 3) return ik3(with0);  // linalg._min_norm_3, in floats
-    if (m_ == 1) return ik1(with0);  // linalg._min_norm_1
-    VecX b = b_.head(m_);
-    if (with0) b -= Jt_ * qd0_;
-    const MatX A = Jt_ * Jt_.transpose();
-    const double tr = A.trace() / m_;
-    Eigen::PartialPivLU<MatX> lu(A);
-    if (!(lu.determinant() > tol_ * std::pow(tr, m_))) return false;
-    const VecX y = lu.solve(b);
-    qd_ = Jt_.transpose() * y;
-    if (with0) qd_ = qd0_ + qd_;
-    return true;
-  }
-
-  // The 1-row task (pinuam.control.linalg._min_norm_1): y = b / (J J^T).
-  bool ik1(bool with0) {
-    double a = 0;
-    for (int j = 0; j < n_; ++j) a += Jt_(0, j) * Jt_(0, j);
-    if (!(a > tol_ * a)) return false;
-    double b = b_[0];
-    if (with0) {
-      double s = 0;
-      for (int j = 0; j < n_; ++j) s += Jt_(0, j) * qd0_[j];
-      b -= s;
-    }
-    const double y = b / a;
-    for (int j = 0; j < n_; ++j) qd_[j] = with0 ? qd0_[j] + y * Jt_(0, j) : y * Jt_(0, j);
-    return true;
-  }
-
-  // The 3-row task by the adjugate of J J^T (pinuam.control.linalg._min_norm_3).
-  bool ik3(bool with0) {
-    auto dot = [this](int a, int b) {
-      double s = 0;
-      for (int j = 0; j < n_; ++j) s += Jt_(a, j) * Jt_(b, j);
-      return s;
-    };
-    const double a00 = dot(0, 0), a11 = dot(1, 1), a22 = dot(2, 2);
-    const double a01 = dot(0, 1), a02 = dot(0, 2), a12 = dot(1, 2);
-    const double c00 = a11 * a22 - a12 * a12;
-    const double c01 = a02 * a12 - a01 * a22;
-    const double c02 = a01 * a12 - a02 * a11;
-    const double c11 = a00 * a22 - a02 * a02;
-    const double c12 = a01 * a02 - a00 * a12;
-    const double c22 = a00 * a11 - a01 * a01;
-    const double det = a00 * c00 + a01 * c01 + a02 * c02;
-    const double tr = (a00 + a11 + a22) / 3.0;
-    if (!(det > tol_ * (tr * tr * tr))) return false;
-    double b[3] = {b_[0], b_[1], b_[2]};
-    if (with0)
-      for (int i = 0; i < 3; ++i) {
-        double s = 0;
-        for (int j = 0; j < n_; ++j) s += Jt_(i, j) * qd0_[j];
-        b[i] -= s;
-      }
-    const double inv = 1.0 / det;
-    const double y0 = (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv;
-    const double y1 = (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv;
-    const double y2 = (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv;
-    for (int j = 0; j < n_; ++j)  // left to right, as the Python expression
-      qd_[j] = with0 ? qd0_[j] + y0 * Jt_(0, j) + y1 * Jt_(1, j) + y2 * Jt_(2, j)
-                     : y0 * Jt_(0, j) + y1 * Jt_(1, j) + y2 * Jt_(2, j);
+    Small rhs = b_.head(m_);
+    if (with0) rhs.noalias() -= Jt_ * qd0_;
+    gram_.noalias() = Jt_ * Jt_.transpose();
+    const double tr = gram_.trace() / m_;
+    lu_.compute(gram_);
+    if (!(lu_.determinant() > tol_ * std::pow(tr, m_))) return false;
+    y_ = lu_.solve(rhs);
+    qd_.noalias() = Jt_.transpose() * y_;
+    if (with0) qd_ += qd0_;
     return true;
   }
 };

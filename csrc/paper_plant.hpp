@@ -31,15 +31,10 @@ struct PaperPlant {
     pin::crba(model_, data_, r.q_dyn, pin::Convention::LOCAL);
     const Mat6 Hinv = data_.Ycrb[1].inverse();
     const VecX& tau = pin::rnea(model_, data_, r.q_dyn, r.v, r.a);
-    const Vec6 a_b = fixed_mv(Hinv, Vec6(r.f_ctrl - tau.head<6>()));
-    if (r.pTAU != nullptr) {  // joint torques: rnea(q, v, [0, qdd])_m + H_bm^T a_b
-      double* row = r.pTAU + static_cast<size_t>(k) * n_;
-      for (int j = 0; j < n_; ++j) {
-        double s = 0;
-        for (int i = 0; i < 6; ++i) s += data_.M(i, 6 + j) * a_b[i];
-        row[j] = tau[6 + j] + s;
-      }
-    }
+    const Vec6 a_b = Hinv * (r.f_ctrl - tau.head<6>());
+    if (r.pTAU != nullptr)  // joint torques (eq. 20): rnea(q, v, [0, qdd])_m + H_bm^T a_b
+      Eigen::Map<VecX>(r.pTAU + static_cast<size_t>(k) * n_, n_).noalias() =
+          tau.tail(n_) + data_.M.topRightCorner(6, n_).transpose() * a_b;
     r.v.head<6>() += a_b * dt;
     pin::integrate(model_, r.q, r.v * dt, q_next_);
     r.q.swap(q_next_);  // no allocation per step: the two buffers trade places

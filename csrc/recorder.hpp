@@ -71,12 +71,9 @@ inline void record_kinematics(Run& r, int k, const Vec3& B_r_EE, const Vec3& B_p
 inline int before_step(Run& r, int k, const VecX& q, const Mat3& R, const Vec3& B_r_EE) {
   if (!(R(2, 2) > r.cos_tilt)) return stop(r, DIVERGED, k - 1);
   if (std::isfinite(r.max_ee_error)) {  // |W_p_EE - W_p_des|, W_p_EE = p + R B_r_EE
-    const Vec3 W_p_EE = q.head<3>() + fixed_mv(R, B_r_EE);
-    const double* Pd = r.pPd + static_cast<size_t>(k - 1) * 3;
-    const double d = std::sqrt((W_p_EE[0] - Pd[0]) * (W_p_EE[0] - Pd[0]) +
-                               (W_p_EE[1] - Pd[1]) * (W_p_EE[1] - Pd[1]) +
-                               (W_p_EE[2] - Pd[2]) * (W_p_EE[2] - Pd[2]));
-    if (d > r.max_ee_error) return stop(r, EE_ERROR, k - 1);
+    const Vec3 W_p_EE = q.head<3>() + R * B_r_EE;
+    const Eigen::Map<const Vec3> W_p_des(r.pPd + static_cast<size_t>(k - 1) * 3);
+    if ((W_p_EE - W_p_des).norm() > r.max_ee_error) return stop(r, EE_ERROR, k - 1);
   }
   if (std::isfinite(r.max_uav_translation)) {  // StopChecks: a plain sqrt, as in Python
     const double dx = q[0] - r.x0, dy = q[1] - r.y0;

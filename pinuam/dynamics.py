@@ -20,7 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .linalg import cross
 from .model import UAM
 from .params import PaperParams
 
@@ -192,19 +191,19 @@ def arm_wrench_series(
     m, c, Ic = Y.mass, np.asarray(Y.lever), np.asarray(Y.inertia)
 
     def times_inertia(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # Y * motion
-        f = m * (x[:, :3] - cross(c, x[:, 3:]))
-        n = x[:, 3:] @ Ic.T + cross(c, f)
+        f = m * (x[:, :3] - np.cross(c, x[:, 3:]))
+        n = x[:, 3:] @ Ic.T + np.cross(c, f)
         return f, n
 
     fa, na = times_inertia(B_a_B)
     fv, nv_ = times_inertia(B_nu_B)
     w, v = B_nu_B[:, 3:], B_nu_B[:, :3]
-    f = fa + cross(w, fv)  # Y a + nu x* (Y nu)
-    n = na + cross(w, nv_) + cross(v, fv)
+    f = fa + np.cross(w, fv)  # Y a + nu x* (Y nu)
+    n = na + np.cross(w, nv_) + np.cross(v, fv)
     fg = m * np.einsum("nji,j->ni", W_R_B, uam.model.gravity.linear)  # m R^T g per row
     f_arm = f - B_f_ctrl[:, :3] - fg
-    n_arm = n - cross(c, fg) - B_f_ctrl[:, 3:]
-    n_arm -= cross(c, f_arm)  # moment about the UAV CoG
+    n_arm = n - np.cross(c, fg) - B_f_ctrl[:, 3:]
+    n_arm -= np.cross(c, f_arm)  # moment about the UAV CoG
     return np.column_stack([f_arm, n_arm])
 
 

@@ -19,7 +19,7 @@ from pinuam.errors import ControllerError, ParameterError, SingularTask, StopSim
 from pinuam.model import ModelKind, ModelSpec
 from pinuam.result import METRIC_KEYS, Metrics, Result, RunMeta, quat_to_matrix
 from pinuam.sim import PaperPlant, SimOptions, StopCriteria
-from pinuam.sim.step import eq17_fast, eq17_plain, make_eq17
+from pinuam.sim.step import eq17_plain, make_eq17
 from pinuam.trajectories import Ray, Waypoints, get_trajectory
 
 floats = st.floats(-2.0, 2.0)
@@ -35,24 +35,35 @@ floats = st.floats(-2.0, 2.0)
     q=st.lists(st.floats(-2, 2), min_size=4, max_size=4),
 )
 @settings(max_examples=40, deadline=None)
-def test_eq17_fast_path_equals_the_plain_path(uam4, w, v, quat, q):
+def test_eq17_is_the_velocity_relative_to_the_base_in_B(uam4, w, v, quat, q):
+    """Eq. 17: B_v_e = R^T W_v_des - (B_v_b + B_omega_b x B_r_EE), and its variants."""
     quat = np.array(quat) / np.linalg.norm(quat)
     R = quat_to_matrix(quat[None])[0]
     kin = pinuam.control.step_kinematics(uam4, np.array(q), task_axes=(0, 2), W_R_B=R)
-    v = np.array(v)
-    fast = eq17_fast(w, R.tolist(), v.tolist(), kin.B_r_EE.tolist())
-    plain = eq17_plain(Eq17Variant.FULL, R, kin.B_J_full, v, np.array(w))
-    np.testing.assert_allclose(fast, plain, rtol=1e-12, atol=1e-12)
-    # and the physics: R^T w - (v_b + omega x r) in B
-    expected = R.T @ np.array(w) - (v[:3] + np.cross(v[3:6], kin.B_r_EE))
-    np.testing.assert_allclose(plain, expected, atol=1e-12)
+    v, w = np.array(v), np.array(w)
+    base = v[:3] + np.cross(v[3:6], kin.B_r_EE)  # the EE velocity the base's twist gives, in B
+    cases = {
+        Eq17Variant.FULL: R.T @ w - base,
+        Eq17Variant.NO_OMEGA: R.T @ w - v[:3],
+        Eq17Variant.NO_ROTATION: w - R @ base,
+        Eq17Variant.NO_BASE: R.T @ w,
+    }
+    for variant, expected in cases.items():
+        got = eq17_plain(variant, R, kin.B_J_full, v, w)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12, err_msg=str(variant))
 
 
-def test_make_eq17_takes_the_fast_path_only_for_the_papers_equation():
-    V, P = np.zeros((3, 3)), np.zeros((3, 3))
-    assert make_eq17(Eq17Variant.FULL, 0.0, V, P).__name__ == "fast"
-    assert make_eq17(Eq17Variant.FULL, 1.0, V, P).__name__ == "plain"
-    assert make_eq17(Eq17Variant.NO_OMEGA, 0.0, V, P).__name__ == "plain"
+def test_make_eq17_adds_the_ee_position_feedback(uam4):
+    """W_v_des(k) + ee_gain (W_p_des(k-1) - W_p_EE) enters eq. 17 in place of W_v_des(k)."""
+    kin = pinuam.control.step_kinematics(uam4, np.array([0.3, -0.2, 0.1, 0.4]), task_axes=(0, 2))
+    V = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, -0.2]])
+    P = np.array([[0.5, 0.1, -0.3], [0.0, 0.0, 0.0]])
+    W_p_EE = kin.q[:3] + kin.W_R_B @ kin.B_r_EE
+    for gain in (0.0, 2.0):
+        got = make_eq17(Eq17Variant.FULL, gain, V, P)(1, kin, [], [])
+        W_v = V[1] + gain * (P[0] - W_p_EE)
+        expected = eq17_plain(Eq17Variant.FULL, kin.W_R_B, kin.B_J_full, kin.v, W_v)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
 
 
 # ---------------------------------------------------------------------- options

@@ -33,7 +33,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from pinuam.errors import ParameterError
 
-from ..linalg import matmul, matvec
 from ..model import UAM
 
 __all__ = [
@@ -236,8 +235,8 @@ class JointServos:
         M = pin.crba(uam.model, d, q)
         h = pin.nonLinearEffects(uam.model, d, q, v)
         H_bm = M[:6, 6:]
-        G = matmul(d.Ycrb[1].inverse(), H_bm)  # H_b^-1 H_bm: Ycrb[1] is H_b after the CRBA
-        M_eff = M[6:, 6:] - matmul(np.ascontiguousarray(H_bm.T), G)  # fixed order: pinuam.linalg
+        G = d.Ycrb[1].inverse() @ H_bm  # H_b^-1 H_bm: Ycrb[1] is H_b after the CRBA
+        M_eff = M[6:, 6:] - H_bm.T @ G
         return FloatingBaseModel(M_eff, G.T.copy(), h[6:].copy(), h[:6].copy())
 
     def floating_base_torque(
@@ -279,7 +278,7 @@ class JointServos:
         m = model if model is not None else self.floating_base_model(q, v)
         g = self.gains
         a_cmd = qdd_ref + g.kp * (q_ref - q[7:]) + g.kd * (qd_ref - v[6:])
-        tau = matvec(m.M_eff, a_cmd) + m.h_m - matvec(m.G_T, m.h_b - B_f_base)
+        tau = m.M_eff @ a_cmd + m.h_m - m.G_T @ (m.h_b - B_f_base)
         lim = self.effort_limit
         sat = np.minimum(np.maximum(tau, -lim), lim)
         return ServoTorque(sat, np.abs(tau) > lim, tau)

@@ -4,8 +4,8 @@ All controllers solve for the joint rates ``qd`` (n) [rad/s] that give the task
 velocity ``B_v`` (m) [m/s] of the end effector *relative to the base, in the body
 frame B*, with the body-frame task Jacobian ``J = kin.B_J_task`` (m x n). The
 minimum-norm pseudoinverse is computed as ``J^T (J J^T)^{-1}`` (never
-``np.linalg.pinv``): the m x m system is solved in closed form for m = 2 and by LAPACK
-otherwise (:mod:`pinuam.control.linalg`).
+``np.linalg.pinv``): the m x m Gram system is solved by LAPACK
+(:mod:`pinuam.control.linalg`).
 
 A singular ``J J^T`` (a kinematic singularity) raises
 :class:`~pinuam.errors.SingularTask`; the loop then stops with reason ``"singular"``.

@@ -138,11 +138,8 @@ class CogOffset(Objective):
         a = self._single
         if a is not None:  # planar fast path of the same formula
             return (-2.0 * kin.B_p_G[a]) * kin.B_J_G[a]
-        p, J = kin.B_p_G, kin.B_J_G
-        g = p[self.axes[0]] * J[self.axes[0]]  # summed over the axes in order (no BLAS),
-        for a in self.axes[1:]:  # as the compiled loop does
-            g = g + p[a] * J[a]
-        return -2.0 * g
+        axes = list(self.axes)
+        return -2.0 * (kin.B_p_G[axes] @ kin.B_J_G[axes])
 
     def scaled_gradient(self, kin: StepKinematics, scale: float) -> np.ndarray:
         """``scale * dw/dq`` with the scale folded into the scalar (one array op, hot loop)."""

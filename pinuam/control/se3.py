@@ -39,7 +39,6 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, require_positive
-from ..linalg import cross
 from .uav import UAVController
 
 __all__ = ["GeometricController", "SE3Gains"]
@@ -157,11 +156,11 @@ class GeometricController(UAVController):
         F[2] += self.mass * self.g
         f = float(F @ R[:, 2])
         b3d = F / np.linalg.norm(F)
-        b2d = cross(b3d, self.b1d)
+        b2d = np.cross(b3d, self.b1d)
         b2d /= np.linalg.norm(b2d)
-        Rd = np.column_stack([cross(b2d, b3d), b2d, b3d])
+        Rd = np.column_stack([np.cross(b2d, b3d), b2d, b3d])
         E = Rd.T @ R - R.T @ Rd
         e_R = 0.5 * np.array([E[2, 1], E[0, 2], E[1, 0]])  # vee map
-        M = -self._kR * e_R - self._kW * B_Omega + cross(B_Omega, self.J @ B_Omega)
+        M = -self._kR * e_R - self._kW * B_Omega + np.cross(B_Omega, self.J @ B_Omega)
         tx, ty, tz = self.tau_trim
         return f, float(M[0]) + tx, float(M[1]) + ty, float(M[2]) + tz

@@ -2,7 +2,7 @@ r"""The compiled loop: Section 3.2 with the paper's and the full plant, in C++.
 
 The Python loop (:func:`pinuam.sim.loop._loop` with :class:`~pinuam.sim.plant.PaperPlant`
 or :class:`~pinuam.sim.full_plant.FullPlant`) is the reference implementation. The
-compiled loop (``csrc/fastloop.cpp``) repeats it operation for operation: the same
+compiled loop (``csrc/``, one header per part) computes the same formulas with the same
 Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
 ``jacobianSubtreeCenterOfMass``, ``crba``, ``rnea``, ``nonLinearEffects``, ``aba``,
 ``integrate``, compiled from the pip Pinocchio's headers), eq. 17
@@ -10,7 +10,7 @@ Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
 (:mod:`pinuam.control.ik`, :class:`~pinuam.control.objectives.CogOffset`), the hover PID
 of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and semi-implicit
 Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos and
-ABA, and the stop checks; small products in the order of :mod:`pinuam.linalg`. The
+ABA, and the stop checks, with plain Eigen products where Python has numpy's. The
 tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold the two within
 1e-12 on the paper's runs and compare the compiled parts with their Python versions one
 call at a time; no test asks for the same bits.

@@ -50,7 +50,6 @@ from ..control.se3 import GeometricController
 from ..control.uav import UAVController
 from ..enums import PlantKind, StopReason
 from ..errors import ParameterError, StopSimulation, require_positive
-from ..linalg import cross, matvec
 from ..violations import LimitSet
 from .disturbances import ModelMismatch, SensorNoise, Wind, WindProcess, perturbed_model
 from .plant import Plant
@@ -251,7 +250,7 @@ class FullPlant(Plant):
             qd_cmd = self.servos.clip_rate(qd_cmd).qd
         qdd_ref = (qd_cmd - self.qd_cmd_prev) / self.dt
         self.qd_cmd_prev = qd_cmd
-        demand = matvec(self._demand, B_f_ctrl)  # the pseudoinverse thrusts, unsaturated
+        demand = self._demand @ B_f_ctrl  # the pseudoinverse thrusts, unsaturated
         if (demand < self._lb).any() or (demand > self._ub).any():
             setpoint = self.alloc.allocate(B_f_ctrl[2:]).thrust  # attitude before altitude
         else:
@@ -289,15 +288,15 @@ class FullPlant(Plant):
         """
         # the servos' base wrench: the rotor thrust the motor model predicts from the
         # commands (equal to the actual thrust here; the wind is unknown to them)
-        F_rotor = matvec(self.A, self.thrust)
+        F_rotor = self.A @ self.thrust
         servo = self.servos.floating_base_torque(
             q, v, q_ref, qd_ref, qdd_ref, F_rotor, self._servo_model
         )
         if self.wind_proc.active:
             R = pin.XYZQUATToSE3(q[:7]).rotation
             W_f = self.wind_proc.step() if advance_wind else self.wind_proc.current()
-            B_f = matvec(R.T, W_f)  # wind at the UAV CoG
-            self._B_f_ext = np.concatenate([B_f, cross(self.uam.B_p_CoGbase, B_f)])
+            B_f = R.T @ W_f  # wind at the UAV CoG
+            self._B_f_ext = np.concatenate([B_f, np.cross(self.uam.B_p_CoGbase, B_f)])
             self._B_f_applied = F_rotor + self._B_f_ext
         else:
             self._B_f_applied = F_rotor
@@ -334,7 +333,7 @@ class FullPlant(Plant):
         q, v = self._q_end, self._v_end
         self._servo_model = self.servos.floating_base_model(q, v)
         a = self._physics(q, v, self.q_ref, qd_cmd, np.zeros(self.uam.n_dof), advance_wind=False)
-        self._record_row(last, q, v, a, matvec(self._demand, B_f_ctrl), setpoint)
+        self._record_row(last, q, v, a, self._demand @ B_f_ctrl, setpoint)
 
     # ------------------------------------------------------------------ observation, records
     def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -33,7 +33,6 @@ import pinocchio as pin
 
 from ..dynamics import base_acceleration
 from ..enums import PlantKind
-from ..linalg import matvec
 
 if TYPE_CHECKING:
     from ..actuation.rotors import RotorSet
@@ -208,12 +207,11 @@ class PaperPlant(Plant):
             q_dyn[:] = q
             q_dyn_arm += qd_cmd * dt
             # CRBA fills Ycrb[1], the composite inertia of the whole UAM at the base = H_b;
-            # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 vs 4 us);
-            # the product in a fixed order (pinuam.linalg), repeated by the compiled loop
+            # its analytic spatial-inertia inverse replaces a 6x6 LAPACK solve (0.2 vs 4 us)
             M = crba(model, data, q_dyn)
             tau = rnea(model, data, q_dyn, v, a)
-            a_b = matvec(Ycrb[1].inverse(), B_f_ctrl - tau[:6])
-            tau_rows[k] = tau[6:] + matvec(M[:6, 6:].T, a_b)  # joint torques (module docstring)
+            a_b = Ycrb[1].inverse() @ (B_f_ctrl - tau[:6])
+            tau_rows[k] = tau[6:] + M[:6, 6:].T @ a_b  # joint torques (module docstring)
             v[:6] += a_b * dt
             return integrate(model, q, v * dt), a_b
 

@@ -11,9 +11,7 @@ in body axes:
              = R^T\,{}^W v_{e,k} - \left({}^B v_b + {}^B\omega_b \times {}^B r_{b,EE}\right)
 
 The second term is also what the base columns of the body-frame EE Jacobian give from
-the LOCAL base twist. :func:`eq17_plain` evaluates every variant with numpy;
-:func:`eq17_fast` evaluates the paper's equation (no EE feedback) in Python floats,
-about 3x cheaper on 3-vectors; a test holds them equal.
+the LOCAL base twist. :func:`eq17_plain` evaluates every variant with numpy.
 """
 
 from __future__ import annotations
@@ -25,10 +23,9 @@ import numpy as np
 
 from ..enums import Eq17Variant, StopReason
 from ..kinematics import StepKinematics
-from ..linalg import matvec
 from .options import StopCriteria
 
-__all__ = ["Eq17Fn", "StopChecks", "eq17_fast", "eq17_plain", "make_eq17"]
+__all__ = ["Eq17Fn", "StopChecks", "eq17_plain", "make_eq17"]
 
 #: ``eq17(k, kin, R_l, v_l) -> B_v_e`` (3) [m/s], in B.
 Eq17Fn = Callable[[int, StepKinematics, list, list], np.ndarray]
@@ -54,42 +51,19 @@ def eq17_plain(
     Returns:
         ``B_v_e`` (3) [m/s]: the EE velocity relative to the base, in B.
     """
-    # products in the fixed order of pinuam.linalg (the compiled loop repeats them)
     if variant is Eq17Variant.FULL:
-        return matvec(W_R_B.T, W_v_des) - matvec(B_J_full[:3, :6], v[:6])
+        return W_R_B.T @ W_v_des - B_J_full[:3, :6] @ v[:6]
     if variant is Eq17Variant.NO_OMEGA:
-        return matvec(W_R_B.T, W_v_des) - v[:3]
+        return W_R_B.T @ W_v_des - v[:3]
     if variant is Eq17Variant.NO_ROTATION:
-        return W_v_des - matvec(W_R_B, matvec(B_J_full[:3, :6], v[:6]))
-    return matvec(W_R_B.T, W_v_des)  # NO_BASE
-
-
-def eq17_fast(W_v_des: list, R_l: list, v_l: list, B_r_EE: list) -> np.ndarray:
-    """Eq. 17 (full) in Python floats: ``R^T W_v_des - (B_v_b + B_omega_b x B_r_EE)``.
-
-    Args:
-        W_v_des: Desired EE velocity in W, 3 floats [m/s].
-        R_l: Base orientation as nested lists (``R[i][j]``).
-        v_l: Pinocchio velocity as a list (first 6: LOCAL base twist in B).
-        B_r_EE: EE position relative to the base origin in B, 3 floats [m].
-    """
-    dx, dy, dz = W_v_des
-    vx, vy, vz, wx, wy, wz = v_l[:6]
-    rx, ry, rz = B_r_EE
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_l
-    return np.array(
-        (
-            r00 * dx + r10 * dy + r20 * dz - vx - wy * rz + wz * ry,
-            r01 * dx + r11 * dy + r21 * dz - vy - wz * rx + wx * rz,
-            r02 * dx + r12 * dy + r22 * dz - vz - wx * ry + wy * rx,
-        )
-    )
+        return W_v_des - W_R_B @ (B_J_full[:3, :6] @ v[:6])
+    return W_R_B.T @ W_v_des  # NO_BASE
 
 
 def make_eq17(
     variant: Eq17Variant, ee_gain: float, W_v_des: np.ndarray, W_p_des: np.ndarray
 ) -> Eq17Fn:
-    """The eq. 17 function of a run: the float fast path for the paper's case.
+    """The eq. 17 function of a run (:func:`eq17_plain`, with the EE position feedback).
 
     Args:
         variant: Which form of eq. 17.
@@ -97,18 +71,11 @@ def make_eq17(
         W_v_des: Desired EE velocities per row (N+1, 3) [m/s], in W.
         W_p_des: Desired EE positions per row (N+1, 3) [m], in W.
     """
-    if variant is Eq17Variant.FULL and not ee_gain:
-        V_l = W_v_des.tolist()
-
-        def fast(k: int, kin: StepKinematics, R_l: list, v_l: list) -> np.ndarray:
-            return eq17_fast(V_l[k], R_l, v_l, kin.B_r_EE.tolist())
-
-        return fast
 
     def plain(k: int, kin: StepKinematics, R_l: list, v_l: list) -> np.ndarray:
         W_v = W_v_des[k]
         if ee_gain:
-            W_v = W_v + ee_gain * (W_p_des[k - 1] - kin.q[:3] - matvec(kin.W_R_B, kin.B_r_EE))
+            W_v = W_v + ee_gain * (W_p_des[k - 1] - kin.q[:3] - kin.W_R_B @ kin.B_r_EE)
         return eq17_plain(variant, kin.W_R_B, kin.B_J_full, kin.v, W_v)
 
     return plain
@@ -155,9 +122,9 @@ class StopChecks:
         if not R_l[2][2] > self.cos_tilt:
             return StopReason.DIVERGED
         q = kin.q
-        if self._check_err:  # plain sums and sqrt (not math.dist): the compiled loop's
-            d = (q[:3] + matvec(kin.W_R_B, kin.B_r_EE) - self._P_des[row]).tolist()
-            if math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) > self._emax:
+        if self._check_err:  # |W_p_EE - W_p_des|, W_p_EE = p + W_R_B B_r_EE
+            d = q[:3] + kin.W_R_B @ kin.B_r_EE - self._P_des[row]
+            if math.sqrt(float(d @ d)) > self._emax:
                 return StopReason.EE_ERROR
         if self._check_trans:
             dx, dy = float(q[0]) - self._x0, float(q[1]) - self._y0
