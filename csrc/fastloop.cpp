@@ -183,6 +183,8 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_property_readonly("nv", &Loop::nv)
       .def("evaluate", &Loop::evaluate)
       .def("set_generalized", &Loop::set_generalized)
+      .def("add_objective", &Loop::add_objective)
+      .def("objective_gradient", &Loop::objective_gradient)
       .def("generalized", &Loop::generalized)
       .def("views", [](py::object self) { return self.cast<Loop&>().views(self); })
       .def("set_stop_class", &Loop::set_stop_class)

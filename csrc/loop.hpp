@@ -45,7 +45,8 @@ class Loop {
         paper_(model_, data_),
         full_(model_, data_, ik_.qd_),
         rows_(task_rows),
-        nullspace_(controller == 1) {
+        nullspace_(controller == 1),
+        k0_(k0) {
     if (model_.nq != model_.nv + 1) throw std::invalid_argument("the arm must have 1-DoF joints");
     if (controller != 0 && controller != 1) throw std::invalid_argument("controller: 0 or 1");
     if (eq17 < 0 || eq17 > 3) throw std::invalid_argument("eq17: 0..3");
@@ -70,6 +71,45 @@ class Loop {
   void set_generalized(int drift, bool second_order, double dt, bool with_objective) {
     gj_.configure(drift, second_order, dt);
     nullspace_ = with_objective;
+  }
+
+  // A term c dw/dq of the compiled objective (ObjectiveSum, csrc/objectives.hpp), which
+  // then replaces the CoG objective of the constructor: kind 0 CogOffset (axes, fd, eps),
+  // 1 JointLimitDistance (c, q_mid: n each), 2 Manipulability (analytic).
+  void add_objective(int kind, double weight, const std::vector<int>& axes, bool fd, double eps,
+                     const VecX& c, const VecX& q_mid) {
+    const size_t index = kind == ObjectiveSum::COG            ? objectives_.cogs.size()
+                         : kind == ObjectiveSum::JOINT_LIMITS ? objectives_.limits.size()
+                                                              : objectives_.manips.size();
+    if (kind == ObjectiveSum::COG) {
+      objectives_.cogs.emplace_back(model_, static_cast<int>(kin_.root), kin_.c_base, axes, fd, eps,
+                                    1.0);
+    } else if (kind == ObjectiveSum::JOINT_LIMITS) {
+      if (c.size() != n_ || q_mid.size() != n_)
+        throw std::invalid_argument("joint-limit weights and midpoints: one per joint");
+      objectives_.limits.push_back(JointLimitDistance{c, q_mid});
+    } else if (kind == ObjectiveSum::MANIPULABILITY) {
+      objectives_.manips.emplace_back(rows_, n_);
+    } else {
+      throw std::invalid_argument("objective kind: 0..2");
+    }
+    objectives_.terms.push_back({weight, kind, index});
+    objectives_.g = VecX::Zero(n_);
+  }
+
+  // The compiled objective's gradient dw/dq (n) at q (its arm angles), for the tests'
+  // oracle (the Python objective's gradient).
+  VecX objective_gradient(const VecX& q) {
+    if (!objectives_.active()) throw std::invalid_argument("no compiled objective was added");
+    if (q.size() != nq_) throw std::invalid_argument("q must have nq entries");
+    VecX g = VecX::Zero(n_);
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      kin_.update(q);
+      objectives_.scaled_gradient(q, kin_, 1.0, g);
+    }
+    return g;
   }
 
   // The generalized Jacobian's task (J*, v*) at (q, v) with the control wrench f and the
@@ -345,7 +385,10 @@ class Loop {
       ik_.qd0_ = g;
       return;
     }
-    cog_.scaled_gradient(q, kin_, ik_.qd0_);
+    if (objectives_.active())
+      objectives_.scaled_gradient(q, kin_, k0_, ik_.qd0_);
+    else
+      cog_.scaled_gradient(q, kin_, ik_.qd0_);
   }
 
   // Steps 1 and 3: the task (the EE Jacobian's, or the generalized Jacobian's), the
@@ -368,12 +411,14 @@ class Loop {
   MinNorm ik_;
   GeneralizedTask gj_;
   CogOffset cog_;
+  ObjectiveSum objectives_;  // the compiled objective added by add_objective, if any
   PaperPlant paper_;
   FullPlantStep full_;
   std::mutex mutex_;
   py::object stop_class_ = py::none();
   std::vector<int> rows_;
   bool nullspace_;
+  double k0_;  // eq. 11's gain
   int nq_ = 0, nv_ = 0, n_ = 0, m_ = 0;
   int k_ = 0;               // the step being taken (for the callbacks)
   bool interrupt_ = false;  // a callback met Ctrl-C: the batch stops after this block

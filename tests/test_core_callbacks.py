@@ -10,12 +10,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import pinuam
 from pinuam.control.base import IKController, Objective
-from pinuam.control.objectives import JointLimitDistance
+from pinuam.control.linalg import SINGULAR_TOL
+from pinuam.control.objectives import (
+    CogOffset,
+    JointLimitDistance,
+    Manipulability,
+    WeightedSum,
+    step_kinematics,
+)
 from pinuam.control.se3 import GeometricController, SE3Gains
 from pinuam.errors import JointLimitReached
 from pinuam.sim import fast
@@ -89,10 +96,14 @@ class MidRange(Objective):
         return -2.0 * (kin.q_arm - 0.3)
 
 
-@pytest.mark.parametrize("objective", [MidRange(), "joint-limits"], ids=["user", "builtin"])
+class MyJointLimits(JointLimitDistance):
+    """A subclass of a compiled objective: it may change the gradient, so it is called back."""
+
+
+@pytest.mark.parametrize("objective", [MidRange(), "joint-limits"], ids=["user", "subclass"])
 def test_a_python_objective_under_the_compiled_null_space(uam4, objective) -> None:
     if objective == "joint-limits":
-        objective = JointLimitDistance(uam=uam4)
+        objective = MyJointLimits(uam=uam4)
     kw = {"t_max": 3.0, "k0": 50.0, "objective": objective}
     ref = pinuam.simulate(uam4, "circle", "nullspace", engine="python", **kw)
     got = pinuam.simulate(uam4, "circle", "nullspace", engine="compiled", **kw)
@@ -292,3 +303,84 @@ def test_the_compiled_allocation_against_its_python_oracle(robot, data) -> None:
         np.testing.assert_allclose(wrench, ref.wrench, rtol=0, atol=tol * np.abs(alloc.A).max())
         cost = lambda x: float(np.linalg.norm(alloc.W @ (alloc.A @ x - w)))  # noqa: E731
         assert cost(T) == pytest.approx(cost(ref.thrust), rel=1e-9, abs=tol)
+
+
+def _objectives(uam: pinuam.UAM) -> dict[str, Objective]:
+    """The objectives the compiled loop computes (fast.compiled_objective), a sum included."""
+    return {
+        "joint-limits": JointLimitDistance(uam=uam),
+        "manipulability": Manipulability(),
+        "sum": WeightedSum(
+            [
+                (1.0, CogOffset(axes=(0, 1))),
+                (0.003, JointLimitDistance(uam=uam)),
+                (
+                    0.5,
+                    WeightedSum(
+                        [(2.0, Manipulability()), (1.0, CogOffset(gradient="finite-difference"))]
+                    ),
+                ),
+            ]
+        ),
+    }
+
+
+@pytest.mark.parametrize("robot", ["planar", "hextilt"])
+@pytest.mark.parametrize("name", ["joint-limits", "manipulability", "sum"])
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_the_compiled_objectives_against_their_python_oracles(
+    uam4, hextilt, robot, name, data
+) -> None:
+    """dw/dq of JointLimitDistance, Manipulability and a WeightedSum, compiled and in Python,
+    one call at a time at random joint angles, to 1e-12 of the gradient's largest entry."""
+    from pinuam.control.ik import NullSpace
+
+    uam, rows = (uam4, (0, 2)) if robot == "planar" else (hextilt, (0, 1, 2))
+    obj = _objectives(uam)[name]
+    assert fast.compiled_objective(obj, uam.n_dof) is not None
+    ctrl = NullSpace(objective=obj, k0=1.0)
+    loop = fast.compiled_loop(uam, rows, ctrl, pinuam.Eq17Variant.FULL, 0.0, 2e-3)
+    n = uam.n_dof
+    q_arm = np.array(data.draw(st.lists(st.floats(-1.5, 1.5), min_size=n, max_size=n)))
+    kin = step_kinematics(uam, q_arm, task_axes=rows)
+    A = kin.B_J_task @ kin.B_J_task.T
+    # a singular task (the IK stops there): w = sqrt(max(det A, 0)) of a det at its last bits
+    assume(np.linalg.det(A) > SINGULAR_TOL * (np.trace(A) / len(rows)) ** len(rows))
+    obj.reset(kin)
+    ref = obj.gradient(kin)
+    got = loop.objective_gradient(uam.configuration(q_arm))
+    assert got.shape == ref.shape == (n,)
+    scale = max(1e-300, float(np.max(np.abs(ref))))
+    # eq. 15's forward differences (in the sum) divide last bits by epsilon = 1e-6, and the
+    # manipulability's (J J^T)^-1 J multiplies them by the condition number of J J^T
+    # (about 6e6 at the hextilt's q = (0, 0, 0, 1, 0))
+    cond = float(np.linalg.cond(A))
+    tol = {"joint-limits": 1e-12, "manipulability": max(1e-12, 1e-15 * cond)}.get(
+        name, max(1e-9, 1e-15 * cond)
+    )
+    np.testing.assert_allclose(got, ref, rtol=0, atol=tol * scale)
+
+
+@pytest.mark.parametrize("name", ["joint-limits", "manipulability", "sum"])
+def test_a_null_space_run_with_a_compiled_objective_calls_nothing_back(uam4, name) -> None:
+    """The run stays in C++ (the Python gradient is never called) and equals the Python loop."""
+    obj = _objectives(uam4)[name]
+    kw = {"t_max": 2.0, "k0": 20.0, "objective": obj}
+    ref = pinuam.simulate(uam4, "circle", "nullspace", engine="python", **kw)
+    calls = {"n": 0}
+    gradient = type(obj).gradient
+
+    def counted(self, kin):
+        calls["n"] += 1
+        return gradient(self, kin)
+
+    try:
+        type(obj).gradient = counted  # type: ignore[method-assign]
+        got = pinuam.simulate(uam4, "circle", "nullspace", engine="compiled", **kw)
+    finally:
+        type(obj).gradient = gradient  # type: ignore[method-assign]
+    assert got.meta.engine == "compiled" and calls["n"] == 0
+    assert_close_runs(ref, got, rel=1e-8 if name == "sum" else 1e-10)
+    pinv = pinuam.simulate(uam4, "circle", "pseudoinverse", t_max=2.0)
+    assert float(np.max(np.abs(pinv.q - got.q))) > 1e-4  # the objective acts

@@ -268,6 +268,11 @@ class JointLimitDistance(Objective):
         # d w / d q_i = -c_i (q_i - q_mid_i), zero for unlimited joints
         self._c = np.where(finite, 1.0 / (lo.size * span * span), 0.0)
 
+    @property
+    def gradient_weights(self) -> np.ndarray:
+        """``c_i = 1 / (n (q_M,i - q_m,i)^2)`` (n) [1/rad²], 0 for an unlimited joint."""
+        return self._c
+
     def value(self, kin: StepKinematics) -> float:
         """``w(q)`` (dimensionless)."""
         d = kin.q_arm - self.q_mid

@@ -12,14 +12,15 @@ of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and semi-im
 Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos and
 ABA, and the stop checks, with plain Eigen products where Python has numpy's. The
 tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold the two within
-1e-12 on the paper's runs and compare the compiled parts with their Python versions one
+tolerances on the paper's runs and compare the compiled parts with their Python versions one
 call at a time; no test asks for the same bits.
 
 It applies to the paper's plant and the full plant (its wind, sensor noise and
 saturated allocation call back into Python, the same functions) and an arm of 1-DoF
 joints. The parts it compiles are the ``pseudoinverse``, ``nullspace`` and
 ``generalized-jacobian`` controllers without joint limits, the CoG objective (analytic or
-eq. 15's finite differences), the hover PID and the SE(3) controller
+eq. 15's finite differences), ``JointLimitDistance``, the analytic ``Manipulability`` and a
+``WeightedSum`` of them (:func:`compiled_objective`), the hover PID and the SE(3) controller
 (``csrc/uav.hpp``). Any other IK controller, objective or UAV controller, a user's own
 included, is a Python object that the loop calls back once per step (:func:`_callbacks`),
 holding the GIL only around the call. A plant of the user's own (:func:`unsupported`
@@ -48,10 +49,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..actuation.allocation import Allocator
+from ..control.base import Objective
 from ..control.generalized import GeneralizedJacobian
 from ..control.ik import NullSpace, Pseudoinverse
 from ..control.linalg import SINGULAR_TOL
-from ..control.objectives import CogOffset
+from ..control.objectives import CogOffset, JointLimitDistance, Manipulability, WeightedSum
 from ..control.se3 import GeometricController
 from ..control.uav import HoverController
 from ..enums import DriftModel, Engine, Eq17Variant, GradientMode, StopReason
@@ -90,9 +92,11 @@ __all__ = [
     "BLOCK",
     "REASONS",
     "FastRun",
+    "ObjectiveTerm",
     "available",
     "build_info",
     "compiled_loop",
+    "compiled_objective",
     "resolve_engine",
     "run_batch",
     "unavailable_reason",
@@ -331,11 +335,12 @@ def compiled_loop(
     if isinstance(ctrl, GeneralizedJacobian) and kind == _GENERALIZED:
         gj = (_DRIFT[ctrl.drift], bool(ctrl.second_order), float(dt))
     kind = 1 if with_objective else 0  # a Python controller: the loop's own IK stays unused
+    terms = None if type(obj) is CogOffset else compiled_objective(obj, uam.n_dof)
     exported = _export(uam)
     c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
     rows = tuple(int(a) for a in task_axes)
     key = (
-        (rows, kind, k0, axes, fd, eps, _EQ17[eq17], ee_gain, gj),
+        (rows, kind, k0, axes, fd, eps, _EQ17[eq17], ee_gain, gj, terms),
         _fingerprint(exported, c_base, uam.arm_root_joint),  # a model edited since: new loop
     )
 
@@ -356,6 +361,10 @@ def compiled_loop(
         )
         if gj is not None:
             loop.set_generalized(*gj, with_objective)
+        for code, weight, t_axes, t_fd, t_eps, c, q_mid in terms or ():
+            loop.add_objective(
+                code, weight, list(t_axes), t_fd, t_eps, np.array(c), np.array(q_mid)
+            )
         _self_check(loop, uam, uam.configuration(np.full(uam.n_dof, 0.3)))
         loop.set_stop_class(StopSimulation)  # a callback's stop is a stop reason, as in Python
         return loop
@@ -375,6 +384,54 @@ _IK_CODES = {
 #: the control wrench is always known, so ``auto`` is ``control``.
 _DRIFT = {DriftModel.AUTO: 0, DriftModel.CONTROL: 0, DriftModel.PREVIOUS_STEP: 1,
           DriftModel.MOMENTUM: 2}  # fmt: skip
+
+
+#: Codes of the compiled objectives (``ObjectiveSum`` in ``csrc/objectives.hpp``).
+_COG, _JOINT_LIMITS, _MANIPULABILITY = 0, 1, 2
+
+#: A term of a compiled objective: (code, weight, CoG axes, CoG finite differences, CoG
+#: epsilon, joint-limit weights c, joint-limit midpoints): hashable, a cache key's part.
+ObjectiveTerm = tuple[
+    int, float, tuple[int, ...], bool, float, tuple[float, ...], tuple[float, ...]
+]
+
+
+def compiled_objective(
+    obj: Objective | None, n: int, weight: float = 1.0
+) -> tuple[ObjectiveTerm, ...] | None:
+    """The terms of ``weight * obj`` the compiled loop computes, or None: called back.
+
+    :class:`~pinuam.control.objectives.CogOffset`, :class:`JointLimitDistance` (``n``
+    joints), the analytic :class:`Manipulability` and a :class:`WeightedSum` of them
+    (nested sums flattened, their weights multiplied). Exact types only: a subclass may
+    change the gradient, so it is called back.
+    """
+    t = type(obj)
+    if t is CogOffset:
+        assert isinstance(obj, CogOffset)
+        fd = obj.mode is GradientMode.FINITE_DIFFERENCE
+        return ((_COG, weight, tuple(obj.axes), fd, float(obj.epsilon), (), ()),)
+    if t is JointLimitDistance:
+        assert isinstance(obj, JointLimitDistance)
+        if obj.q_mid.size != n:
+            return None  # the Python objective reports the size error
+        c, mid = tuple(obj.gradient_weights.tolist()), tuple(obj.q_mid.tolist())
+        return ((_JOINT_LIMITS, weight, (), False, 0.0, c, mid),)
+    if t is Manipulability:
+        assert isinstance(obj, Manipulability)
+        if obj.mode is not GradientMode.ANALYTIC:
+            return None
+        return ((_MANIPULABILITY, weight, (), False, 0.0, (), ()),)
+    if t is WeightedSum:
+        assert isinstance(obj, WeightedSum)
+        out: list[ObjectiveTerm] = []
+        for c_i, o in obj.terms:
+            sub = compiled_objective(o, n, weight * c_i)
+            if sub is None:
+                return None
+            out.extend(sub)
+        return tuple(out)
+    return None
 
 
 def _compiled_ik(ctrl: IKController) -> int:
@@ -399,7 +456,9 @@ def _callbacks(loop: Any, r: Any, kin: StepKinematics, ctrl: IKController, uav: 
     """
     kind = _compiled_ik(ctrl)
     python_ik = kind == _PYTHON
-    python_objective = _with_objective(ctrl, kind) and type(ctrl.objective) is not CogOffset
+    python_objective = (
+        _with_objective(ctrl, kind) and compiled_objective(ctrl.objective, kin.uam.n_dof) is None
+    )
     python_uav = type(uav) not in (HoverController, GeometricController)
     if not (python_ik or python_objective or python_uav):
         return  # every part compiled: nothing to call back, no views to make
