@@ -176,6 +176,7 @@ def test_sigint_to_the_command_then_resume(uam3, tmp_path):
         max_ee_error=float("inf"),
         workers=1,
         output=ref_path,
+        engine="python",  # the command's engine: the same code, the same bytes
     )
     assert path.read_bytes() == ref_path.read_bytes()
     assert d["area_m2"] == ref.area_m2
