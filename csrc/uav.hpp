@@ -3,9 +3,10 @@
 // entries (U1 along +z_B [N], body torque [N·m]); step 4 of Section 3.2.
 //
 // Frames: q[0:3] is the base origin in W, R = W_R_B, v[0:3] and v[3:6] the LOCAL (B)
-// linear and angular velocity of the base. SI units. Included by fastloop.cpp after its
-// type aliases (Vec3, Mat3, VecX).
+// linear and angular velocity of the base. SI units.
 #pragma once
+
+#include "common.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -61,7 +62,7 @@ struct HoverPid {
 struct Geometric {
   Vec3 k_x = Vec3::Zero(), k_v = Vec3::Zero(), k_R = Vec3::Zero(), k_Omega = Vec3::Zero();
   double mass = 0, g = 0;
-  Mat3 B_J = Mat3::Zero();   // rotational inertia about the base origin, in B [kg m^2]
+  Mat3 B_J = Mat3::Zero();  // rotational inertia about the base origin, in B [kg m^2]
   Vec3 W_p_ref = Vec3::Zero();
   Vec3 b1d = Vec3::UnitX();  // the heading to hold, in W
   Vec3 tau_trim = Vec3::Zero();

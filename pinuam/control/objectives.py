@@ -138,11 +138,8 @@ class CogOffset(Objective):
         a = self._single
         if a is not None:  # planar fast path of the same formula
             return (-2.0 * kin.B_p_G[a]) * kin.B_J_G[a]
-        p, J = kin.B_p_G, kin.B_J_G
-        g = p[self.axes[0]] * J[self.axes[0]]  # summed over the axes in order (no BLAS),
-        for a in self.axes[1:]:  # as the compiled loop does
-            g = g + p[a] * J[a]
-        return -2.0 * g
+        axes = list(self.axes)
+        return -2.0 * (kin.B_p_G[axes] @ kin.B_J_G[axes])
 
     def scaled_gradient(self, kin: StepKinematics, scale: float) -> np.ndarray:
         """``scale * dw/dq`` with the scale folded into the scalar (one array op, hot loop)."""
@@ -270,6 +267,11 @@ class JointLimitDistance(Objective):
         span = hi_f - lo_f
         # d w / d q_i = -c_i (q_i - q_mid_i), zero for unlimited joints
         self._c = np.where(finite, 1.0 / (lo.size * span * span), 0.0)
+
+    @property
+    def gradient_weights(self) -> np.ndarray:
+        """``c_i = 1 / (n (q_M,i - q_m,i)^2)`` (n) [1/rad²], 0 for an unlimited joint."""
+        return self._c
 
     def value(self, kin: StepKinematics) -> float:
         """``w(q)`` (dimensionless)."""
