@@ -91,6 +91,8 @@ using CArray = py::array_t<double, py::array::c_style>;
 using ForceVector = std::vector<pin::Force>;
 
 #include "allocation.hpp"
+#include "integrators.hpp"
+#include "joint_stops.hpp"
 #include "uav.hpp"
 using pinuam::Geometric;
 using pinuam::HoverPid;
@@ -228,6 +230,25 @@ struct Dynamics {
     fext[1] = pin::Force(B_f);
     return pin::aba(model, data, q, v, tau, fext);
   }
+  // One physics step (csrc/integrators.hpp) with tau and B_f held: for the tests.
+  std::pair<VecX, VecX> step(const VecX& q0, const VecX& v0, const VecX& tau, const Vec6& B_f,
+                             double h, const std::string& integrator) const {
+    Data data(model);
+    ForceVector fext(model.njoints, pin::Force::Zero());
+    fext[1] = pin::Force(B_f);
+    VecX q = q0, v = v0;
+    auto accel = [&](const VecX& qs, const VecX& vs) {
+      return VecX(pin::aba(model, data, qs, vs, tau, fext));
+    };
+    const VecX a = accel(q, v);
+    if (integrator == "euler")
+      pinuam::euler_step(model, q, v, a, h);
+    else if (integrator == "rk4")
+      pinuam::rk4_step(model, q, v, h, accel, a);
+    else
+      throw std::invalid_argument("integrator must be euler or rk4");
+    return {q, v};
+  }
 };
 
 // The full plant of one run (pinuam.sim.full_plant.FullPlant): rotors with first-order
@@ -247,9 +268,15 @@ struct FullPlant {
   bool compiled_allocation = false;   // the saturated demand by `allocator` (allocation.hpp)
   pinuam::Allocator allocator;
   py::object wind = py::none();       // () -> W_f (3), one draw per physics step
+  // the joints' stops and friction (joint_stops.hpp); rk4: else semi-implicit Euler
+  pinuam::PassiveJoints passive;
+  bool rk4 = false;
+  std::unique_ptr<Model> model_aug;  // dyn->model with the implicit step's extra armature
+  VecX arm0, tau_servo, tau_stop, tau_fric;
+  pinuam::PassiveJoints::Torques pt;
   // rows (FullPlant._Rows), filled at row k-1 by step k
   CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a,
-      r_quat, r_nu, r_f_applied;
+      r_quat, r_nu, r_f_applied, r_tau_servo, r_tau_stop, r_tau_fric;
   // state, read back into the Python plant after the run
   VecX thrust, q_ref, qd_cmd_prev, tau, tau_cmd, qd_raw, hold_sp, hold_qd, q_end, v_end;
   Vec6 B_f_ext = Vec6::Zero(), B_f_applied = Vec6::Zero(), hold_f = Vec6::Zero();
@@ -582,6 +609,15 @@ class Loop {
     rows_of(P.r_quat, rows, 4, "quat");
     rows_of(P.r_nu, rows, 6, "nu");
     rows_of(P.r_f_applied, rows, 6, "B_f_applied");
+    rows_of(P.r_tau_servo, rows, n_, "joint_servo_torque");
+    rows_of(P.r_tau_stop, rows, n_, "joint_stop_torque");
+    rows_of(P.r_tau_fric, rows, n_, "joint_friction_torque");
+    if (!P.passive.sized(n_)) throw std::invalid_argument("joint stop arrays must have n entries");
+    P.model_aug = std::make_unique<Model>(P.dyn->model);
+    P.arm0 = P.dyn->model.armature;
+    P.tau_servo = VecX::Zero(n_);
+    P.tau_stop = VecX::Zero(n_);
+    P.tau_fric = VecX::Zero(n_);
     P.fext.assign(P.dyn->model.njoints, pin::Force::Zero());
     P.data = std::make_unique<Data>(P.dyn->model);
     P.touched = false;
@@ -789,9 +825,11 @@ class Loop {
         record_row(P, k - 1, q, v, a, demand, setpoint);
         a_first = a.head<6>();
       }
-      v += a * P.h;
-      pin::integrate(P.dyn->model, q, v * P.h, q_next_);
-      q.swap(q_next_);  // no allocation per step: the two buffers trade places
+      if (P.rk4)  // the servo torques and the wrench held, the passive torques per stage
+        pinuam::rk4_step(P.dyn->model, q, v, P.h,
+                         [&](const VecX& qs, const VecX& vs) { return held_accel(P, qs, vs); }, a);
+      else
+        pinuam::euler_step(P.dyn->model, q, v, a, P.h);
     }
     P.q_ref = P.q_ref + qd_cmd * r.dt;
     P.q_end = q;
@@ -836,10 +874,58 @@ class Loop {
       P.B_f_applied = F_rotor;
     }
     P.fext[1] = pin::Force(P.B_f_applied);
-    P.tau_full.tail(n_) = sat;
-    P.tau = sat;
+    P.tau_servo = sat;
     P.tau_cmd = tau;
-    return pin::aba(P.dyn->model, *P.data, q, v, P.tau_full, P.fext);
+    return passive_aba(P, q, v);
+  }
+
+  // The stops' and friction's torques (joint_stops.hpp) and ABA (FullPlant._physics):
+  // RK4 explicit, Euler implicit through an extra armature; P.tau what acted.
+  VecX passive_aba(FullPlant& P, const VecX& q, const VecX& v) {
+    pinuam::PassiveJoints::Torques& t = P.pt;
+    P.passive.torques(q.tail(n_), v.tail(n_), t);
+    if (P.rk4) {
+      P.tau_full.tail(n_) = P.tau_servo + t.tau_f + t.tau_s;
+      P.tau = P.tau_full.tail(n_);
+      P.tau_fric = t.tau_f;
+      P.tau_stop = t.tau_s;
+      return pin::aba(P.dyn->model, *P.data, q, v, P.tau_full, P.fext);
+    }
+    const double h = P.h;
+    const VecX arm_f = h * t.c_f;
+    VecX arm_s = h * t.c_s + (h * h) * t.k_s;
+    const VecX push = t.tau_s.array().sign();  // +1 at a lower stop, -1 at an upper one
+    VecX tau_s = t.tau_s - (h * t.k_s).cwiseProduct(v.tail(n_));
+    P.model_aug->armature.tail(n_) = P.arm0.tail(n_) + arm_f + arm_s;
+    P.tau_full.tail(n_) = P.tau_servo + t.tau_f + tau_s;
+    VecX a = pin::aba(*P.model_aug, *P.data, q, v, P.tau_full, P.fext);
+    VecX acted = tau_s - arm_s.cwiseProduct(a.tail(n_));
+    bool release = false;  // a stop that would pull: the joint leaves it in this step
+    for (Eigen::Index i = 0; i < n_; ++i)
+      if (acted[i] * push[i] < 0) {
+        release = true;
+        tau_s[i] = 0.0;
+        arm_s[i] = 0.0;
+      }
+    if (release) {  // this step without those stops (unilateral: they only push)
+      P.model_aug->armature.tail(n_) = P.arm0.tail(n_) + arm_f + arm_s;
+      P.tau_full.tail(n_) = P.tau_servo + t.tau_f + tau_s;
+      a = pin::aba(*P.model_aug, *P.data, q, v, P.tau_full, P.fext);
+      acted = tau_s - arm_s.cwiseProduct(a.tail(n_));
+    }
+    P.tau_fric = t.tau_f - arm_f.cwiseProduct(a.tail(n_));
+    P.tau_stop = acted;
+    P.tau = P.tau_servo + P.tau_fric + P.tau_stop;
+    return a;
+  }
+
+  // FullPlant._held_accel: an RK4 stage, the step's servo torques and wrench held.
+  VecX held_accel(FullPlant& P, const VecX& q, const VecX& v) {
+    pinuam::PassiveJoints::Torques t;
+    P.passive.torques(q.tail(n_), v.tail(n_), t);
+    VecX tau = VecX::Zero(nv_);
+    tau.tail(n_) = P.tau_servo + t.tau_f + t.tau_s;
+    return pin::aba(P.dyn->model, *P.data, q, v, tau, P.fext);
   }
 
   // FullPlant._record_row: row k, its state, the inputs applied from it, ABA's a.
@@ -861,6 +947,9 @@ class Loop {
     put(P.r_quat, q.segment<4>(3));
     put(P.r_nu, v.head<6>());
     put(P.r_f_applied, P.B_f_applied);
+    put(P.r_tau_servo, P.tau_servo);
+    put(P.r_tau_stop, P.tau_stop);
+    put(P.r_tau_fric, P.tau_fric);
   }
 
   // Eq. 17 (pinuam.sim.step.eq17_fast / eq17_plain); v is the state k-1.
@@ -1197,7 +1286,9 @@ PYBIND11_MODULE(_fastloop, m) {
                     const std::vector<double>&, const std::vector<Vec3>&,
                     const std::vector<Mat3>&, const Vec3&, int, const Eigen::Matrix4d&,
                     const VecX&>())
-      .def("aba", &Dynamics::aba);
+      .def("aba", &Dynamics::aba)
+      .def("step", &Dynamics::step, py::arg("q"), py::arg("v"), py::arg("tau"), py::arg("B_f"),
+           py::arg("h"), py::arg("integrator"));
 
   py::class_<FullPlant, std::shared_ptr<FullPlant>>(m, "FullPlant")
       .def(py::init<>())
@@ -1234,6 +1325,18 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("quat_rows", &FullPlant::r_quat)
       .def_readwrite("nu_rows", &FullPlant::r_nu)
       .def_readwrite("B_f_applied_rows", &FullPlant::r_f_applied)
+      .def_readwrite("joint_servo_torque", &FullPlant::r_tau_servo)
+      .def_readwrite("joint_stop_torque", &FullPlant::r_tau_stop)
+      .def_readwrite("joint_friction_torque", &FullPlant::r_tau_fric)
+      .def_readwrite("rk4", &FullPlant::rk4)
+      .def("set_joints",
+           [](FullPlant& P, const VecX& lower, const VecX& upper, const VecX& k_stop,
+              const VecX& d_stop, const VecX& damping, const VecX& friction, double v_s) {
+             P.passive = pinuam::PassiveJoints{lower, upper, k_stop, d_stop, damping, friction, v_s};
+           })
+      .def_readonly("tau_servo", &FullPlant::tau_servo)
+      .def_readonly("tau_stop", &FullPlant::tau_stop)
+      .def_readonly("tau_fric", &FullPlant::tau_fric)
       .def_readwrite("thrust", &FullPlant::thrust)
       .def_readwrite("q_ref", &FullPlant::q_ref)
       .def_readwrite("qd_cmd_prev", &FullPlant::qd_cmd_prev)

@@ -44,6 +44,7 @@ from .run_store import kept_run, manifest_path, save_run, spec_hash
 from .sim import SimOptions, simulate
 from .sim.disturbances import ModelMismatch, SensorNoise, Wind
 from .sim.full_plant import FullPlant
+from .sim.integrators import INTEGRATORS
 from .sim.plant import Plant
 from .sim.setup import build_controller, check_redundancy, default_dt, plan_run
 from .trajectories import Trajectory, Waypoints, get_trajectory
@@ -88,7 +89,19 @@ _COMPOSE_KEYS = ("base", "arm", "mount", "ee", "name", "max_thrust")
 _TRAJ_KEYS = ("name", "waypoints", "durations", "ta")
 _CTRL_KEYS = ("name", "label", "k0", "objective", "gradient", "limits")
 _LIMIT_KEYS = ("qd_max", "margin")
-_PLANT_KEYS = ("kind", "physics_dt", "wind", "noise", "mismatch", "seed", "seeds", "rotors")
+_PLANT_KEYS = (
+    "kind",
+    "physics_dt",
+    "wind",
+    "noise",
+    "mismatch",
+    "seed",
+    "seeds",
+    "rotors",
+    "joint_friction",
+    "joint_stops",
+    "integrator",
+)
 _WIND_KEYS = ("mean", "gust_std", "gust_tau")
 _NOISE_KEYS = ("position", "attitude", "velocity", "rate", "joint", "joint_rate")
 _ROTOR_KEYS = ("layout", "arm_length", "thrust_max", "thrust_min", "height")
@@ -489,6 +502,9 @@ class PlantChoice:
         mismatch: Factors on the plant's masses, inertias and CoG offsets.
         seeds: Seeds of the wind gusts and the noise; one run per seed.
         rotors: The rotor set (``None``: the model's default).
+        joint_friction: The URDF joint damping and friction (default on).
+        joint_stops: Physical stops at the URDF position limits (default on).
+        integrator: ``euler`` (default) or ``rk4`` (:mod:`pinuam.sim.integrators`).
     """
 
     kind: PlantKind = PlantKind.PAPER
@@ -498,6 +514,9 @@ class PlantChoice:
     mismatch: ModelMismatch | None = None
     seeds: tuple[int, ...] = (0,)
     rotors: RotorSet | None = None
+    joint_friction: bool = True
+    joint_stops: bool = True
+    integrator: str = "euler"
 
     def wind_for(self, seed: int) -> Wind | None:
         """The wind of the run with ``seed``."""
@@ -525,6 +544,8 @@ class PlantChoice:
                               "mismatch": self.mismatch}  # fmt: skip
         if self.physics_dt is not None:
             kw["physics_dt"] = self.physics_dt
+        kw.update(joint_friction=self.joint_friction, joint_stops=self.joint_stops,
+                  integrator=self.integrator)  # fmt: skip
         return FullPlant(self.rotors, **kw)
 
 
@@ -550,6 +571,11 @@ def _plant(value: Any) -> PlantChoice:
     physics_dt = _opt(d, "physics_dt", _num, "plant")
     if physics_dt is not None and not physics_dt > 0:
         raise ParameterError(f"plant.physics_dt must be positive [s], got {physics_dt}")
+    integrator = _str(d.get("integrator", "euler"), "plant.integrator")
+    if integrator not in INTEGRATORS:
+        raise ParameterError(
+            f"plant.integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}"
+        )
     mismatch = None
     if "mismatch" in d:
         m = _table(d["mismatch"], "plant.mismatch", ("mass", "inertia", "cog"))
@@ -558,6 +584,8 @@ def _plant(value: Any) -> PlantChoice:
         kind, physics_dt, _disturbance(d.get("wind"), "wind", _WIND_KEYS),
         _disturbance(d.get("noise"), "noise", _NOISE_KEYS), mismatch, seeds,
         _rotors(d["rotors"]) if "rotors" in d else None,
+        _bool(d.get("joint_friction", True), "plant.joint_friction"),
+        _bool(d.get("joint_stops", True), "plant.joint_stops"), integrator,
     )  # fmt: skip
     choice.wind_for(0), choice.noise_for(0)  # validate the presets and values now
     return choice

@@ -36,7 +36,11 @@ key                         shape      content
 ``rotor_thrust``            (N, r)     actual thrust of each rotor [N]
 ``rotor_thrust_cmd``        (N, r)     commanded thrust: the control wrench's demand [N]
 ``rotor_thrust_setpoint``   (N, r)     the allocation's thrusts within the limits [N]
-``joint_torque``            (N, n)     joint torque after saturation [N·m]
+``joint_torque``            (N, n)     joint torque that acted: the servo's (after
+                                       saturation) plus the stop and friction [N·m]
+``joint_servo_torque``      (N, n)     the servo's torque after saturation [N·m]
+``joint_stop_torque``       (N, n)     the joint stops' torque [N·m]
+``joint_friction_torque``   (N, n)     the joint damping and friction torque [N·m]
 ``B_f_ext``                 (N, 6)     other external wrench on the base (wind), at the
                                        base origin in B, force then torque [N, N·m]
 ``a``                       (N, nv)    generalized acceleration ABA computed from the

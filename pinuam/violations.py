@@ -632,8 +632,9 @@ def _commands(result: Result, limits: LimitSet) -> list[tuple[_Command, Array, A
         out.append((c, -limits.qd_max, limits.qd_max))
     tau = _extra(result, "joint_torque_cmd", (N, n))
     if tau is not None and np.any(np.isfinite(limits.tau_max)):
-        gave = _extra(result, "joint_torque", (N, n))
-        c = _Command(ViolationKind.SERVO_SATURATION, tau, "joint_torque_cmd", gave, "joint_torque")
+        name = "joint_servo_torque" if "joint_servo_torque" in result.extras else "joint_torque"
+        gave = _extra(result, name, (N, n))
+        c = _Command(ViolationKind.SERVO_SATURATION, tau, "joint_torque_cmd", gave, name)
         out.append((c, -limits.tau_max, limits.tau_max))
     lo, hi = limits.rotor_thrust_min, limits.rotor_thrust_max
     if lo is not None and hi is not None:
@@ -692,8 +693,11 @@ def check_run(
     check(ViolationKind.JOINT_POSITION, result.q, limits.q_lower, limits.q_upper, "q")
     check(ViolationKind.JOINT_SPEED, result.qd, -limits.qd_max, limits.qd_max, "qd")
     if np.any(np.isfinite(limits.tau_max)):
-        tau = _extra(result, "joint_torque", result.q.shape)
-        name = "inverse_dynamics" if tau is None else "joint_torque"
+        # the actuators' torque against their effort limit: a full plant's servo torque
+        # (its joint_torque adds the stops and friction, which are not the servos')
+        name = "joint_servo_torque" if "joint_servo_torque" in result.extras else "joint_torque"
+        tau = _extra(result, name, result.q.shape)
+        name = "inverse_dynamics" if tau is None else name
         tau = joint_torques(uam, result) if tau is None else tau
         check(ViolationKind.JOINT_TORQUE, tau, -limits.tau_max, limits.tau_max, name)
     thrusts = _rotor_thrusts(result, limits, rotors)

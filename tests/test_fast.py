@@ -27,6 +27,9 @@ pytestmark = pytest.mark.skipif(not fast.available(), reason="the compiled loop 
 
 FIELDS = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE", "U", "B_p_G", "B_w_arm")
 TOL = 1e-12
+#: The full plant's: its integrator and joint model use plain Eigen / numpy products
+#: (assert_same_full_run).
+FULL_TOL = 1e-10
 
 
 def assert_same_run(
@@ -47,8 +50,10 @@ def assert_same_run(
     assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
     assert set(a.extras) == set(b.extras)
     for name in a.extras:
-        err = float(np.max(np.abs(a.extras[name] - b.extras[name]))) if a.extras[name].size else 0.0
-        assert err <= tol, f"extras[{name!r}]: {err:.3g}"
+        x = a.extras[name]
+        err = float(np.max(np.abs(x - b.extras[name]))) if x.size else 0.0
+        scale = max(1.0, float(np.max(np.abs(x)))) if rel and x.size else 1.0
+        assert err <= tol * scale, f"extras[{name!r}]: {err:.3g} (scale {scale:.3g})"
 
 
 @pytest.fixture(scope="module")
@@ -231,6 +236,9 @@ EXTRAS = (
     "joint_rate_cmd",
     "B_f_ext",
     "a",
+    "joint_servo_torque",
+    "joint_stop_torque",
+    "joint_friction_torque",
 )
 
 
@@ -240,12 +248,17 @@ def _full_pair(uam, trajectory, make_plant, **kw):
     return ref, got
 
 
-def assert_same_full_run(ref, got, tol: float = TOL) -> None:
-    assert_same_run(ref, got, tol)
+def assert_same_full_run(ref, got, tol: float = FULL_TOL) -> None:
+    """Relative to each array's largest entry (at least 1): the full plant's integrator
+    (world-frame base velocity, csrc/integrators.hpp) and joint model use plain Eigen
+    products, numpy's in Python, whose sums round in different orders; over a run the
+    engines differ by up to ~1e-11 (they agreed to 1e-12 with fixed-order products)."""
+    assert_same_run(ref, got, tol, rel=True)
     assert set(ref.extras) == set(got.extras)
     for name in EXTRAS:
-        err = float(np.max(np.abs(ref.extras[name] - got.extras[name])))
-        assert err <= tol, f"{name}: {err:.3g}"
+        x = ref.extras[name]
+        err = float(np.max(np.abs(x - got.extras[name])))
+        assert err <= tol * max(1.0, float(np.max(np.abs(x)))), f"{name}: {err:.3g}"
 
 
 @pytest.mark.parametrize("controller", ["pseudoinverse", "nullspace"])
@@ -270,22 +283,13 @@ def test_full_plant_disturbances_equal(models) -> None:
             mismatch=ModelMismatch(mass=1.1, cog=1.05),
         )
 
-    ref, got = _full_pair(models[4], "circle", make, controller="nullspace", t_max=4.0)
-    # The gusts saturate the rotors from row ~1840: from there the compiled allocation's
-    # bounded least squares and numpy's round differently (each call within 1e-9 of the
-    # other: tests/test_core_callbacks.py), and the base, an open-loop double integrator in
-    # x, carries the difference up. Before it the rows agree to 1e-12; after it, the run's
-    # metrics agree.
-    demand, setpoint = ref.extras["rotor_thrust_cmd"], ref.extras["rotor_thrust_setpoint"]
-    first = int(np.argmax(np.any(np.abs(setpoint - demand) > 1e-12, axis=1)))
-    assert 100 < first < ref.n_steps
-    assert str(ref.stop_reason) == str(got.stop_reason) and ref.n_steps == got.n_steps
-    for name in FIELDS:
-        x, y = getattr(ref, name)[:first], getattr(got, name)[:first]
-        assert float(np.max(np.abs(x - y))) <= TOL, name
-    m_ref, m_got = ref.metrics(), got.metrics()
-    for name in ("max_translation_m", "max_rotation_rad", "max_ee_error_m"):
-        assert getattr(m_got, name) == pytest.approx(getattr(m_ref, name), rel=1e-4), name
+    ref, got = _full_pair(models[4], "circle", make, controller="nullspace", t_max=3.4)
+    # The paper's PID holds no position: the wind carries the UAM away and from about
+    # 3.5 s its motion is chaotic (a 1e-14 difference between the engines grows 1e8-fold
+    # in 0.2 s). Until then the rows agree to 1e-12 relative. (With the former LOCAL-twist
+    # integrator the gusts saturated the rotors from row ~1840 instead.)
+    assert_same_full_run(ref, got)
+    assert np.abs(ref.W_p_B[-1] - ref.W_p_B[0]).max() > 0.1  # the wind did carry it
 
 
 def test_full_plant_saturation_equal(models) -> None:
@@ -395,7 +399,10 @@ def test_armature_is_part_of_the_compiled_model() -> None:
     for plant in ("paper", "full"):
         ref = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="python")
         got = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="compiled")
-        assert_same_run(ref, got)
+        if plant == "full":  # assert_same_full_run says why
+            assert_same_run(ref, got, FULL_TOL, rel=True)
+        else:
+            assert_same_run(ref, got)
 
 
 def test_a_stop_raised_by_a_plant_callback_is_a_stop_reason(models, monkeypatch) -> None:

@@ -18,6 +18,7 @@ from pinuam.errors import ParameterError
 from pinuam.result import Result
 from pinuam.sim.disturbances import ModelMismatch, SensorNoise, Wind
 from pinuam.sim.full_plant import FullPlant
+from pinuam.sim.integrators import euler_step
 from pinuam.trajectories import Waypoints
 from pinuam.violations import ViolationKind
 
@@ -106,7 +107,11 @@ def test_model_mismatch_changes_the_plant_not_the_controllers(hextilt):
 
 
 def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):
-    """a[k] = ABA(state k, inputs k); with h = dt the rows integrate to the next state."""
+    """a[k] = ABA(state k, inputs k); with h = dt the rows integrate to the next state.
+
+    ``joint_torque`` is what acted (servo, friction and stops): ABA on the plain model
+    with it gives the recorded ``a`` although the step treated friction implicitly.
+    """
     uam = pinuam.UAM.planar(4)
     plant = FullPlant(physics_dt=2e-3)
     r = pinuam.simulate(uam, "circle", "nullspace", plant=plant, t_max=0.4)
@@ -126,11 +131,10 @@ def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):
         tau = np.concatenate([np.zeros(6), back.extras["joint_torque"][k]])
         a = pin.aba(model, data, Q[k], V[k], tau, fext)
         np.testing.assert_allclose(a, back.extras["a"][k], rtol=1e-12, atol=1e-12)
-        v_next = V[k] + a * dt
+        # the semi-implicit Euler step with the base's linear velocity in W
+        q_next, v_next = euler_step(model, Q[k], V[k], a, dt)
         np.testing.assert_allclose(v_next, V[k + 1], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(
-            pin.integrate(model, Q[k], v_next * dt), Q[k + 1], rtol=1e-12, atol=1e-12
-        )
+        np.testing.assert_allclose(q_next, Q[k + 1], rtol=1e-12, atol=1e-12)
     for key, cols in (("rotor_thrust", 4), ("rotor_thrust_cmd", 4), ("joint_torque", 4),
                       ("B_f_ext", 6), ("a", model.nv)):  # fmt: skip
         assert back.extras[key].shape == (len(back.t), cols), key

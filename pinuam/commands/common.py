@@ -217,6 +217,26 @@ def add_plant_arguments(p: argparse.ArgumentParser) -> None:
         help="plant bodies differ from the controllers' model by these factors",
     )
     g.add_argument("--seed", type=int, default=None, help="seed of the wind gusts and noise")
+    g.add_argument(
+        "--no-joint-friction",
+        dest="joint_friction",
+        action="store_false",
+        default=None,
+        help="full plant: drop the URDF joint damping and friction (on by default)",
+    )
+    g.add_argument(
+        "--no-joint-stops",
+        dest="joint_stops",
+        action="store_false",
+        default=None,
+        help="full plant: no physical stops at the URDF position limits (on by default)",
+    )
+    g.add_argument(
+        "--integrator",
+        choices=("euler", "rk4"),
+        default=None,
+        help="full plant's physics integrator: euler (semi-implicit, default) or rk4",
+    )
 
 
 def plant_from_args(args: argparse.Namespace) -> Any:
@@ -231,7 +251,9 @@ def plant_from_args(args: argparse.Namespace) -> Any:
 
     kind = parse_enum(PlantKind, args.plant, "plant")
     extra = {"--physics-dt": args.physics_dt, "--wind": args.wind, "--noise": args.noise,
-             "--mismatch": args.mismatch}  # fmt: skip
+             "--mismatch": args.mismatch, "--integrator": args.integrator,
+             "--no-joint-friction": args.joint_friction,
+             "--no-joint-stops": args.joint_stops}  # fmt: skip
     given = [k for k, v in extra.items() if v is not None]
     if args.seed is not None and args.wind is None and args.noise is None:
         raise ParameterError("--seed seeds --wind gusts and --noise: give one of them")
@@ -248,6 +270,9 @@ def plant_from_args(args: argparse.Namespace) -> Any:
         kw["noise"] = SensorNoise.preset(args.noise, args.seed or 0)
     if args.mismatch is not None:
         kw["mismatch"] = ModelMismatch.parse(args.mismatch)
+    for key in ("joint_friction", "joint_stops", "integrator"):
+        if getattr(args, key) is not None:
+            kw[key] = getattr(args, key)
     return FullPlant(**kw)
 
 

@@ -597,6 +597,11 @@ def _full_plant(plant: FullPlant) -> Any:
     P.joint_torque_cmd, P.joint_rate_cmd = rows.joint_torque_cmd, rows.joint_rate_cmd
     P.B_f_ext_rows, P.a_rows, P.quat_rows = rows.B_f_ext, rows.a, rows.quat
     P.nu_rows, P.B_f_applied_rows = rows.nu, rows.B_f_applied
+    P.joint_servo_torque, P.joint_stop_torque = rows.joint_servo_torque, rows.joint_stop_torque
+    P.joint_friction_torque = rows.joint_friction_torque
+    pj = plant.passive
+    P.set_joints(pj.lower, pj.upper, pj.k_stop, pj.d_stop, pj.damping, pj.friction, pj.v_s)
+    P.rk4 = plant.integrator == "rk4"
     P.thrust, P.q_ref, P.qd_cmd_prev = plant.thrust, plant.q_ref, plant.qd_cmd_prev
     P.B_f_ext, P.B_f_applied = plant._B_f_ext, plant._B_f_applied
     return P
@@ -613,6 +618,7 @@ def _write_back(plant: FullPlant, P: Any) -> None:
     if P.steps > 0:
         plant._q_end, plant._v_end = P.q_end, P.v_end
     plant._qd_raw, plant._tau, plant._tau_cmd = P.qd_raw, P.tau, P.tau_cmd
+    plant._tau_servo, plant._tau_stop, plant._tau_fric = P.tau_servo, P.tau_stop, P.tau_fric
     plant._B_f_ext, plant._B_f_applied = P.B_f_ext, P.B_f_applied
 
 

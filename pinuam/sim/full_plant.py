@@ -12,8 +12,9 @@ physics steps of ``h`` (1 kHz by default). Per control step:
    reference ``q_ref(t) = q_ref,k-1 + qd_cmd (t - t_k-1)``, ``qdd_ref = (qd_cmd -
    qd_cmd,k-1) / dt``.
 
-Per physics step (semi-implicit Euler, first order in ``h``; ``docs/real_plant.md``
-shows the convergence):
+Per physics step (semi-implicit Euler with the base's linear velocity in W, first order
+in ``h``, or RK4: :mod:`pinuam.sim.integrators`; ``docs/real_plant.md`` shows the
+convergence):
 
 3. the servos' computed torque on the floating-base model
    (:meth:`~pinuam.actuation.JointServos.floating_base_torque`: the arm's inertia as seen
@@ -23,16 +24,23 @@ shows the convergence):
    servos' model terms (CRBA, ``nonLinearEffects``) at the control rate;
 4. the motors' first-order response (RotorS time constants) moves each thrust toward its
    command (:func:`~pinuam.actuation.rotors.motor_step`, exact for a held command);
-5. ``a = ABA(q, v, [0, tau_arm], f_ext)`` with the rotor wrench ``A T`` plus the wind on
-   the base body (joint 1, in its LOCAL frame B), gravity inside ABA;
-6. ``v += a h``, ``q = integrate(q, v h)``.
+5. the joints' passive torques: the URDF position limits as unilateral stops, the URDF
+   damping and Coulomb friction (:mod:`pinuam.actuation.joint_stops`), implicit in the
+   Euler step;
+6. ``a = ABA(q, v, [0, tau_arm], f_ext)`` with ``tau_arm`` the servo, friction and stop
+   torques, the rotor wrench ``A T`` plus the wind on the base body (joint 1, in its
+   LOCAL frame B), gravity inside ABA;
+7. the integrator's step (:func:`~pinuam.sim.integrators.euler_step`, or
+   :func:`~pinuam.sim.integrators.rk4_step` with the servo torques, thrusts and wind
+   held over the step and the passive torques evaluated at each stage).
 
 Rows (one per control step): row ``k`` records the state ``k``, the inputs applied from
-it (thrusts, joint torques, external wrench) and ``a``, the acceleration ABA computed
-from that state and those inputs (Pinocchio's LOCAL convention). With ``h = dt`` the
-rows replay exactly in another engine: ``v_k+1 = v_k + a_k dt``, ``q_k+1 = q_k (+) v_k+1
-dt``. ``B_a_B`` keeps the paper plant's meaning: row ``k``, the base acceleration of the
-step that reached it (from the state ``k-1``).
+it (thrusts, joint torques: the servos' plus friction and stops, external wrench) and
+``a``, the acceleration ABA computed from that state and those inputs (Pinocchio's LOCAL
+convention). With ``h = dt`` and the Euler integrator the rows replay exactly in another
+engine: ``a_k = ABA(q_k, v_k, joint_torque_k, f_k)`` on the plain model, ``(q_k+1,
+v_k+1) = euler_step(q_k, v_k, a_k, dt)``. ``B_a_B`` keeps the paper plant's meaning:
+row ``k``, the base acceleration of the step that reached it (from the state ``k-1``).
 """
 
 from __future__ import annotations
@@ -44,6 +52,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..actuation.allocation import Allocator
+from ..actuation.joint_stops import PassiveJoints
 from ..actuation.rotors import RotorSet, default_rotors, motor_step  # noqa: F401 (docs)
 from ..actuation.servos import JointServos, ServoGains
 from ..control.se3 import GeometricController
@@ -53,6 +62,7 @@ from ..errors import ParameterError, StopSimulation, require_positive
 from ..linalg import cross, matvec
 from ..violations import LimitSet
 from .disturbances import ModelMismatch, SensorNoise, Wind, WindProcess, perturbed_model
+from .integrators import INTEGRATORS, euler_step, rk4_step
 from .plant import Plant
 from .setup import default_dt
 
@@ -91,6 +101,13 @@ class _Rows:
     quat: np.ndarray
     nu: np.ndarray
     B_f_applied: np.ndarray
+    joint_servo_torque: np.ndarray
+    joint_stop_torque: np.ndarray
+    joint_friction_torque: np.ndarray
+
+
+#: The stability bound of classical RK4 on the negative real axis, ``|lambda h| <= 2.785``.
+RK4_REAL_STABILITY = 2.785
 
 
 class FullPlant(Plant):
@@ -109,6 +126,10 @@ class FullPlant(Plant):
         wind: Wind on the base.
         noise: Sensor noise on the state the controllers see.
         mismatch: How the plant's bodies differ from the controllers' model.
+        joint_friction: Model the URDF joint damping and Coulomb friction (default on).
+        joint_stops: Make the URDF position limits physical stops (default on).
+        integrator: ``"euler"`` (semi-implicit, default) or ``"rk4"``
+            (:mod:`pinuam.sim.integrators`).
     """
 
     kind = PlantKind.FULL
@@ -125,7 +146,17 @@ class FullPlant(Plant):
         wind: Wind | None = None,
         noise: SensorNoise | None = None,
         mismatch: ModelMismatch | None = None,
+        joint_friction: bool = True,
+        joint_stops: bool = True,
+        integrator: str = "euler",
     ) -> None:
+        if integrator not in INTEGRATORS:
+            raise ParameterError(
+                f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}"
+            )
+        for name, flag in (("joint_friction", joint_friction), ("joint_stops", joint_stops)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise ParameterError(f"{name} must be True or False, got {flag!r}")
         for name, value, cls in (
             ("rotors", rotors, RotorSet),
             ("servo_gains", servo_gains, ServoGains),
@@ -146,6 +177,8 @@ class FullPlant(Plant):
         self.effort_limit, self.velocity_limit = effort_limit, velocity_limit
         self.wind, self.noise, self.mismatch = wind or Wind(), noise or SensorNoise(), mismatch
         self.adds_noise = self.noise.active
+        self.joint_friction, self.joint_stops = bool(joint_friction), bool(joint_stops)
+        self.integrator = integrator
 
     # ------------------------------------------------------------------ set-up
     def default_dt(self, uam: UAM) -> float | None:
@@ -207,7 +240,8 @@ class FullPlant(Plant):
         self.rng = np.random.default_rng(self.noise.seed)
         r, n, nv = len(self.rotor_set), uam.n_dof, uam.model.nv
         N = n_steps + 1
-        self.rows = _Rows(*(np.zeros((N, c)) for c in (r, r, r, n, n, n, 6, nv, 4, 6, 6)))
+        self.rows = _Rows(*(np.zeros((N, c)) for c in (r, r, r, n, n, n, 6, nv, 4, 6, 6, n, n, n)))
+        self._reset_joints(q0)
         # the unsaturated demand of the allocation (its weighted pseudoinverse), and what
         # the step needs to skip the bounded solve and the motor model's exponentials
         self._demand = np.linalg.pinv(self.alloc.W @ self.A) @ self.alloc.W
@@ -221,6 +255,36 @@ class FullPlant(Plant):
         self.qd_cmd_prev = np.zeros(n)
         self._qd_raw = np.zeros(n)  # the IK's last command (row 0 of a run stopped at once)
         self.thrust = np.zeros(r)
+
+    def _reset_joints(self, q0: np.ndarray) -> None:
+        """The passive joint model at the physics step (:mod:`pinuam.actuation.joint_stops`).
+
+        Raises:
+            ParameterError: ``rk4`` on joints too stiff for it at this step.
+        """
+        uam, n = self.uam, self.uam.n_dof
+        H = pin.crba(self.model, self.model.createData(), q0)
+        H = np.triu(H) + np.triu(H, 1).T
+        m_min = 1.0 / np.diag(np.linalg.inv(H))[6:]  # the base and every other joint free
+        self.passive = PassiveJoints.build(
+            uam.q_lower, uam.q_upper, m_min, np.diag(H)[6:], self.h, uam.model.damping[6:],
+            uam.model.friction[6:], stops=self.joint_stops, joint_friction=self.joint_friction,
+        )  # fmt: skip
+        self._arm0 = np.array(self.model.armature, dtype=float)
+        self._model_aug = pin.Model(self.model)  # ABA's extra armature of the implicit step
+        self._tau_servo = np.zeros(n)
+        self._tau_stop, self._tau_fric = np.zeros(n), np.zeros(n)
+        if self.integrator == "rk4":
+            pj = self.passive
+            lam_h = self.h * (pj.damping + pj.friction / pj.v_s + pj.d_stop) / m_min
+            i = int(np.argmax(lam_h))
+            if lam_h[i] > RK4_REAL_STABILITY:
+                raise ParameterError(
+                    f"integrator 'rk4' is unstable at physics_dt = {self.h:g} s: joint {i + 1}'s "
+                    f"damping and friction slope give |lambda| h = {lam_h[i]:.3g} > "
+                    f"{RK4_REAL_STABILITY}; use 'euler' (implicit in them), a smaller "
+                    "physics_dt or joint_friction=False"
+                )
 
     # ------------------------------------------------------------------ rows and steps
     def initial_acceleration(
@@ -270,8 +334,10 @@ class FullPlant(Plant):
             if s == 0:  # row k-1: its state and the inputs applied from it
                 self._record_row(k - 1, q, v, a, demand, setpoint)
                 a_first = a[:6]
-            v += a * h
-            q = pin.integrate(self.model, q, v * h)
+            if self.integrator == "euler":
+                q, v[:] = euler_step(self.model, q, v, a, h)
+            else:
+                q, v[:] = rk4_step(self.model, q, v, h, self._held_accel, a)
         self.q_ref = self.q_ref + qd_cmd * self.dt
         # a copy: the loop's v is advanced in place by the next step, and a step cut short
         # (a StopSimulation) must leave the last row at the state k-1
@@ -302,9 +368,44 @@ class FullPlant(Plant):
         else:
             self._B_f_applied = F_rotor
         self.fext[1] = pin.Force(self._B_f_applied)
-        self._tau_full[6:] = self._tau = servo.tau
+        self._tau_servo = servo.tau
         self._tau_cmd = servo.tau_unsaturated
-        return np.array(pin.aba(self.model, self.data, q, v, self._tau_full, self.fext))
+        qj, qd = q[7:], v[6:]
+        tau_f, tau_s, c_f, c_s, k_s = self.passive.torques(qj, qd)
+        if self.integrator == "rk4":  # explicit: the stages evaluate them again
+            self._tau_full[6:] = self._tau = servo.tau + tau_f + tau_s
+            self._tau_fric, self._tau_stop = tau_f, tau_s
+            return np.array(pin.aba(self.model, self.data, q, v, self._tau_full, self.fext))
+        # implicit, linearised (joint_stops module docstring): an extra armature
+        h = self.h
+        arm_f, arm_s = h * c_f, h * c_s + (h * h) * k_s
+        push = np.sign(tau_s)  # +1 at a lower stop, -1 at an upper one, 0 off
+        tau_s = tau_s - (h * k_s) * qd
+        self._model_aug.armature = np.concatenate([self._arm0[:6], self._arm0[6:] + arm_f + arm_s])
+        self._tau_full[6:] = servo.tau + tau_f + tau_s
+        a = np.array(pin.aba(self._model_aug, self.data, q, v, self._tau_full, self.fext))
+        acted = tau_s - arm_s * a[6:]
+        release = acted * push < 0  # it would pull: the joint leaves its stop in this step
+        if release.any():  # this step without those stops (unilateral: they only push)
+            tau_s = np.where(release, 0.0, tau_s)
+            arm_s = np.where(release, 0.0, arm_s)
+            self._model_aug.armature = np.concatenate(
+                [self._arm0[:6], self._arm0[6:] + arm_f + arm_s]
+            )
+            self._tau_full[6:] = servo.tau + tau_f + tau_s
+            a = np.array(pin.aba(self._model_aug, self.data, q, v, self._tau_full, self.fext))
+            acted = tau_s - arm_s * a[6:]
+        self._tau_fric = tau_f - arm_f * a[6:]  # the torques that acted
+        self._tau_stop = acted
+        self._tau = servo.tau + self._tau_fric + self._tau_stop
+        return a
+
+    def _held_accel(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """ABA at ``(q, v)`` with the step's servo torques and wrench held (an RK4 stage)."""
+        tau_f, tau_s, _, _, _ = self.passive.torques(q[7:], v[6:])
+        tau = np.zeros(self.model.nv)
+        tau[6:] = self._tau_servo + tau_f + tau_s
+        return np.array(pin.aba(self.model, self.data, q, v, tau, self.fext))
 
     def _record_row(
         self, k: int, q: np.ndarray, v: np.ndarray, a: np.ndarray, demand: np.ndarray,
@@ -323,6 +424,9 @@ class FullPlant(Plant):
         rows.quat[k] = q[3:7]
         rows.nu[k] = v[:6]
         rows.B_f_applied[k] = self._B_f_applied
+        rows.joint_servo_torque[k] = self._tau_servo
+        rows.joint_stop_torque[k] = self._tau_stop
+        rows.joint_friction_torque[k] = self._tau_fric
 
     def _finish_row(self, last: int) -> None:
         """Row ``last`` (no step left from it): its state with the last command held."""
@@ -374,6 +478,9 @@ class FullPlant(Plant):
             "joint_rate_cmd": rows.joint_rate_cmd[sl].copy(),
             "B_f_ext": rows.B_f_ext[sl].copy(),
             "a": rows.a[sl].copy(),
+            "joint_servo_torque": rows.joint_servo_torque[sl].copy(),
+            "joint_stop_torque": rows.joint_stop_torque[sl].copy(),
+            "joint_friction_torque": rows.joint_friction_torque[sl].copy(),
         }
 
     def limit_set(self, uam: UAM) -> LimitSet:
@@ -411,7 +518,14 @@ class FullPlant(Plant):
             "plant": str(self.kind),
             "physics_dt_s": self.h,
             "control_dt_s": self.dt,
-            "integrator": "semi-implicit Euler (v += a h, q = integrate(q, v h))",
+            "integrator": self.integrator,
+            "integrator_model": (
+                "semi-implicit Euler, base linear velocity in W, passive joint torques "
+                "implicit (linearised)"
+                if self.integrator == "euler"
+                else "RK4 on (W_p, W_R_B exp(theta), q; W_v, B_w, qd), controls held"
+            ),
+            "joints": self.passive.to_dict(),
             "rotors": self.rotor_set.to_dict(),
             "gravity_mps2": [float(x) for x in self.model.gravity.linear],
             "servo_gains": {"kp": self.servo_gains.kp, "kd": self.servo_gains.kd},

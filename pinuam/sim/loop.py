@@ -177,6 +177,8 @@ def simulate(
     task_axes: tuple[int, ...] | None = None,
     trim: bool | None = None,
     engine: str | Engine | None = None,
+    joint_friction: bool | None = None,
+    integrator: str | None = None,
 ) -> Result:
     """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
 
@@ -213,16 +215,41 @@ def simulate(
         task_axes: Axes of the EE task.
         trim: Trimmed hover start.
         engine: ``"auto"``, ``"python"`` or ``"compiled"`` (:class:`SimOptions`).
+        joint_friction: ``plant="full"`` only: model the URDF joint damping and friction
+            (default ``True``; :class:`~pinuam.sim.full_plant.FullPlant`).
+        integrator: ``plant="full"`` only: ``"euler"`` (default) or ``"rk4"``.
 
     Raises:
         ParameterError, ControllerError, TrajectoryError: a bad or unknown option, an
             option given twice or one that does not apply.
     """
+    plant = _full_plant_keywords(plant, joint_friction, integrator)
     given: dict[str, Any] = {"dt": dt, "t_max": t_max, "stop": stop, "eq17": eq17}
     given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim, engine=engine)
     opts = _options(options, given)
     p = _prepare(uam, trajectory, controller, opts, plant, q0, k0, objective, gradient, gains, uav)
     return _execute([p])[0]
+
+
+def _full_plant_keywords(
+    plant: Plant | str | None, joint_friction: bool | None, integrator: str | None
+) -> Plant | str | None:
+    """``plant="full"`` with :func:`simulate`'s full-plant keywords, which apply to it only.
+
+    Raises:
+        ParameterError: a keyword with another plant (give a configured ``FullPlant``).
+    """
+    pairs = (("joint_friction", joint_friction), ("integrator", integrator))
+    kw: dict[str, Any] = {k: v for k, v in pairs if v is not None}
+    if not kw:
+        return plant
+    if not (isinstance(plant, str) and plant.strip().lower() == PlantKind.FULL.value):
+        raise ParameterError(
+            f"{', '.join(kw)} only apply to plant='full' (or give FullPlant({', '.join(kw)}=...))"
+        )
+    from .full_plant import FullPlant
+
+    return FullPlant(**kw)
 
 
 def _execute(prepared: list[_Prepared]) -> list[Result]:
