@@ -10,7 +10,8 @@ energy and angular momentum drift of the former LOCAL-twist step, of the semi-im
 Euler with the base's linear velocity in W, and of RK4; (b) the open-loop convergence
 (joint torques and base wrench held over each 2 ms control step) on the planar 4-DOF arm
 and the hextilt; (c) the closed-loop convergence of the full plant at a fixed 500 Hz
-control rate (hextilt, pseudoinverse, joint friction off so that RK4 is stable).
+control rate (planar 4-DOF arm and hextilt, pseudoinverse, joint friction off so that
+RK4 is stable on the hextilt).
 """
 
 from __future__ import annotations
@@ -72,29 +73,33 @@ def open_loop_table() -> tuple[str, list]:
 
 
 def closed_loop_table() -> tuple[str, list]:
-    uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
-    traj = Waypoints([[0.0, 0.0, 0.0], [0.03, 0.0, 0.02]], durations=(1.5,), ta=0.5)
-
-    def final(h: float, method: str) -> np.ndarray:
-        plant = FullPlant(physics_dt=h, control_dt=2e-3, integrator=method, joint_friction=False)
-        r = pinuam.simulate(uam, traj, "pseudoinverse", plant=plant)
-        return np.concatenate([r.W_p_B[-1], r.q[-1]])
-
     out = [
-        "| integrator | error at h = 1, 0.5, 0.25, 0.125 ms (vs RK4 at 2 ms / 128) "
+        "| robot | integrator | error at h = 1, 0.5, 0.25, 0.125 ms (vs RK4 at 2 ms / 128) "
         "| observed orders |",
-        "|---|---|---|",
+        "|---|---|---|---|",
     ]
     rows = []
-    ref = final(2e-3 / 128, "rk4")
-    for method in ("euler", "rk4"):
-        errs = [
-            float(np.linalg.norm(final(h, method) - ref)) for h in (1e-3, 5e-4, 2.5e-4, 1.25e-4)
-        ]
-        orders = [float(np.log2(errs[i] / errs[i + 1])) for i in range(len(errs) - 1)]
-        out.append(f"| {method} | {', '.join(f'{e:.2e}' for e in errs)} | "
-                   f"{', '.join(f'{p:.2f}' for p in orders)} |")  # fmt: skip
-        rows.append({"method": method, "errors": errs, "orders": orders})
+    for robot in ("planar-4", "hextilt_flying_arm_5"):
+        planar = robot == "planar-4"
+        uam = pinuam.UAM.planar(4) if planar else pinuam.UAM.from_example_robot_data(robot)
+        end = [[0.0, 0.0], [0.03, 0.02]] if planar else [[0.0, 0.0, 0.0], [0.03, 0.0, 0.02]]
+        traj = Waypoints(end, durations=(1.5,), ta=0.5)
+
+        def final(h: float, method: str, uam=uam, traj=traj) -> np.ndarray:
+            plant = FullPlant(
+                physics_dt=h, control_dt=2e-3, integrator=method, joint_friction=False
+            )
+            r = pinuam.simulate(uam, traj, "pseudoinverse", plant=plant)
+            return np.concatenate([r.W_p_B[-1], r.q[-1]])
+
+        ref = final(2e-3 / 128, "rk4")
+        for method in ("euler", "rk4"):
+            hs = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
+            errs = [float(np.linalg.norm(final(h, method) - ref)) for h in hs]
+            orders = [float(np.log2(errs[i] / errs[i + 1])) for i in range(len(errs) - 1)]
+            out.append(f"| {robot} | {method} | {', '.join(f'{e:.2e}' for e in errs)} | "
+                       f"{', '.join(f'{p:.2f}' for p in orders)} |")  # fmt: skip
+            rows.append({"robot": robot, "method": method, "errors": errs, "orders": orders})
     return "\n".join(out), rows
 
 
@@ -105,7 +110,7 @@ def main() -> None:
     data = {}
     for title, fn in (("(a) torque-free tumble, h = 1 ms, 1 s", tumble_table),
                       ("(b) open loop, inputs held over 2 ms", open_loop_table),
-                      ("(c) closed loop, hextilt, 500 Hz control", closed_loop_table)):  # fmt: skip
+                      ("(c) closed loop, 500 Hz control", closed_loop_table)):  # fmt: skip
         text, rows = fn()
         print(f"#### {title}\n\n{text}\n", flush=True)
         data[fn.__name__] = rows

@@ -177,7 +177,7 @@ def test_physics_converges_at_first_order_in_its_step(hextilt):
         r = pinuam.simulate(hextilt, traj, "pseudoinverse", plant=FullPlant(physics_dt=h))
         return np.concatenate([r.W_p_B[-1], r.q[-1]])
 
-    ref = final(2.5e-5)  # benchmarks/real_plant.py: ratios 1.2, 1.5, 1.9, 2.0 from h = 2 ms
+    ref = final(2.5e-5)  # docs/real_plant.md table 5c: first order in the closed loop
     e1, e2 = (np.linalg.norm(final(h) - ref) for h in (5e-4, 2.5e-4))
     assert 1.7 < e1 / e2 < 2.4, (e1, e2)
 

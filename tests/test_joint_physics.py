@@ -126,8 +126,8 @@ def test_friction_is_in_the_recorded_joint_torque_and_is_what_acted(hextilt):
     off = pinuam.simulate(hextilt, traj, "pseudoinverse", plant="full", joint_friction=False,
                           engine="python")  # fmt: skip
     assert np.all(off.extras["joint_friction_torque"] == 0.0)
-    # without friction the servos track exactly; with it the wrist servos, whose gains
-    # scale with their 1e-4 kg m^2 inertias, lag by about f / (kp m) (docs/real_plant.md)
+    # without friction the servos track exactly; with it the servos, whose gains scale
+    # with the joints' inertias, lag by about f / (kp m) (docs/real_plant.md, Reading)
     assert off.ee_error.max() < 1e-3 < r.ee_error.max()
 
 
