@@ -144,7 +144,14 @@ def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):
 
 
 def test_the_recorded_rows_agree_with_mujoco(hextilt_circle):
-    """An independent engine: MuJoCo's qacc for the recorded state and inputs."""
+    """An independent engine: MuJoCo's qacc for the recorded state and inputs.
+
+    MuJoCo's own joint damping and limits are off (tests/test_mujoco_crosscheck.py); the
+    recorded ``joint_torque`` carries the full plant's friction and stop torques, so both
+    see the same generalized forces. Only forward dynamics is compared: MuJoCo's Euler
+    also integrates its free joint's linear velocity in the world frame, but treats
+    damping implicitly in its own way, so trajectories would differ at O(h).
+    """
     mujoco = pytest.importorskip("mujoco")
     from test_mujoco_crosscheck import Pair
 

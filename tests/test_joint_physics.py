@@ -205,3 +205,17 @@ def test_the_options_from_the_cli_and_an_experiment_file(tmp_path):
         parse_experiment({"robot": "planar-4dof", "plant": {"kind": "full", "integrator": "ab2"}})
     with pytest.raises(ParameterError, match="plant.joint_friction must be true or false"):
         parse_experiment({"robot": "planar-4dof", "plant": {"kind": "full", "joint_friction": 1}})
+
+
+@pytest.mark.skipif(not fast.available(), reason="compiled loop not built")
+def test_the_engines_agree_on_a_run_pressed_into_its_stops(hextilt):
+    """The hextilt circle (pseudoinverse): joints 2 and 3 reach their stops at 2.9 s, the
+    servos saturate only at 3.4 s; the two engines' stop torques agree to 1e-10."""
+    runs = [pinuam.simulate(hextilt, "circle", "pseudoinverse", plant="full", t_max=4.0,
+                            engine=e) for e in ("python", "compiled")]  # fmt: skip
+    py, c = runs
+    tau_s = py.extras["joint_stop_torque"]
+    assert np.abs(tau_s[:, 1]).max() > 0.5 and np.abs(tau_s[:, 2]).max() > 0.1
+    for key in ("joint_stop_torque", "joint_friction_torque", "joint_torque"):
+        np.testing.assert_allclose(c.extras[key], py.extras[key], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(c.q, py.q, rtol=0, atol=1e-12)

@@ -9,10 +9,12 @@ Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
 (:mod:`pinuam.sim.step`), eq. 9-11 and the CoG objective of eq. 13-15
 (:mod:`pinuam.control.ik`, :class:`~pinuam.control.objectives.CogOffset`), the hover PID
 of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and semi-implicit
-Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos and
-ABA, and the stop checks; small products in the order of :mod:`pinuam.linalg`. The
+Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos, joint
+stops and friction (``csrc/joint_stops.hpp``), ABA and its integrators
+(``csrc/integrators.hpp``), and the stop checks; small products in the order of
+:mod:`pinuam.linalg` (the full plant's integrator and joint model: plain Eigen). The
 tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold the two within
-1e-12 on the paper's runs and compare the compiled parts with their Python versions one
+1e-12 on the paper's runs (1e-10 relative on the full plant's) and compare the compiled parts with their Python versions one
 call at a time; no test asks for the same bits.
 
 It applies to the paper's plant and the full plant (its wind, sensor noise and
