@@ -90,6 +90,11 @@ def test_the_stop_torques_only_push_and_their_derivatives():
         _, tau_s, _, c_s, k_s = pj.torques(np.array([q]), np.array([qd]))
         assert tau_s[0] == pytest.approx(expect)
         assert (c_s[0], k_s[0]) == ((2.0, 100.0) if expect else (0.0, 0.0))
+    # an unlimited joint (Pinocchio's +-1.8e308) has no stop, and no overflow either
+    free = PassiveJoints(np.array([-1.79e308]), np.array([1.79e308]), np.array([100.0]),
+                         np.array([2.0]), np.array([0.0]), np.array([0.0]))  # fmt: skip
+    with np.errstate(all="raise"):
+        assert free.torques(np.array([3.0]), np.array([1.0]))[1][0] == 0.0
 
 
 def test_urdf_damping_and_friction_reach_the_plant(hextilt):

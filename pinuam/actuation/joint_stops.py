@@ -122,8 +122,9 @@ class PassiveJoints:
         c_f = self.damping + self.friction * (1.0 - th * th) / self.v_s
         p_lo = self.lower - q
         p_up = q - self.upper
-        f_lo = self.k_stop * p_lo - self.d_stop * qd  # pushes up when > 0, past lower
-        f_up = self.k_stop * p_up + self.d_stop * qd  # pushes down when > 0, past upper
+        # only past a stop (an unlimited joint's 1.8e308 would overflow the product)
+        f_lo = self.k_stop * np.where(p_lo > 0, p_lo, 0.0) - self.d_stop * qd  # pushes up
+        f_up = self.k_stop * np.where(p_up > 0, p_up, 0.0) + self.d_stop * qd  # pushes down
         on_lo = (p_lo > 0) & (f_lo > 0)
         on_up = (p_up > 0) & (f_up > 0)
         tau_s = np.where(on_lo, f_lo, 0.0) - np.where(on_up, f_up, 0.0)

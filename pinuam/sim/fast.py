@@ -14,8 +14,9 @@ stops and friction (``csrc/joint_stops.hpp``), ABA and its integrators
 (``csrc/integrators.hpp``), and the stop checks; small products in the order of
 :mod:`pinuam.linalg` (the full plant's integrator and joint model: plain Eigen). The
 tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold the two within
-1e-12 on the paper's runs (1e-10 relative on the full plant's) and compare the compiled parts with their Python versions one
-call at a time; no test asks for the same bits.
+1e-12 on the paper's runs (1e-10 relative on the full plant's) and compare the
+compiled parts with their Python versions one call at a time; no test asks for the
+same bits.
 
 It applies to the paper's plant and the full plant (its wind, sensor noise and
 saturated allocation call back into Python, the same functions) and an arm of 1-DoF
