@@ -879,53 +879,16 @@ class Loop {
     return passive_aba(P, q, v);
   }
 
-  // The stops' and friction's torques (joint_stops.hpp) and ABA (FullPlant._physics):
-  // RK4 explicit, Euler implicit through an extra armature; P.tau what acted.
+  // The stops' and friction's torques and ABA (joint_stops.hpp; FullPlant._physics).
   VecX passive_aba(FullPlant& P, const VecX& q, const VecX& v) {
-    pinuam::PassiveJoints::Torques& t = P.pt;
-    P.passive.torques(q.tail(n_), v.tail(n_), t);
-    if (P.rk4) {
-      P.tau_full.tail(n_) = P.tau_servo + t.tau_f + t.tau_s;
-      P.tau = P.tau_full.tail(n_);
-      P.tau_fric = t.tau_f;
-      P.tau_stop = t.tau_s;
-      return pin::aba(P.dyn->model, *P.data, q, v, P.tau_full, P.fext);
-    }
-    const double h = P.h;
-    const VecX arm_f = h * t.c_f;
-    VecX arm_s = h * t.c_s + (h * h) * t.k_s;
-    const VecX push = t.tau_s.array().sign();  // +1 at a lower stop, -1 at an upper one
-    VecX tau_s = t.tau_s - (h * t.k_s).cwiseProduct(v.tail(n_));
-    P.model_aug->armature.tail(n_) = P.arm0.tail(n_) + arm_f + arm_s;
-    P.tau_full.tail(n_) = P.tau_servo + t.tau_f + tau_s;
-    VecX a = pin::aba(*P.model_aug, *P.data, q, v, P.tau_full, P.fext);
-    VecX acted = tau_s - arm_s.cwiseProduct(a.tail(n_));
-    bool release = false;  // a stop that would pull: the joint leaves it in this step
-    for (Eigen::Index i = 0; i < n_; ++i)
-      if (acted[i] * push[i] < 0) {
-        release = true;
-        tau_s[i] = 0.0;
-        arm_s[i] = 0.0;
-      }
-    if (release) {  // this step without those stops (unilateral: they only push)
-      P.model_aug->armature.tail(n_) = P.arm0.tail(n_) + arm_f + arm_s;
-      P.tau_full.tail(n_) = P.tau_servo + t.tau_f + tau_s;
-      a = pin::aba(*P.model_aug, *P.data, q, v, P.tau_full, P.fext);
-      acted = tau_s - arm_s.cwiseProduct(a.tail(n_));
-    }
-    P.tau_fric = t.tau_f - arm_f.cwiseProduct(a.tail(n_));
-    P.tau_stop = acted;
-    P.tau = P.tau_servo + P.tau_fric + P.tau_stop;
-    return a;
+    return pinuam::passive_aba(P.passive, P.rk4, P.h, P.dyn->model, *P.model_aug, P.arm0,
+                               *P.data, q, v, P.tau_servo, P.tau_full, P.fext, P.pt, P.tau_fric,
+                               P.tau_stop, P.tau);
   }
 
   // FullPlant._held_accel: an RK4 stage, the step's servo torques and wrench held.
   VecX held_accel(FullPlant& P, const VecX& q, const VecX& v) {
-    pinuam::PassiveJoints::Torques t;
-    P.passive.torques(q.tail(n_), v.tail(n_), t);
-    VecX tau = VecX::Zero(nv_);
-    tau.tail(n_) = P.tau_servo + t.tau_f + t.tau_s;
-    return pin::aba(P.dyn->model, *P.data, q, v, tau, P.fext);
+    return pinuam::held_accel(P.passive, P.dyn->model, *P.data, q, v, P.tau_servo, P.fext);
   }
 
   // FullPlant._record_row: row k, its state, the inputs applied from it, ABA's a.
