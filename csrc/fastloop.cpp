@@ -53,7 +53,9 @@ PYBIND11_MODULE(_fastloop, m) {
                     const std::vector<Eigen::Matrix4d>&, const std::vector<Vec3>&,
                     const std::vector<double>&, const std::vector<Vec3>&, const std::vector<Mat3>&,
                     const Vec3&, int, const Eigen::Matrix4d&, const VecX&>())
-      .def("aba", &Dynamics::aba);
+      .def("aba", &Dynamics::aba)
+      .def("step", &Dynamics::step, py::arg("q"), py::arg("v"), py::arg("tau"), py::arg("B_f"),
+           py::arg("h"), py::arg("integrator"));
 
   py::class_<FullPlant, std::shared_ptr<FullPlant>>(m, "FullPlant")
       .def(py::init<>())
@@ -90,6 +92,19 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("quat_rows", &FullPlant::r_quat)
       .def_readwrite("nu_rows", &FullPlant::r_nu)
       .def_readwrite("B_f_applied_rows", &FullPlant::r_f_applied)
+      .def_readwrite("joint_servo_torque", &FullPlant::r_tau_servo)
+      .def_readwrite("joint_stop_torque", &FullPlant::r_tau_stop)
+      .def_readwrite("joint_friction_torque", &FullPlant::r_tau_fric)
+      .def_readwrite("rk4", &FullPlant::rk4)
+      .def("set_joints",
+           [](FullPlant& P, const VecX& lower, const VecX& upper, const VecX& k_stop,
+              const VecX& d_stop, const VecX& damping, const VecX& friction, double v_s) {
+             P.passive =
+                 pinuam::PassiveJoints{lower, upper, k_stop, d_stop, damping, friction, v_s};
+           })
+      .def_readonly("tau_servo", &FullPlant::tau_servo)
+      .def_readonly("tau_stop", &FullPlant::tau_stop)
+      .def_readonly("tau_fric", &FullPlant::tau_fric)
       .def_readwrite("thrust", &FullPlant::thrust)
       .def_readwrite("q_ref", &FullPlant::q_ref)
       .def_readwrite("qd_cmd_prev", &FullPlant::qd_cmd_prev)

@@ -249,6 +249,9 @@ EXTRAS = (
     "joint_rate_cmd",
     "B_f_ext",
     "a",
+    "joint_servo_torque",
+    "joint_stop_torque",
+    "joint_friction_torque",
 )
 
 
@@ -286,7 +289,7 @@ def test_full_plant_disturbances_equal(models) -> None:
         )
 
     # 3.4 s: from t = 3.5 s the arm passes near a singularity (cond(J J^T) above 1e4 at
-    # row 1750) and the gusts then saturate the rotors (row 1847); the IK's rates multiply
+    # row 1750) and (with the former LOCAL-twist integrator) the gusts saturated the rotors; the IK's rates multiply
     # the loops' last-bit differences (numpy's and Eigen's products) by the condition
     # number there, and the two runs part by millimetres. Up to it they agree within
     # FULL_TOL, row by row; the saturated allocation is compared by the next test.
@@ -303,6 +306,7 @@ def test_full_plant_disturbances_equal(models) -> None:
     m_ref, m_got = ref.metrics(), got.metrics()
     for name in ("max_translation_m", "max_rotation_rad", "max_ee_error_m"):
         assert getattr(m_got, name) == pytest.approx(getattr(m_ref, name), rel=1e-9), name
+    assert np.abs(ref.W_p_B[-1] - ref.W_p_B[0]).max() > 0.1  # the wind did carry it
 
 
 def test_full_plant_saturation_equal(models) -> None:
@@ -412,7 +416,10 @@ def test_armature_is_part_of_the_compiled_model() -> None:
     for plant in ("paper", "full"):
         ref = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="python")
         got = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="compiled")
-        assert_same_run(ref, got)
+        if plant == "full":  # assert_same_full_run says why
+            assert_same_run(ref, got, FULL_TOL, rel=True)
+        else:
+            assert_same_run(ref, got)
 
 
 def test_a_stop_raised_by_a_plant_callback_is_a_stop_reason(models, monkeypatch) -> None:

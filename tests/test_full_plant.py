@@ -18,6 +18,7 @@ from pinuam.errors import ParameterError
 from pinuam.result import Result
 from pinuam.sim.disturbances import ModelMismatch, SensorNoise, Wind
 from pinuam.sim.full_plant import FullPlant
+from pinuam.sim.integrators import euler_step
 from pinuam.trajectories import Waypoints
 from pinuam.violations import ViolationKind
 
@@ -106,7 +107,11 @@ def test_model_mismatch_changes_the_plant_not_the_controllers(hextilt):
 
 
 def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):
-    """a[k] = ABA(state k, inputs k); with h = dt the rows integrate to the next state."""
+    """a[k] = ABA(state k, inputs k); with h = dt the rows integrate to the next state.
+
+    ``joint_torque`` is what acted (servo, friction and stops): ABA on the plain model
+    with it gives the recorded ``a`` although the step treated friction implicitly.
+    """
     uam = pinuam.UAM.planar(4)
     plant = FullPlant(physics_dt=2e-3)
     r = pinuam.simulate(uam, "circle", "nullspace", plant=plant, t_max=0.4)
@@ -126,11 +131,10 @@ def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):
         tau = np.concatenate([np.zeros(6), back.extras["joint_torque"][k]])
         a = pin.aba(model, data, Q[k], V[k], tau, fext)
         np.testing.assert_allclose(a, back.extras["a"][k], rtol=1e-12, atol=1e-12)
-        v_next = V[k] + a * dt
+        # the semi-implicit Euler step with the base's linear velocity in W
+        q_next, v_next = euler_step(model, Q[k], V[k], a, dt)
         np.testing.assert_allclose(v_next, V[k + 1], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(
-            pin.integrate(model, Q[k], v_next * dt), Q[k + 1], rtol=1e-12, atol=1e-12
-        )
+        np.testing.assert_allclose(q_next, Q[k + 1], rtol=1e-12, atol=1e-12)
     for key, cols in (("rotor_thrust", 4), ("rotor_thrust_cmd", 4), ("joint_torque", 4),
                       ("B_f_ext", 6), ("a", model.nv)):  # fmt: skip
         assert back.extras[key].shape == (len(back.t), cols), key
@@ -140,7 +144,14 @@ def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):
 
 
 def test_the_recorded_rows_agree_with_mujoco(hextilt_circle):
-    """An independent engine: MuJoCo's qacc for the recorded state and inputs."""
+    """An independent engine: MuJoCo's qacc for the recorded state and inputs.
+
+    MuJoCo's own joint damping and limits are off (tests/test_mujoco_crosscheck.py); the
+    recorded ``joint_torque`` carries the full plant's friction and stop torques, so both
+    see the same generalized forces. Only forward dynamics is compared: MuJoCo's Euler
+    also integrates its free joint's linear velocity in the world frame, but treats
+    damping implicitly in its own way, so trajectories would differ at O(h).
+    """
     mujoco = pytest.importorskip("mujoco")
     from test_mujoco_crosscheck import Pair
 
@@ -173,7 +184,7 @@ def test_physics_converges_at_first_order_in_its_step(hextilt):
         r = pinuam.simulate(hextilt, traj, "pseudoinverse", plant=FullPlant(physics_dt=h))
         return np.concatenate([r.W_p_B[-1], r.q[-1]])
 
-    ref = final(2.5e-5)  # benchmarks/real_plant.py: ratios 1.2, 1.5, 1.9, 2.0 from h = 2 ms
+    ref = final(2.5e-5)  # docs/real_plant.md table 5c: first order in the closed loop
     e1, e2 = (np.linalg.norm(final(h) - ref) for h in (5e-4, 2.5e-4))
     assert 1.7 < e1 / e2 < 2.4, (e1, e2)
 

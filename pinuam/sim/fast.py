@@ -9,11 +9,13 @@ Pinocchio algorithms (``computeJointJacobians``, ``getFrameJacobian``,
 (:mod:`pinuam.sim.step`), eq. 9-11 and the CoG objective of eq. 13-15
 (:mod:`pinuam.control.ik`, :class:`~pinuam.control.objectives.CogOffset`), the hover PID
 of eq. 4-5 (:class:`~pinuam.control.uav.HoverController`), eq. 16/20 and semi-implicit
-Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos and
-ABA, and the stop checks, with plain Eigen products where Python has numpy's. The
-tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold the two within
-tolerances on the paper's runs and compare the compiled parts with their Python versions one
-call at a time; no test asks for the same bits.
+Euler, or the full plant's rotors (RotorS first-order lag), floating-base servos, joint
+stops and friction (``csrc/joint_stops.hpp``), ABA and its integrators
+(``csrc/integrators.hpp``), and the stop checks, with plain Eigen products where Python
+has numpy's. The tests (``tests/test_fast.py``, ``tests/test_core_callbacks.py``) hold
+the two within tolerances on the paper's runs (1e-10 relative on the full plant's) and
+compare the compiled parts with their Python versions one call at a time; no test asks
+for the same bits.
 
 It applies to the paper's plant and the full plant (its wind, sensor noise and
 saturated allocation call back into Python, the same functions) and an arm of 1-DoF
@@ -656,6 +658,11 @@ def _full_plant(plant: FullPlant) -> Any:
     P.joint_torque_cmd, P.joint_rate_cmd = rows.joint_torque_cmd, rows.joint_rate_cmd
     P.B_f_ext_rows, P.a_rows, P.quat_rows = rows.B_f_ext, rows.a, rows.quat
     P.nu_rows, P.B_f_applied_rows = rows.nu, rows.B_f_applied
+    P.joint_servo_torque, P.joint_stop_torque = rows.joint_servo_torque, rows.joint_stop_torque
+    P.joint_friction_torque = rows.joint_friction_torque
+    pj = plant.passive
+    P.set_joints(pj.lower, pj.upper, pj.k_stop, pj.d_stop, pj.damping, pj.friction, pj.v_s)
+    P.rk4 = plant.integrator == "rk4"
     P.thrust, P.q_ref, P.qd_cmd_prev = plant.thrust, plant.q_ref, plant.qd_cmd_prev
     P.B_f_ext, P.B_f_applied = plant._B_f_ext, plant._B_f_applied
     return P
@@ -672,6 +679,7 @@ def _write_back(plant: FullPlant, P: Any) -> None:
     if P.steps > 0:
         plant._q_end, plant._v_end = P.q_end, P.v_end
     plant._qd_raw, plant._tau, plant._tau_cmd = P.qd_raw, P.tau, P.tau_cmd
+    plant._tau_servo, plant._tau_stop, plant._tau_fric = P.tau_servo, P.tau_stop, P.tau_fric
     plant._B_f_ext, plant._B_f_applied = P.B_f_ext, P.B_f_applied
 
 
