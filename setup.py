@@ -1,13 +1,12 @@
-"""Build of pinuam's optional compiled loop, ``pinuam._fastloop`` (``csrc/fastloop.cpp``).
+"""Build of pinuam's compiled core, ``pinuam._fastloop`` (``csrc/fastloop.cpp``).
 
 Everything else about the package is in ``pyproject.toml``. The extension is compiled
 against the headers of the pip Pinocchio (``libpinocchio``), Boost (``cmeel-boost``) and
 Eigen (``cmeel-eigen``), which pip installs into the build environment (the
 ``[build-system]`` requirements); no Pinocchio library is linked.
 
-It is optional: where no C++ compiler works, or with ``PINUAM_NO_COMPILE=1``, the build
-prints one line and installs the package without it, and pinuam runs its Python loop
-(same results, slower; ``pinuam info`` and :func:`pinuam.sim.fast.build_info` tell).
+It is required: where no C++17 compiler works, the install fails with one line that says
+what failed and how to get the core (a compiler, or a prebuilt wheel: ``README.md``).
 """
 
 from __future__ import annotations
@@ -17,6 +16,7 @@ import os
 import shutil
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
@@ -44,23 +44,26 @@ def _pybind11_include() -> list[str]:
     return [pybind11.get_include()]
 
 
-class OptionalBuildExt(build_ext):
-    """``build_ext`` that says in one line why the compiled loop was not built, and goes on."""
+class RequiredBuildExt(build_ext):
+    """``build_ext`` whose failure stops the install with one line: what failed, what to do."""
 
     def run(self) -> None:
-        """Build the extensions; a failure prints one line and leaves them out."""
+        """Build the extensions; a failure is fatal (:func:`_fail`)."""
+        if not _cmeel_includes() or not _pybind11_include():
+            _fail("Pinocchio's or pybind11's headers are not in the build environment")
         try:
             super().run()
-        except Exception as exc:  # noqa: BLE001 - any build failure falls back
-            _skip(f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}")
+        except Exception as exc:  # noqa: BLE001 - every build failure gets the one line
+            _fail(_one_line(exc))
 
     def build_extension(self, ext: Extension) -> None:
-        """Build one extension; a failure prints one line and leaves it out.
+        """Build one extension (a failure is fatal: :meth:`run`).
 
         An editable install (``pip install -e .[extra]``) builds in a fresh temporary
         folder every time: the extension already in the source tree is reused when its
         stamp (a hash of the sources, the flags and the headers' versions) is current, so
-        adding an extra does not recompile the loop.
+        adding an extra does not recompile the loop, nor does ``pip wheel .`` after an
+        editable install (CI packs the binary its tests ran into the wheel: ``.ci/run``).
         """
         here = Path(__file__).resolve().parent
         cached = here / self.get_ext_filename(ext.name)
@@ -73,11 +76,7 @@ class OptionalBuildExt(build_ext):
             shutil.copy2(cached, out)
             print(f"pinuam: the compiled loop is current ({cached.name}), not rebuilt")
             return
-        try:
-            super().build_extension(ext)
-        except Exception as exc:  # noqa: BLE001
-            _skip(f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}")
-            return
+        super().build_extension(ext)
         # an editable or in-place build puts the binary in the source tree: stamp it there
         if out.is_file() and (self.inplace or getattr(self, "editable_mode", False)):
             stamp_file.write_text(stamp)
@@ -99,26 +98,26 @@ def _stamp(ext: Extension) -> str:
     return h.hexdigest()
 
 
-def _skip(why: str) -> None:
-    if os.environ.get("PINUAM_REQUIRE_COMPILED", "") not in ("", "0"):
-        # CI and packagers: a compiled loop that fails to build is an error, never a
-        # silent fallback to the Python loop
-        raise SystemExit(f"pinuam: the compiled loop did not build ({why})")
-    print(
-        f"pinuam: the compiled loop is not built ({why}); pinuam will use its Python loop",
-        file=sys.stderr,
+def _one_line(exc: BaseException) -> str:
+    """``exc`` as its type and the start of its message, on one line."""
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+
+
+def _fail(why: str) -> NoReturn:
+    """Stop the build: the compiled core is required (there is no fallback without it)."""
+    raise SystemExit(
+        f"pinuam: the compiled core pinuam._fastloop did not build ({why}); building it "
+        "needs a C++17 compiler (g++ or clang++: e.g. apt-get install g++, or xcode-select "
+        "--install) and about 3 GB of memory; or install a prebuilt pinuam wheel, which "
+        "needs no compiler (README.md, Install)"
     )
 
 
 def _extensions() -> list[Extension]:
-    if os.environ.get("PINUAM_NO_COMPILE", "") not in ("", "0"):
-        _skip("PINUAM_NO_COMPILE is set")
-        return []
+    # no headers here (an sdist or egg_info outside pip's build environment): the build
+    # itself fails with the one line (RequiredBuildExt.run)
     includes = _cmeel_includes()
     pybind = _pybind11_include()
-    if not includes or not pybind:
-        _skip("Pinocchio's or pybind11's headers are not in the build environment")
-        return []
     return [
         Extension(
             "pinuam._fastloop",
@@ -149,9 +148,8 @@ def _extensions() -> list[Extension]:
                 "-Wall",
                 "-Wextra",
             ],
-            optional=True,
         )
     ]
 
 
-setup(ext_modules=_extensions(), cmdclass={"build_ext": OptionalBuildExt})
+setup(ext_modules=_extensions(), cmdclass={"build_ext": RequiredBuildExt})
