@@ -6,11 +6,16 @@ Displacement of a Redundant Aerial Manipulator" (eq. numbers in docstrings).
 The names below are imported on first use (PEP 562): ``import pinuam`` and
 ``pinuam --version`` load neither Pinocchio nor NumPy; ``pinuam.UAM`` (or
 ``from pinuam import UAM``) imports :mod:`pinuam.model` then.
+
+The compiled core (``pinuam._fastloop``, built by ``pip install``) is required: without
+it ``import pinuam`` raises :class:`~pinuam.errors.CoreNotBuilt`, one line that says how
+to build or install it.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
@@ -21,6 +26,7 @@ _EXPORTS: dict[str, str] = {
     "GradientMode": "enums",
     "StopReason": "enums",
     "ControllerError": "errors",
+    "CoreNotBuilt": "errors",
     "JointLimitReached": "errors",
     "ModelError": "errors",
     "ParameterError": "errors",
@@ -52,6 +58,7 @@ if TYPE_CHECKING:  # the same names, for type checkers and the API docs
     from .enums import Eq17Variant, GradientMode, StopReason
     from .errors import (
         ControllerError,
+        CoreNotBuilt,
         JointLimitReached,
         ModelError,
         ParameterError,
@@ -78,6 +85,7 @@ if TYPE_CHECKING:  # the same names, for type checkers and the API docs
 
 __all__ = [
     "ControllerError",
+    "CoreNotBuilt",
     "Engine",
     "Eq17Variant",
     "GradientMode",
@@ -108,6 +116,21 @@ __all__ = [
     "simulate_batch",
     "simulate_runs",
 ]
+
+
+def _require_core() -> None:
+    """Refuse to import without the compiled core (found, not loaded: that stays lazy)."""
+    if importlib.util.find_spec(f"{__name__}._fastloop") is None:
+        from .errors import CoreNotBuilt
+
+        raise CoreNotBuilt(
+            "pinuam's compiled core (pinuam._fastloop) is not installed: reinstall pinuam "
+            "from a wheel (pip install pinuam-*.whl, no compiler needed) or from its source "
+            "with a C++17 compiler (pip install .; README.md, Install)"
+        )
+
+
+_require_core()
 
 
 def __getattr__(name: str) -> Any:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "ControllerError",
+    "CoreNotBuilt",
     "JointLimitReached",
     "ModelError",
     "ParameterError",
@@ -45,6 +46,15 @@ class ControllerError(PinuamError):
 
 class ResultFileError(PinuamError):
     """A result file (``.npz``) is damaged, not a pinuam result, or of an unknown schema."""
+
+
+class CoreNotBuilt(ImportError):
+    """pinuam's compiled core, ``pinuam._fastloop``, is missing or does not load here.
+
+    Raised by ``import pinuam`` (or by the first use of the simulation loop, for a core
+    that exists but does not load) with one line that says how to get the core: build it
+    (``pip install .`` needs a C++17 compiler) or install a prebuilt wheel.
+    """
 
 
 def require_positive(name: str, value: float, unit: str = "") -> float:

@@ -179,17 +179,17 @@ def test_unknown_engine_is_one_line() -> None:
     assert SimOptions(engine="compiled").engine is Engine.COMPILED
 
 
-def test_missing_extension_falls_back_with_one_line(models, monkeypatch, caplog) -> None:
-    monkeypatch.setattr(fast, "_fastloop", None)
-    monkeypatch.setattr(fast, "_WHY_NOT", "the compiled loop is not built (test)")
+def test_a_core_for_another_pinocchio_falls_back_with_one_line(models, monkeypatch, caplog) -> None:
+    """The ABI guard: a core built with other Pinocchio headers is not used (one line)."""
+    monkeypatch.setattr(fast.pin, "__version__", "9.9.9")
     monkeypatch.setattr(fast, "_warned", False)
     with caplog.at_level(logging.WARNING, logger="pinuam.sim.fast"):
         a = pinuam.simulate(models[3], "circle", "nullspace", t_max=0.1)
         b = pinuam.simulate(models[3], "circle", "nullspace", t_max=0.1)
     assert a.meta.engine == b.meta.engine == "python"
     lines = [r.getMessage() for r in caplog.records if r.name == "pinuam.sim.fast"]
-    assert len(lines) == 1 and "not built (test)" in lines[0] and "\n" not in lines[0]
-    with pytest.raises(ParameterError, match="not built"):
+    assert len(lines) == 1 and "Pinocchio 9.9.9 runs" in lines[0] and "\n" not in lines[0]
+    with pytest.raises(ParameterError, match="reinstall pinuam to rebuild it"):
         pinuam.simulate(models[3], "circle", "nullspace", t_max=0.1, engine="compiled")
 
 

@@ -25,8 +25,10 @@ included, is a Python object that the loop calls back once per step (:func:`_cal
 holding the GIL only around the call. A plant of the user's own (:func:`unsupported`
 says why) runs the Python loop; :class:`~pinuam.enums.Engine` chooses.
 
-The extension is built by ``pip install`` where a C++ compiler exists. Without it the
-package works the same on the Python loop and says so once, in one line on stderr.
+The extension is built by ``pip install`` (a C++17 compiler) or comes in a wheel; it is
+required (``import pinuam`` refuses to run without it, :class:`~pinuam.errors.CoreNotBuilt`).
+A core built with another Pinocchio's headers than the one that runs (:func:`available`)
+is not used: runs take the Python loop and say so once, in one line on stderr.
 
 A batch (:func:`run_batch`) advances many runs in lockstep on one model, :data:`BLOCK`
 steps at a time (every run advances one block before any advances the next); a run
@@ -36,7 +38,6 @@ that stops drops out of the batch.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import logging
 import weakref
 from collections import OrderedDict
@@ -55,7 +56,7 @@ from ..control.objectives import CogOffset
 from ..control.se3 import GeometricController
 from ..control.uav import HoverController
 from ..enums import DriftModel, Engine, Eq17Variant, GradientMode, StopReason
-from ..errors import ParameterError, StopSimulation
+from ..errors import CoreNotBuilt, ParameterError, StopSimulation
 from ..kinematics import StepKinematics, rows_as_axes
 from .full_plant import FullPlant
 from .plant import PaperPlant
@@ -70,21 +71,24 @@ if TYPE_CHECKING:
     from .step import StopChecks
 
 
-def _import_extension() -> tuple[Any, str | None]:
-    """The compiled extension, or ``None`` and why it is missing (one line)."""
-    if importlib.util.find_spec("pinuam._fastloop") is None:
-        return None, (
-            "the compiled loop is not built (no working C++ compiler when pinuam was "
-            "installed, or PINUAM_NO_COMPILE was set)"
-        )
+def _import_extension() -> Any:
+    """The compiled core (``import pinuam`` has found it; it must load here too).
+
+    Raises:
+        CoreNotBuilt: the core exists but does not load (built for another Python, a
+            library missing), in one line.
+    """
     try:
-        return importlib.import_module("pinuam._fastloop"), None
-    except ImportError as exc:  # built, but does not load here
-        return None, f"the compiled loop does not load ({' '.join(str(exc).split())})"
+        return importlib.import_module("pinuam._fastloop")
+    except ImportError as exc:
+        raise CoreNotBuilt(
+            f"pinuam's compiled core does not load ({' '.join(str(exc).split())}): "
+            "reinstall pinuam (pip install --force-reinstall, from a wheel or its source)"
+        ) from None
 
 
-# built by pip where a C++ compiler exists (setup.py)
-_fastloop, _WHY_NOT = _import_extension()
+# built by pip install (setup.py); required, as import pinuam checks
+_fastloop = _import_extension()
 
 __all__ = [
     "BLOCK",
@@ -168,21 +172,32 @@ def _cached(uam: UAM, key: Any, make: Any) -> Any:
 
 
 def available() -> bool:
-    """True when the compiled loop is built and importable."""
-    return _fastloop is not None
+    """True when the compiled loop can run here: built against the Pinocchio that runs.
+
+    The core is always built and loaded once ``pinuam`` imports; a core built with
+    another Pinocchio's headers (an upgrade of ``pin`` since) fails this check, and runs
+    take the Python loop until pinuam is reinstalled (:func:`unavailable_reason`).
+    """
+    return unavailable_reason() is None
 
 
 def unavailable_reason() -> str | None:
-    """Why the compiled loop cannot be imported, or ``None`` when it can."""
-    return _WHY_NOT
+    """Why the compiled loop cannot run here (in one line), or ``None`` when it can."""
+    built = str(_fastloop.PINOCCHIO_VERSION)
+    if built != pin.__version__:
+        return (
+            f"the compiled loop was built with Pinocchio {built}'s headers and Pinocchio "
+            f"{pin.__version__} runs (reinstall pinuam to rebuild it)"
+        )
+    return None
 
 
 def build_info() -> dict[str, Any]:
-    """What the compiled loop was built with (``available`` False when it is not built)."""
-    if _fastloop is None:
-        return {"available": False, "reason": _WHY_NOT}
+    """What the compiled loop was built with; ``available`` False (and why) if it cannot run."""
+    why = unavailable_reason()
     return {
-        "available": True,
+        "available": why is None,
+        **({} if why is None else {"reason": why}),
         "pinocchio_headers": str(_fastloop.PINOCCHIO_VERSION),
         "eigen": str(_fastloop.EIGEN_VERSION),
         "module": str(getattr(_fastloop, "__file__", "")),
@@ -193,13 +208,9 @@ def unsupported(
     uam: UAM, ctrl: IKController, uav: UAVController, plant: Plant, eq17: Eq17Variant
 ) -> str | None:
     """Why this run cannot take the compiled loop, or ``None`` when it can."""
-    if _fastloop is None:
-        return _WHY_NOT
-    if str(_fastloop.PINOCCHIO_VERSION) != pin.__version__:
-        return (
-            f"the compiled loop was built with Pinocchio {_fastloop.PINOCCHIO_VERSION}'s headers "
-            f"and Pinocchio {pin.__version__} runs (reinstall pinuam to rebuild it)"
-        )
+    why = unavailable_reason()
+    if why is not None:
+        return why
     if type(plant) not in (PaperPlant, FullPlant):
         return f"the compiled loop has no plant {type(plant).__name__}"
     # any IK controller, objective or UAV controller runs: those the loop does not compile
@@ -235,9 +246,10 @@ def resolve_engine(
     if engine is Engine.COMPILED:
         raise ParameterError(f"engine='compiled' cannot run this: {why}; use engine='auto'")
     global _warned
-    if _fastloop is None and not _warned:
+    core = unavailable_reason()
+    if core is not None and not _warned:
         _warned = True
-        _log.warning("pinuam: %s; runs use the Python loop (same results, slower)", _WHY_NOT)
+        _log.warning("pinuam: %s; runs use the Python loop (same results, slower)", core)
     return Engine.PYTHON
 
 
@@ -318,8 +330,9 @@ def compiled_loop(
         ParameterError: the loop cannot be built (see :func:`unsupported`) or its model
             fails the self-check against Pinocchio.
     """
-    if _fastloop is None:
-        raise ParameterError(str(_WHY_NOT))
+    why = unavailable_reason()
+    if why is not None:
+        raise ParameterError(why)
     kind = _compiled_ik(ctrl)
     with_objective = _with_objective(ctrl, kind)
     obj = ctrl.objective if with_objective else None
