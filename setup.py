@@ -108,7 +108,7 @@ def _fail(why: str) -> NoReturn:
     raise SystemExit(
         f"pinuam: the compiled core pinuam._fastloop did not build ({why}); building it "
         "needs a C++17 compiler (g++ or clang++: e.g. apt-get install g++, or xcode-select "
-        "--install) and about 3 GB of memory; or install a prebuilt pinuam wheel, which "
+        "--install) and about 4 GB of memory; or install a prebuilt pinuam wheel, which "
         "needs no compiler (README.md, Install)"
     )
 
