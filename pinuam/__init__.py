@@ -15,7 +15,7 @@ to build or install it.
 from __future__ import annotations
 
 import importlib
-import importlib.util
+import importlib.machinery
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
@@ -119,8 +119,12 @@ __all__ = [
 
 
 def _require_core() -> None:
-    """Refuse to import without the compiled core (found, not loaded: that stays lazy)."""
-    if importlib.util.find_spec(f"{__name__}._fastloop") is None:
+    """Refuse to import without the compiled core (found, not loaded: that stays lazy).
+
+    Looked for in this package's own folder only, where the import of the simulation loop
+    looks first (not through another finder, such as an editable install's).
+    """
+    if importlib.machinery.PathFinder.find_spec(f"{__name__}._fastloop", __path__) is None:
         from .errors import CoreNotBuilt
 
         raise CoreNotBuilt(
