@@ -118,23 +118,18 @@ __all__ = [
 ]
 
 
-def _require_core() -> None:
-    """Refuse to import without the compiled core (found, not loaded: that stays lazy).
+# The compiled core is required: found here (not loaded: that stays lazy), in this
+# package's own folder only, where the simulation loop's import looks first (not through
+# another finder, such as an editable install's). At module level: the traceback of
+# ``import pinuam`` is then two frames deep above the one-line message.
+if importlib.machinery.PathFinder.find_spec(f"{__name__}._fastloop", __path__) is None:
+    from .errors import CoreNotBuilt
 
-    Looked for in this package's own folder only, where the import of the simulation loop
-    looks first (not through another finder, such as an editable install's).
-    """
-    if importlib.machinery.PathFinder.find_spec(f"{__name__}._fastloop", __path__) is None:
-        from .errors import CoreNotBuilt
-
-        raise CoreNotBuilt(
-            "pinuam's compiled core (pinuam._fastloop) is not installed: reinstall pinuam "
-            "from a wheel (pip install pinuam-*.whl, no compiler needed) or from its source "
-            "with a C++17 compiler (pip install .; README.md, Install)"
-        )
-
-
-_require_core()
+    raise CoreNotBuilt(
+        "pinuam's compiled core (pinuam._fastloop) is not installed: reinstall pinuam "
+        "from a wheel (pip install pinuam-*.whl, no compiler needed) or from its source "
+        "with a C++17 compiler (pip install .; README.md, Install)"
+    )
 
 
 def __getattr__(name: str) -> Any:

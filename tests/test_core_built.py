@@ -58,5 +58,5 @@ def test_import_without_the_core_is_one_line(tmp_path: Path) -> None:
     last = out.stderr.strip().splitlines()[-1]
     assert last.startswith("pinuam.errors.CoreNotBuilt: pinuam's compiled core"), out.stderr
     assert "pip install" in last and "C++17 compiler" in last and "wheel" in last
-    assert out.stderr.count('File "') <= 3, out.stderr  # no deep traceback
+    assert out.stderr.count('File "') == 2, out.stderr  # <string> and pinuam/__init__.py
     assert issubclass(CoreNotBuilt, ImportError)
