@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -99,8 +100,16 @@ def _stamp(ext: Extension) -> str:
 
 
 def _one_line(exc: BaseException) -> str:
-    """``exc`` as its type and the start of its message, on one line."""
-    return f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    """``exc`` as its type and the start of its message, on one line.
+
+    A compiler that ran and failed is named with its exit status, not its whole command
+    line (the compiler's own errors are printed above).
+    """
+    text = " ".join(str(exc).split())
+    ran = re.search(r"Command '\[?'?([^',\]]+).*returned non-zero exit status (\d+)", text)
+    if ran:
+        return f"{ran[1]} exited with status {ran[2]}; its errors are above"
+    return f"{type(exc).__name__}: {text[:200]}"
 
 
 def _fail(why: str) -> NoReturn:
