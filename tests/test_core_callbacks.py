@@ -20,7 +20,7 @@ from pinuam.control.se3 import GeometricController, SE3Gains
 from pinuam.errors import JointLimitReached
 from pinuam.sim import fast
 
-pytestmark = pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
+pytestmark = pytest.mark.skipif(not fast.available(), reason=str(fast.unavailable_reason()))
 
 FIELDS = ("W_p_B", "W_quat_B", "B_nu_B", "q", "qd", "W_p_EE", "B_p_G")
 

@@ -12,7 +12,7 @@ from pinuam.sim import fast
 DOC = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
 
 
-@pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
+@pytest.mark.skipif(not fast.available(), reason=str(fast.unavailable_reason()))
 def test_architecture_md_runs(capsys):
     blocks = re.findall(r"^```python\n(.*?)^```", DOC.read_text(), flags=re.M | re.S)
     assert len(blocks) >= 3

@@ -23,7 +23,7 @@ from pinuam.sim import Engine, SimOptions, StopCriteria, fast
 from pinuam.sim.plant import PaperPlant
 from pinuam.trajectories import Ray
 
-pytestmark = pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
+pytestmark = pytest.mark.skipif(not fast.available(), reason=str(fast.unavailable_reason()))
 
 FIELDS = ("t", "W_p_B", "W_quat_B", "B_nu_B", "B_a_B", "q", "qd", "W_p_EE", "U", "B_p_G", "B_w_arm")
 TOL = 1e-12

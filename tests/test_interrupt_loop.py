@@ -54,7 +54,7 @@ def test_ctrl_c_keeps_the_rows_computed_so_far(engine) -> None:
     np.testing.assert_allclose(r.q, ref.q[: r.n_steps + 1], rtol=0, atol=1e-9)
 
 
-@pytest.mark.skipif(not fast.available(), reason="the compiled loop is not built")
+@pytest.mark.skipif(not fast.available(), reason=str(fast.unavailable_reason()))
 def test_ctrl_c_stops_a_compiled_batch_between_blocks() -> None:
     """No Python part: the compiled loop itself looks for a pending Ctrl-C."""
     hextilt = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
