@@ -63,14 +63,13 @@ def test_cli_optimal_json(tmp_path, capsys):
 
 def test_whole_body_respects_bounds_and_tracks(uam):
     from pinuam.ocp import WholeBodySettings, whole_body_optimum
-    from pinuam.ocp.whole_body import WholeBodyPlant
 
     run = whole_body_optimum(
         uam, "horizontal-line", t_max=1.0, settings=WholeBodySettings(max_iter=20)
     )
-    plant = WholeBodyPlant(uam, run.rotors)
-    assert run.us.shape == (len(run.t) - 1, plant.nu)
-    assert np.all(run.us >= plant.u_lb - 1e-9) and np.all(run.us <= plant.u_ub + 1e-9)
+    ocp = run.ocp
+    assert run.us.shape == (len(run.t) - 1, len(run.rotors) + uam.n_dof)
+    assert np.all(run.us >= ocp.u_lb - 1e-9) and np.all(run.us <= ocp.u_ub + 1e-9)
     T, tau = run.result.extras["rotor_thrust"], run.result.extras["joint_torque"]
     assert np.all(T >= run.rotors.thrust_min - 1e-9) and np.all(T <= run.rotors.thrust_max + 1e-9)
     assert np.all(np.abs(tau) <= uam.model.effortLimit[6:] + 1e-9)

@@ -29,10 +29,13 @@ from .redundancy import (  # noqa: E402
 )
 from .tracking import PlanTracking  # noqa: E402
 from .whole_body import (  # noqa: E402
+    WholeBodyOCP,
     WholeBodyRun,
     WholeBodySettings,
     WholeBodyWeights,
+    thrusters,
     whole_body_optimum,
+    whole_body_problem,
 )
 
 __all__ = [
@@ -43,6 +46,7 @@ __all__ = [
     "RedundancyActionModel",
     "RedundancyWeights",
     "SolverSettings",
+    "WholeBodyOCP",
     "WholeBodyRun",
     "WholeBodySettings",
     "WholeBodyWeights",
@@ -50,5 +54,7 @@ __all__ = [
     "redundancy_bound",
     "redundancy_problem",
     "state_from_result",
+    "thrusters",
     "whole_body_optimum",
+    "whole_body_problem",
 ]

@@ -1,56 +1,68 @@
 r"""The whole-body optimum: rotor thrusts and joint torques decided within their limits.
 
-Unlike the redundancy bound (:mod:`pinuam.ocp.redundancy`), no controller of the paper is
-kept: the solver decides every input of the full plant's actuators, so its base motion is
-a lower estimate of what *any* controller of this hardware can reach.
+Unlike the redundancy plan (:mod:`pinuam.ocp.redundancy`), no controller of the paper is
+kept: the solver decides every input of the full plant's actuators. The problem runs on
+Crocoddyl's own multibody models, every derivative analytic (Crocoddyl's, from
+Pinocchio's ABA and kinematics derivatives), for every UAM with rotors (the generated
+planar UAMs, ``hextilt_flying_arm_5``, ``borinot_flying_arm_2``, composed robots):
 
-* **State** (:class:`WholeBodyPlant`): the planar UAM state
-  ``y = [x, z, phi, q (n), B_vx, B_vz, B_wy, qd (n)]`` (the layout of
-  :class:`~pinuam.ocp.planar.PlanarPaperStep` without the PID integrals; the base twist
-  LOCAL, as Pinocchio's free flyer).
-* **Control**: ``u = [T_g (g), tau_arm (n)]``: the thrusts of the rotor groups of
-  :func:`rotor_pairs` (for the paper's quad X, the front pair and the back pair: rotors
-  of a group share a thrust, the only thrusts that keep the side force, roll and yaw
-  torques zero, i.e. the UAM in its plane; each rotor's thrust is ``P u``), and the joint
-  torques.
-* **Dynamics**: Pinocchio's ABA on ``uam.model`` with the rotor wrench
-  ``A P T_g`` (:meth:`~pinuam.actuation.rotors.RotorSet.allocation_matrix`, at the base
-  origin in B) as the free flyer's generalized force and ``tau_arm`` on the joints,
-  semi-implicit Euler (``v += a h``, ``q = q (+) v h``) on knots of ``knot_dt``; the
-  dynamics derivatives are forward finite differences (relative step 1e-7).
-* **Cost** per knot (times ``knot_dt``): ``w_ee ||p_EE - p_des(t)||^2`` (heavy), the
-  base translation ``w_p (dx^2 + dz^2)`` and rotation ``w_R phi^2`` from the start (the
-  quantity to minimise), ``w_u ||u - u_hover||^2`` and a state regularisation
-  ``w_q ||q - q_0||^2 + w_v ||v||^2``; the terminal knot: the same state terms, unscaled,
-  with the velocities weighted ``terminal_v``. Analytic Gauss-Newton cost derivatives.
-* **Bounds**: ``thrust_min <= T <= thrust_max`` per rotor (the tightest of a group),
-  ``|tau_arm| <= uam.model.effortLimit`` (the URDF's); solved by
-  ``crocoddyl.SolverBoxFDDP`` (box-constrained controls in every knot).
-* **Warm start**: the hover rollout (group thrusts at the hover allocation, ``tau_arm``
-  the gravity compensation), or the null-space run's states at the knots with the hover
-  controls (infeasible start, gaps closed by Box-FDDP).
+* **State**: ``crocoddyl.StateMultibody`` of ``uam.model``, ``x = [q (nq), v (nv)]``
+  (Pinocchio's free flyer: the base pose in W, the LOCAL base twist in B, then the arm).
+* **Control**: ``u = [T (r), tau_arm (n)]``, one thrust per rotor and the joint torques.
+* **Actuation** (:func:`thrusters`): ``crocoddyl.ActuationModelFloatingBaseThrusters``,
+  one ``crocoddyl.Thruster`` per rotor at ``SE3(R_i, p_i)`` with ``R_i e_z = a_i``, the
+  torque coefficient ``k_i`` and the type ``CW`` for spin ``+1`` (Crocoddyl's ``CW`` adds
+  ``+ctorque a_i``, checked by ``tests/test_ocp.py``), so the base wrench is
+  :meth:`~pinuam.actuation.rotors.RotorSet.allocation_matrix` ``A T``; the model passes
+  the remaining controls through as the joint torques (``tau = [A T, tau_arm]``).
+* **Dynamics**: ``crocoddyl.DifferentialActionModelFreeFwdDynamics`` (ABA, gravity
+  inside), integrated by ``crocoddyl.IntegratedActionModelEuler`` (semi-implicit:
+  ``v' = v + a h``, ``q' = q (+) v' h``; Crocoddyl docs, ``IntegratedActionModelEuler``)
+  or ``IntegratedActionModelRK`` (RK4) on knots of ``knot_dt``.
+* **Cost** per knot (Crocoddyl integrates it: times ``knot_dt``; each term is
+  ``w/2 ||r||^2``, Crocoddyl's quadratic activation):
 
-Why not (yet) Crocoddyl's multibody models (``StateMultibody``,
-``ActuationModelFloatingBaseThrusters``, ``DifferentialActionModelFreeFwdDynamics``):
-they were written when pinuam ran on Pinocchio 4.1, which the ``libcrocoddyl`` 3.2.1
-wheel was not built for (its ABA 14.7 off, ``ResidualModelFrameTranslation`` zeros, even
-on ``pin.buildSampleModelManipulator()``). pinuam now pins Pinocchio 4.0.x, with which
-they agree (:func:`pinuam.extras.crocoddyl_status`, ``docs/optimal.md``); until this
-problem moves onto them (issue 21), the dynamics and kinematics are evaluated by this
-package's Pinocchio and only the solver is Crocoddyl's.
+  - ``ee``: ``ResidualModelFrameTranslation``, ``W_p_EE - W_p_des(t)``;
+  - ``ee_rotation`` (when its weight is > 0): ``ResidualModelFrameRotation``,
+    ``log3(W_R_des(t)^T W_R_EE)`` (in the EE frame) through an
+    ``ActivationModelWeightedQuad`` with ``ee_rotation_axes``: all three axes, or a
+    subset (``(0, 0, 1)``: the EE's own z axis only);
+  - ``base_translation``, ``base_rotation``: ``ResidualModelFrameTranslation`` and
+    ``ResidualModelFrameRotation`` of the root joint from the start pose (the base motion
+    to minimise);
+  - ``state``: ``ResidualModelState`` (Pinocchio's ``difference``), weights 0 on the
+    base pose, ``q_arm`` on the joints from the start, ``v`` on every velocity;
+  - ``control``: ``ResidualModelControl`` about the hover control, ``control`` on the
+    thrusts, ``torque`` on the joint torques.
+
+  The terminal knot: the same state terms, unscaled, with the velocities weighted
+  ``terminal_v``.
+* **Bounds**: ``thrust_min <= T_i <= thrust_max`` per rotor, ``|tau_arm| <=
+  uam.model.effortLimit`` (the URDF's); ``crocoddyl.SolverBoxFDDP`` keeps every knot's
+  control in the box (Marti-Saumell et al. 2020, "Squash-Box Feasibility Driven
+  Differential Dynamic Programming", IROS).
+* **Warm start**: the hover rollout (thrusts ``A^+ g_b``, joint torques the gravity
+  compensation: an equilibrium, so a feasible start) or the null-space run's states at
+  the knots with the hover controls (infeasible start, gaps closed by Box-FDDP).
 
 The result is an ordinary :class:`~pinuam.result.Result` **recorded at the knot rate**
 (``meta.dt = knot_dt``; row ``k`` = knot ``k`` and the inputs applied from it, the last
 row holding the last control), with the applied wrench as ``U``, the arm's wrench on the
 UAV by :func:`~pinuam.dynamics.arm_wrench_series` and ``extras`` ``rotor_thrust``,
 ``rotor_thrust_cmd`` (the same: the optimum's thrusts are the commands) and
-``joint_torque`` like the full plant. The solution is not re-flown through a loop.
+``joint_torque`` like the full plant. The solution is not re-flown through a loop
+(:class:`~pinuam.ocp.whole_body_mpc.WholeBodyMPC` flies it, re-solved, on the full plant).
+
+Before issue 21 this problem ran on a custom ``ActionModelAbstract`` with finite-difference
+dynamics (Crocoddyl's wheel computed with another Pinocchio); that model is kept as the
+test oracle (``tests/wb_oracle.py``), and the planar optima of both agree.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -60,29 +72,37 @@ import pinocchio as pin
 
 from .. import __version__
 from ..actuation.rotors import RotorSet, default_rotors
-from ..control.uav import HoverController
 from ..dynamics import arm_wrench_series
 from ..enums import StopReason
 from ..errors import ModelError, ParameterError
 from ..kinematics import BodyKinematics
 from ..model import UAM
 from ..result import Result, RunMeta, quat_to_matrix
+from ..robots import spec_of
 from ..sim import simulate
-from ..sim.setup import build_uav, initial_posture
+from ..sim.setup import initial_posture
 from ..trajectories import Trajectory, get_trajectory
 from ..violations import check_run
-from .planar import PlanarPaperStep, check_solver_settings, planar_state, state_from_result
+from .planar import check_solver_settings
 
 __all__ = [
+    "INTEGRATORS",
+    "WholeBodyOCP",
     "WholeBodyRun",
     "WholeBodySettings",
     "WholeBodyWeights",
-    "WholeBodyActionModel",
-    "WholeBodyPlant",
-    "rotor_pairs",
+    "hover_control",
+    "task_axes_of",
+    "thrusters",
     "whole_body_optimum",
     "whole_body_problem",
 ]
+
+#: The integrators of the knots: Crocoddyl's semi-implicit Euler, or RK4.
+INTEGRATORS = ("euler", "rk4")
+
+#: A joint torque limit above this [N·m] is taken as "no limit" (URDFs without efforts).
+_NO_LIMIT = 1e6
 
 
 @dataclass(frozen=True)
@@ -93,10 +113,19 @@ class WholeBodyWeights:
         ee: EE position error [1/(m² s)].
         base_translation: Base translation from the start [1/(m² s)].
         base_rotation: Base rotation from the start (``log3``) [1/(rad² s)].
-        control: Thrusts and joint torques about the hover [1/(N² s)].
+        control: Rotor thrusts about the hover [1/(N² s)].
         q_arm: Joint angles about the start [1/(rad² s)].
         v: Every velocity (base twist, joint rates) [s/m²].
         terminal_v: Terminal velocities [s²/m²].
+        torque: Joint torques about the gravity compensation [1/(N² m² s)].
+        ee_rotation: EE orientation error (``log3`` in the EE frame) [1/(rad² s)]; 0 (the
+            default) leaves the orientation free.
+        ee_rotation_axes: Relative weight of each EE axis of the orientation error (3):
+            ``(1, 1, 1)`` the full orientation, ``(0, 0, 1)`` the rotation about the
+            EE's z axis only, ``(1, 1, 0)`` its z axis's direction only.
+
+    Raises:
+        ParameterError: a negative or non-finite weight, or ``ee_rotation_axes`` not 3.
     """
 
     ee: float = 1e5
@@ -106,6 +135,22 @@ class WholeBodyWeights:
     q_arm: float = 1e-3
     v: float = 1e-1
     terminal_v: float = 1e2
+    torque: float = 1e-3
+    ee_rotation: float = 0.0
+    ee_rotation_axes: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        """Validate: finite non-negative weights, three axis weights."""
+        for name, value in asdict(self).items():
+            values = value if name == "ee_rotation_axes" else [value]
+            for v in values:
+                if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                    raise ParameterError(f"weight {name} must be finite and >= 0, got {value!r}")
+        if len(self.ee_rotation_axes) != 3:
+            raise ParameterError(
+                f"ee_rotation_axes must have 3 weights (x, y, z of the EE frame), "
+                f"got {self.ee_rotation_axes!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -119,16 +164,24 @@ class WholeBodySettings:
             squared norm of the control gradient ``Qu`` summed over the knots) is below it.
         warm: ``"hover"`` (a hover rollout) or ``"nullspace"`` (the null-space run's
             states at the knots, hover controls).
+        integrator: ``"euler"`` (Crocoddyl's semi-implicit Euler) or ``"rk4"``.
     """
 
     knot_dt: float = 0.02
     max_iter: int = 100
     threshold: float = 1e-6
     warm: str = "hover"
+    integrator: str = "euler"
 
     def __post_init__(self) -> None:
-        """Validate: a positive knot step and at least one iteration."""
+        """Validate: a positive knot step, at least one iteration, known names."""
         check_solver_settings(self.knot_dt, self.max_iter)
+        if self.warm not in ("hover", "nullspace"):
+            raise ParameterError(f"warm must be 'hover' or 'nullspace', got {self.warm!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ParameterError(
+                f"integrator must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}"
+            )
 
 
 @dataclass
@@ -137,11 +190,13 @@ class WholeBodyRun:
 
     Attributes:
         result: The optimum as a :class:`~pinuam.result.Result` at the knot rate.
-        t: Knot times [s]; ``xs``, ``us``: the solver's states and controls.
+        t: Knot times [s]; ``xs``, ``us``: the solver's states ``[q, v]`` and controls
+            ``[T, tau_arm]``.
         iterations, cost, cost0: Box-FDDP iterations, final and warm-start cost.
         converged: Box-FDDP's own flag (stopping criterion below ``threshold``).
         solve_time_s: Wall-clock time of the solve [s].
         rotors: The rotor set; ``settings`` and ``weights`` as given.
+        ocp: The problem (:class:`WholeBodyOCP`).
     """
 
     result: Result
@@ -157,6 +212,7 @@ class WholeBodyRun:
     settings: WholeBodySettings
     weights: WholeBodyWeights
     info: dict[str, Any] = field(default_factory=dict)
+    ocp: WholeBodyOCP | None = None
 
     def describe(self) -> dict[str, Any]:
         """A JSON-ready summary: metrics, input extremes, the solve, settings and weights."""
@@ -174,204 +230,240 @@ class WholeBodyRun:
                 float(ex["rotor_thrust"].max()),
             ],
             "max_abs_joint_torque_Nm": float(np.abs(ex["joint_torque"]).max()),
+            "max_ee_rotation_error_rad": float(np.max(self.info.get("ee_rotation_error_rad", 0))),
             "settings": asdict(self.settings),
             "weights": asdict(self.weights),
-            **self.info,
+            **{k: v for k, v in self.info.items() if k != "ee_rotation_error_rad"},
         }
 
 
-def rotor_pairs(rotors: RotorSet) -> np.ndarray:
-    """The (r, g) map from the planar thrust groups to the rotors' thrusts.
+def thrusters(rotors: RotorSet) -> list[crocoddyl.Thruster]:
+    r"""Crocoddyl's thrusters of ``rotors`` (module docstring), in the rotors' order.
 
-    Rotors with the same vertical force and pitch torque columns share one thrust: the
-    only thrusts of a symmetric layout (quad X) that keep the side force, the roll and the
-    yaw torques zero, i.e. keep the UAM in its plane.
+    Thruster ``i`` sits at ``SE3(R_i, p_i)`` in the root joint's frame (B), ``R_i`` the
+    shortest rotation taking ``e_z`` to the axis ``a_i``; ``ctorque = k_i`` with the type
+    ``CW`` for ``spin = +1`` and ``CCW`` for ``-1`` (Crocoddyl's ``CW`` adds ``+ctorque
+    a_i`` to the torque, its ``CCW`` ``-ctorque a_i``: our :math:`s_i k_i a_i`);
+    ``min_thrust``, ``max_thrust`` the rotor's limits [N].
+    """
+    out = []
+    ez = np.array([0.0, 0.0, 1.0])
+    for r in rotors.rotors:
+        R = pin.Quaternion.FromTwoVectors(ez, np.asarray(r.axis_B)).toRotationMatrix()
+        kind = crocoddyl.ThrusterType.CW if r.spin > 0 else crocoddyl.ThrusterType.CCW
+        M = pin.SE3(R, np.array(r.position_B, dtype=float))
+        out.append(crocoddyl.Thruster(M, float(r.k_torque), kind, r.thrust_min, r.thrust_max))
+    return out
+
+
+def task_axes_of(uam: UAM) -> tuple[int, ...]:
+    """The EE task axes of ``uam``: its robot spec's, ``(0, 2)`` if planar, else all three."""
+    spec = spec_of(uam)
+    if spec is not None:
+        return spec.task_axes
+    return (0, 2) if uam.is_planar else (0, 1, 2)
+
+
+def hover_control(uam: UAM, rotors: RotorSet, q: np.ndarray) -> np.ndarray:
+    """The control ``[T, tau_arm]`` that holds ``q`` at rest: ``A^+ g_b`` and ``g_arm``.
+
+    ``g = computeGeneralizedGravity(q)`` (Pinocchio); the thrusts are the minimum-norm
+    solution of ``A T = g_b`` (exact for every layout here: the gravity wrench of a level
+    base is a vertical force and a torque, which any of them can make).
 
     Raises:
-        ModelError: the grouped rotors do not cancel the out-of-plane wrench.
+        ModelError: the rotors cannot make the gravity wrench, or the hover thrusts lie
+            outside their limits.
     """
+    data = uam.model.createData()
+    g = pin.computeGeneralizedGravity(uam.model, data, np.asarray(q, dtype=float))
     A = rotors.allocation_matrix()
-    keys = [(round(float(A[2, i]), 9), round(float(A[4, i]), 9)) for i in range(len(rotors))]
-    groups = sorted(set(keys))
-    P = np.zeros((len(rotors), len(groups)))
-    for i, key in enumerate(keys):
-        P[i, groups.index(key)] = 1.0
-    if not np.allclose((A @ P)[[0, 1, 3, 5]], 0.0, atol=1e-9):
-        raise ModelError("the rotor layout cannot keep a planar UAM in its plane")
-    return P
+    T = np.linalg.lstsq(A, g[:6], rcond=None)[0]
+    if not np.allclose(A @ T, g[:6], atol=1e-8 * max(1.0, float(np.abs(g[:6]).max()))):
+        raise ModelError(f"{uam.name}: the rotors cannot make the hover wrench at this posture")
+    if np.any(T < rotors.thrust_min - 1e-9) or np.any(T > rotors.thrust_max + 1e-9):
+        raise ModelError(
+            f"{uam.name}: the hover thrusts {np.round(T, 3).tolist()} N lie outside the "
+            f"rotor limits"
+        )
+    return np.concatenate([T, g[6:]])
 
 
-class WholeBodyActionModel(crocoddyl.ActionModelAbstract):
-    """One knot of the whole-body optimum: ABA under thrusts and torques, and its cost.
+class WholeBodyOCP:
+    """The whole-body shooting problem on Crocoddyl's models (module docstring).
+
+    Built once for ``n_knots`` knots; :meth:`set_targets` moves the EE references (the
+    MPC re-uses one problem, re-targeted at every solve).
 
     Args:
-        plant: The planar maps (:class:`WholeBodyPlant`).
-        p_des: Desired EE ``(x, z)`` in W at this knot [m].
-        y_ref: The start state (the base and arm references).
-        weights: Cost weights; ``knot_dt``: the knot time [s] (0 for the terminal knot).
+        uam: A UAM with a free-flyer base.
+        rotors: Its rotor set.
+        x0: The start state ``[q, v]`` (the base and arm references, the hover control).
+        weights: Cost weights.
+        knot_dt: Time between knots [s].
+        n_knots: Number of running knots ``K``.
+        integrator: ``"euler"`` or ``"rk4"``.
     """
 
     def __init__(
         self,
-        plant: WholeBodyPlant,
-        p_des: np.ndarray,
-        y_ref: np.ndarray,
+        uam: UAM,
+        rotors: RotorSet,
+        x0: np.ndarray,
         weights: WholeBodyWeights,
         knot_dt: float,
-        fd_eps: float = 1e-7,
+        n_knots: int,
+        integrator: str = "euler",
     ) -> None:
-        crocoddyl.ActionModelAbstract.__init__(self, crocoddyl.StateVector(plant.nx), plant.nu, 1)
-        self.plant, self.p_des, self.y_ref, self.w = plant, np.asarray(p_des, float), y_ref, weights
-        self.h, self.eps = float(knot_dt), fd_eps
-        self.terminal = knot_dt == 0.0
-        self._scale = 1.0 if self.terminal else self.h
-        n = plant.n
-        self._diag = np.zeros(plant.nx)
-        self._diag[0] = self._diag[1] = weights.base_translation
-        self._diag[2] = weights.base_rotation
-        self._diag[3 : 3 + n] = weights.q_arm
-        self._diag[3 + n :] = weights.terminal_v if self.terminal else weights.v
-        self.u_lb, self.u_ub = plant.u_lb, plant.u_ub
+        model = uam.model
+        if model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise ModelError(f"{uam.name}: the whole-body problem needs a free-flyer base")
+        if integrator not in INTEGRATORS:
+            raise ParameterError(f"integrator must be one of {', '.join(INTEGRATORS)}")
+        self.uam, self.rotors, self.weights = uam, rotors, weights
+        self.knot_dt, self.n_knots, self.integrator = float(knot_dt), int(n_knots), integrator
+        self.state = crocoddyl.StateMultibody(model)
+        self.actuation = crocoddyl.ActuationModelFloatingBaseThrusters(
+            self.state, thrusters(rotors)
+        )
+        self.nq, self.nv, self.r, self.n = model.nq, model.nv, len(rotors), uam.n_dof
+        self.nu = self.actuation.nu
+        if self.nu != self.r + self.n:
+            raise ModelError(f"{uam.name}: actuation has {self.nu} controls, not r + n")
+        lim = np.minimum(np.asarray(model.effortLimit, dtype=float)[6:], _NO_LIMIT)
+        self.u_lb = np.concatenate([rotors.thrust_min, -lim])
+        self.u_ub = np.concatenate([rotors.thrust_max, lim])
+        self.x0 = np.asarray(x0, dtype=float).copy()
+        q0 = self.x0[: self.nq]
+        self.u_hover = hover_control(uam, rotors, q0)
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, q0)
+        self.ee_id = uam.ee_frame_id
+        self.base_id = model.getFrameId("root_joint")
+        self.W_M_B0 = data.oMf[self.base_id].copy()
+        self.W_M_EE0 = data.oMf[self.ee_id].copy()
+        self._ee: list[Any] = []
+        self._rot: list[Any] = []
+        running = [self._knot(False) for _ in range(self.n_knots)]
+        terminal = self._knot(True)
+        self.problem = crocoddyl.ShootingProblem(self.x0.copy(), running, terminal)
 
-    def _cost(self, x: np.ndarray, u: np.ndarray | None) -> float:
-        p = self.plant.paper.ee(x)[0]
-        dx = x - self.y_ref
-        c = self.w.ee * np.sum((p - self.p_des) ** 2) + float(self._diag @ (dx * dx))
-        if u is not None:
-            c += self.w.control * np.sum((u - self.plant.u_hover) ** 2)
-        return 0.5 * self._scale * float(c)
+    def _knot(self, terminal: bool) -> Any:
+        """One knot's integrated action model (the terminal one without control cost)."""
+        st, nu, w = self.state, self.nu, self.weights
+        costs = crocoddyl.CostModelSum(st, nu)
+        ee = crocoddyl.ResidualModelFrameTranslation(
+            st, self.ee_id, self.W_M_EE0.translation.copy(), nu
+        )
+        costs.addCost("ee", crocoddyl.CostModelResidual(st, ee), w.ee)
+        self._ee.append(ee)
+        if w.ee_rotation > 0:
+            rot = crocoddyl.ResidualModelFrameRotation(
+                st, self.ee_id, self.W_M_EE0.rotation.copy(), nu
+            )
+            act = crocoddyl.ActivationModelWeightedQuad(np.asarray(w.ee_rotation_axes, float))
+            costs.addCost("ee_rotation", crocoddyl.CostModelResidual(st, act, rot), w.ee_rotation)
+            self._rot.append(rot)
+        B0 = self.W_M_B0
+        bt = crocoddyl.ResidualModelFrameTranslation(st, self.base_id, B0.translation.copy(), nu)
+        costs.addCost("base_translation", crocoddyl.CostModelResidual(st, bt), w.base_translation)
+        br = crocoddyl.ResidualModelFrameRotation(st, self.base_id, B0.rotation.copy(), nu)
+        costs.addCost("base_rotation", crocoddyl.CostModelResidual(st, br), w.base_rotation)
+        wx = np.zeros(2 * self.nv)
+        wx[6 : self.nv] = w.q_arm
+        wx[self.nv :] = w.terminal_v if terminal else w.v
+        x_ref = self.x0.copy()
+        x_ref[self.nq :] = 0.0
+        xr = crocoddyl.ResidualModelState(st, x_ref, nu)
+        act_x = crocoddyl.ActivationModelWeightedQuad(wx)
+        costs.addCost("state", crocoddyl.CostModelResidual(st, act_x, xr), 1.0)
+        if not terminal:
+            wu = np.concatenate([np.full(self.r, w.control), np.full(self.n, w.torque)])
+            ur = crocoddyl.ResidualModelControl(st, self.u_hover.copy())
+            act_u = crocoddyl.ActivationModelWeightedQuad(wu)
+            costs.addCost("control", crocoddyl.CostModelResidual(st, act_u, ur), 1.0)
+        dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(st, self.actuation, costs)
+        dam.u_lb, dam.u_ub = self.u_lb.copy(), self.u_ub.copy()
+        h = 0.0 if terminal else self.knot_dt
+        if self.integrator == "rk4":
+            iam = crocoddyl.IntegratedActionModelRK(dam, crocoddyl.RKType.four, h)
+        else:
+            iam = crocoddyl.IntegratedActionModelEuler(dam, h)
+        iam.u_lb, iam.u_ub = self.u_lb.copy(), self.u_ub.copy()
+        return iam
 
-    def calc(self, data: Any, x: np.ndarray, u: np.ndarray | None = None) -> None:
-        """Next state and cost of the knot."""
-        if u is None or self.terminal:
-            data.xnext[:] = x
-            data.cost = self._cost(x, None)
-            return
-        data.xnext[:] = self.plant.step(x, u, self.h)
-        data.cost = self._cost(x, u)
+    def set_targets(self, W_p_des: np.ndarray, W_R_des: np.ndarray | None = None) -> None:
+        """The EE position (K+1, 3) [m] and, when weighted, orientation (K+1, 3, 3) targets."""
+        W_p_des = np.asarray(W_p_des, dtype=float)
+        if W_p_des.shape != (self.n_knots + 1, 3):
+            raise ParameterError(
+                f"W_p_des must be ({self.n_knots + 1}, 3), one row per knot; got {W_p_des.shape}"
+            )
+        for res, p in zip(self._ee, W_p_des, strict=True):
+            res.reference = p
+        if W_R_des is not None and self._rot:
+            for res, R in zip(self._rot, np.asarray(W_R_des, dtype=float), strict=True):
+                res.reference = R
 
-    def calcDiff(self, data: Any, x: np.ndarray, u: np.ndarray | None = None) -> None:
-        """Finite-difference dynamics derivatives, analytic Gauss-Newton cost derivatives."""
-        p, D = self.plant.paper.ee(x)
-        npos, s, nx = D.shape[1], self._scale, self.plant.nx
-        Lx = self._diag * (x - self.y_ref)
-        Lxx = np.diag(self._diag)
-        Lx[:npos] += self.w.ee * D.T @ (p - self.p_des)
-        Lxx[:npos, :npos] += self.w.ee * D.T @ D
-        data.Lx[:] = s * Lx
-        data.Lxx[:, :] = s * Lxx
-        if u is None or self.terminal:
-            return
-        data.Lu[:] = s * self.w.control * (u - self.plant.u_hover)
-        data.Luu[:, :] = s * self.w.control * np.eye(self.plant.nu)
-        f0, step, h = self.plant.step(x, u, self.h), self.plant.step, self.h
-        for i in range(nx):
-            e = self.eps * max(1.0, abs(x[i]))
-            xp = x.copy()
-            xp[i] += e
-            data.Fx[:, i] = (step(xp, u, h) - f0) / e
-        for i in range(self.plant.nu):
-            e = self.eps * max(1.0, abs(u[i]))
-            up = u.copy()
-            up[i] += e
-            data.Fu[:, i] = (step(x, up, h) - f0) / e
+    def set_x0(self, x0: np.ndarray) -> None:
+        """The initial state of the problem (the MPC's measurement)."""
+        self.problem.x0 = np.asarray(x0, dtype=float)
 
+    def rollout(self, us: list[np.ndarray]) -> list[np.ndarray]:
+        """The states of ``us`` from the problem's ``x0`` (Crocoddyl's rollout)."""
+        return list(self.problem.rollout(us))
 
-class WholeBodyPlant:
-    """The planar whole-body dynamics: ABA with the rotor wrench, semi-implicit Euler.
-
-    State ``y = [x, z, phi, q (n), B_vx, B_vz, B_wy, qd (n)]`` (the layout of
-    :class:`~pinuam.ocp.planar.PlanarPaperStep` without the PID integrals); control
-    ``u = [T_g (g), tau_arm (n)]``, the group thrusts of :func:`rotor_pairs`.
-
-    Args:
-        uam: A generated planar UAM.
-        rotors: Its rotor set.
-    """
-
-    def __init__(self, uam: UAM, rotors: RotorSet) -> None:
-        if not uam.is_planar:
-            raise ModelError(f"{uam.name}: the whole-body optimum needs a planar UAM")
-        q0 = uam.configuration(np.zeros(uam.n_dof))
-        uav = build_uav(uam, q0, planar=True, trim=None, gains=None, uav=None)
-        assert isinstance(uav, HoverController)
-        self.paper = PlanarPaperStep(uam, uav)  # its state maps and EE kinematics
-        self.uam, self.model, self.data = uam, uam.model, uam.model.createData()
-        self.n = n = uam.n_dof
-        self.P = rotor_pairs(rotors)
-        self.A = rotors.allocation_matrix()
-        self.AP = self.A @ self.P
-        g = self.P.shape[1]
-        self.nx, self.nu = 2 * (3 + n), g + n
-        lim = np.asarray(uam.model.effortLimit)[6:]
-        grp = self.P.T.astype(bool)
-        tmin = np.array([rotors.thrust_min[m].max() for m in grp])
-        tmax = np.array([rotors.thrust_max[m].min() for m in grp])
-        self.u_lb, self.u_ub = np.concatenate([tmin, -lim]), np.concatenate([tmax, lim])
-        self._tau = np.zeros(uam.model.nv)
-        self.u_hover = np.zeros(self.nu)
-
-    def hover(self, y: np.ndarray) -> np.ndarray:
-        """The control that holds ``y`` at rest (least-squares group thrusts, gravity torques)."""
-        q, _ = self.paper.full_state(y)
-        gg = pin.computeGeneralizedGravity(self.model, self.data, q)
-        T = np.linalg.lstsq(self.AP, gg[:6], rcond=None)[0]
-        return np.concatenate([T, gg[6:]])
-
-    def full_input(self, u: np.ndarray) -> np.ndarray:
-        """The generalized force ``[A T (6), tau_arm]`` of ``u``."""
-        g = self.P.shape[1]
-        self._tau[:6] = self.AP @ u[:g]
-        self._tau[6:] = u[g:]
-        return self._tau
-
-    def step(self, y: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
-        """The state after ``h`` [s]: ``v += ABA(q, v, tau) h``, ``q = q (+) v h``."""
-        n = self.n
-        q, v = self.paper.full_state(y)
-        a = pin.aba(self.model, self.data, q, v, self.full_input(u))
-        v = v + a * h
-        q = pin.integrate(self.model, q, v * h)
-        out = np.empty(self.nx)
-        out[:2] = q[0], q[2]
-        R = pin.Quaternion(q[3:7]).toRotationMatrix()
-        d_phi = math.atan2(R[0, 2], R[2, 2]) - y[2]
-        out[2] = y[2] + (d_phi + math.pi) % (2 * math.pi) - math.pi
-        out[3 : 3 + n] = q[7:]
-        out[3 + n : 6 + n] = v[0], v[2], v[4]
-        out[6 + n :] = v[6:]
-        return out
+    def acceleration(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``ABA(q, v, [A T, tau_arm])`` [Pinocchio LOCAL] of a state and control."""
+        model = self.uam.model
+        data = model.createData()
+        tau = np.concatenate([self.rotors.allocation_matrix() @ u[: self.r], u[self.r :]])
+        return np.array(pin.aba(model, data, x[: self.nq], x[self.nq :], tau))
 
 
 def whole_body_problem(
-    plant: WholeBodyPlant,
-    P_des: np.ndarray,
-    y0: np.ndarray,
+    uam: UAM,
+    rotors: RotorSet,
+    W_p_des: np.ndarray,
+    x0: np.ndarray,
     weights: WholeBodyWeights,
     knot_dt: float,
+    *,
+    W_R_des: np.ndarray | None = None,
+    integrator: str = "euler",
 ) -> crocoddyl.ShootingProblem:
-    """The bounded shooting problem over the knots of ``P_des`` (K+1, 2) from ``y0``."""
-    plant.u_hover = plant.hover(y0)
-    running = [WholeBodyActionModel(plant, p, y0, weights, knot_dt) for p in P_des[:-1]]
-    terminal = WholeBodyActionModel(plant, P_des[-1], y0, weights, 0.0)
-    return crocoddyl.ShootingProblem(np.asarray(y0, float), running, terminal)
+    """The bounded shooting problem over the knots of ``W_p_des`` (K+1, 3) from ``x0``.
+
+    Args:
+        uam: A UAM with a free-flyer base.
+        rotors: Its rotor set.
+        W_p_des: EE position targets at the knots [m].
+        x0: Start state ``[q, v]``.
+        weights: Cost weights.
+        knot_dt: Time between knots [s].
+        W_R_des: EE orientation targets (K+1, 3, 3) (used when ``weights.ee_rotation > 0``;
+            default the start orientation).
+        integrator: ``"euler"`` or ``"rk4"``.
+    """
+    ocp = WholeBodyOCP(uam, rotors, x0, weights, knot_dt, len(W_p_des) - 1, integrator)
+    ocp.set_targets(W_p_des, W_R_des)
+    return ocp.problem
 
 
-def _warm(
-    plant: WholeBodyPlant, traj: Trajectory, q_arm0: np.ndarray, t: np.ndarray, how: str
-) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """The warm start at the knots ``t`` (module docstring)."""
-    K = len(t) - 1
-    y0 = planar_state(plant.uam.configuration(q_arm0), np.zeros(plant.model.nv))[:-2]
-    us = [plant.u_hover.copy() for _ in range(K)]
-    if how == "hover":
-        xs = [y0]
-        for u in us:  # the hover rollout (an equilibrium up to round-off)
-            xs.append(plant.step(xs[-1], u, float(t[1] - t[0])))
-        return xs, us
-    ns = simulate(plant.uam, traj, "nullspace", q0=q_arm0, t_max=float(t[-1]))
-    X = state_from_result(ns, t)[:, :-2]
-    return list(X), us
+def _rotation_targets(
+    orientation: Callable[[float], np.ndarray] | np.ndarray | None, t: np.ndarray, R0: np.ndarray
+) -> np.ndarray:
+    """``W_R_EE_des`` at the knots: a function of time, an array, or the start orientation."""
+    if orientation is None:
+        return np.repeat(R0[None], len(t), axis=0)
+    if callable(orientation):
+        return np.array([np.asarray(orientation(float(tk)), dtype=float) for tk in t])
+    R = np.asarray(orientation, dtype=float)
+    if R.shape != (len(t), 3, 3):
+        raise ParameterError(
+            f"orientation must be (knots = {len(t)}, 3, 3) or a function of t, got {R.shape}"
+        )
+    return R
 
 
 def whole_body_optimum(
@@ -383,84 +475,115 @@ def whole_body_optimum(
     q0: np.ndarray | None = None,
     weights: WholeBodyWeights | None = None,
     settings: WholeBodySettings | None = None,
+    orientation: Callable[[float], np.ndarray] | np.ndarray | None = None,
 ) -> WholeBodyRun:
     """Solve the whole-body optimum of ``uam`` on ``trajectory`` (module docstring).
 
     Args:
-        uam: A generated planar UAM (it flies :func:`~pinuam.actuation.rotors.paper_default`).
-        trajectory: A trajectory name or :class:`~pinuam.trajectories.Trajectory`.
+        uam: A UAM with rotors (generated planar UAMs fly
+            :func:`~pinuam.actuation.rotors.paper_default`; the example-robot-data robots
+            their own layouts).
+        trajectory: A trajectory name or :class:`~pinuam.trajectories.Trajectory`, placed
+            at the start EE (as :func:`pinuam.simulate` does).
         t_max: Time cap [s] (default the trajectory's end).
         rotors: The rotor set; default the model's (:func:`default_rotors`).
         q0: Initial joint angles [rad]; default the loop's initial posture.
         weights: Cost weights (default :class:`WholeBodyWeights`).
         settings: Discretisation and solver settings (default :class:`WholeBodySettings`).
+        orientation: EE orientation target ``W_R_EE_des``: a function of time [s] giving a
+            rotation matrix, or one per knot (K+1, 3, 3); default the start orientation.
+            Weighted by ``weights.ee_rotation`` (0: free).
 
     Raises:
-        ParameterError: no rotor set is known, a bad warm start or knot time.
-        ModelError: not a planar UAM, or rotors that cannot keep it in its plane.
+        ParameterError: no rotor set is known, a bad time cap or orientation target.
+        ModelError: the hover is out of the rotors' reach.
     """
     w, s = weights or WholeBodyWeights(), settings or WholeBodySettings()
-    if s.warm not in ("hover", "nullspace"):
-        raise ParameterError(f"warm must be 'hover' or 'nullspace', got {s.warm!r}")
-    if not s.knot_dt > 0:
-        raise ParameterError(f"knot_dt must be > 0 s, got {s.knot_dt}")
+    if not isinstance(w, WholeBodyWeights) or not isinstance(s, WholeBodySettings):
+        raise ParameterError("weights and settings must be WholeBodyWeights, WholeBodySettings")
     rs = rotors or default_rotors(uam)
     if rs is None:
         raise ParameterError(f"{uam.name}: no rotor layout is known; give rotors=")
+    if t_max is not None and not (math.isfinite(t_max) and t_max > 0):
+        raise ParameterError(f"t_max must be > 0 s, got {t_max}")
     traj = get_trajectory(trajectory)
     T = float(traj.duration if t_max is None else min(t_max, traj.duration))
     K = max(1, int(round(T / s.knot_dt)))
     t = np.arange(K + 1) * s.knot_dt
-    q_arm0 = initial_posture(uam, q0, True, (0, 2))
-    plant = WholeBodyPlant(uam, rs)
-    y0 = planar_state(uam.configuration(q_arm0), np.zeros(uam.model.nv))[:-2]
-    p0 = plant.paper.ee(y0)[0]
-    P_des = p0 + traj.sample(t)[0][:, [0, 2]]
-    problem = whole_body_problem(plant, P_des, y0, w, s.knot_dt)
-    xs0, us0 = _warm(plant, traj, q_arm0, t, s.warm)
-    solver = crocoddyl.SolverBoxFDDP(problem)
+    axes = task_axes_of(uam)
+    q_arm0 = initial_posture(uam, q0, uam.is_planar, axes)
+    x0 = np.concatenate([uam.configuration(q_arm0), np.zeros(uam.model.nv)])
+    ocp = WholeBodyOCP(uam, rs, x0, w, s.knot_dt, K, s.integrator)
+    W_p_des = ocp.W_M_EE0.translation + traj.sample(t)[0]
+    W_R_des = _rotation_targets(orientation, t, ocp.W_M_EE0.rotation)
+    ocp.set_targets(W_p_des, W_R_des)
+    us0 = [ocp.u_hover.copy() for _ in range(K)]
+    if s.warm == "hover":
+        xs0 = ocp.rollout(us0)
+    else:
+        ns = simulate(uam, traj, "nullspace", q0=q_arm0, t_max=float(t[-1]))
+        xs0 = list(_states_of(ns, t))
+        xs0[0] = x0
+    solver = crocoddyl.SolverBoxFDDP(ocp.problem)
     solver.th_stop = s.threshold
-    cost0 = float(problem.calc(xs0, us0))
+    cost0 = float(ocp.problem.calc(xs0, us0))
     wall = time.perf_counter()
     converged = bool(solver.solve(xs0, us0, s.max_iter, s.warm == "hover"))
     wall = time.perf_counter() - wall
     xs, us = np.array(solver.xs), np.array(solver.us)
-    result = _result(plant, traj, rs, t, xs, us, P_des, s, wall)
+    result, rot_err = _result(ocp, traj, t, xs, us, W_p_des, W_R_des, s, wall, axes)
     return WholeBodyRun(
-        result, t, xs, us, int(solver.iter), float(solver.cost), cost0, converged, wall, rs, s, w
+        result, t, xs, us, int(solver.iter), float(solver.cost), cost0, converged, wall, rs,
+        s, w, {"ee_rotation_error_rad": rot_err}, ocp,
+    )  # fmt: skip
+
+
+def _states_of(res: Result, t: np.ndarray) -> np.ndarray:
+    """States ``[q, v]`` of a run at the times ``t`` (the nearest rows)."""
+    rows = np.clip(np.rint(t / res.dt).astype(int), 0, len(res.t) - 1)
+    return np.column_stack(
+        [res.W_p_B[rows], res.W_quat_B[rows], res.q[rows], res.B_nu_B[rows], res.qd[rows]]
     )
 
 
+def ee_rotation_error(uam: UAM, Q: np.ndarray, W_R_des: np.ndarray) -> np.ndarray:
+    """``||log3(W_R_des^T W_R_EE(q))||`` [rad] of each configuration row of ``Q``."""
+    model, data = uam.model, uam.model.createData()
+    out = np.empty(len(Q))
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(model, data, q)
+        out[k] = np.linalg.norm(pin.log3(W_R_des[k].T @ data.oMf[uam.ee_frame_id].rotation))
+    return out
+
+
 def _result(
-    plant: WholeBodyPlant,
+    ocp: WholeBodyOCP,
     traj: Trajectory,
-    rs: RotorSet,
     t: np.ndarray,
     xs: np.ndarray,
     us: np.ndarray,
-    P_des: np.ndarray,
+    W_p_des: np.ndarray,
+    W_R_des: np.ndarray,
     s: WholeBodySettings,
     wall: float,
-) -> Result:
+    axes: tuple[int, ...],
+) -> tuple[Result, np.ndarray]:
     """The solution as a :class:`Result` at the knot rate (module docstring)."""
-    uam, model, data = plant.uam, plant.model, plant.data
-    N, g = len(t), plant.P.shape[1]
+    uam, rs = ocp.uam, ocp.rotors
+    model, data = uam.model, uam.model.createData()
+    N, r, nq = len(t), ocp.r, ocp.nq
     U_all = np.vstack([us, us[-1:]])  # the last row holds the last control
-    thrust = U_all[:, :g] @ plant.P.T
-    F = thrust @ plant.A.T  # the applied wrench at the base origin, in B
-    Q = np.empty((N, model.nq))
-    V = np.empty((N, model.nv))
-    acc = np.empty((N, model.nv))
-    ee = np.zeros((N, 3))
-    body = BodyKinematics(uam, (0, 2))
+    thrust = U_all[:, :r]
+    F = thrust @ rs.allocation_matrix().T  # the applied wrench at the base origin, in B
+    Q, V = xs[:, :nq].copy(), xs[:, nq:].copy()
+    acc = np.array([ocp.acceleration(xs[k], U_all[k]) for k in range(N)])
+    ee = np.empty((N, 3))
+    body = BodyKinematics(uam, axes)
     p_G = np.empty((N, 3))
     for k in range(N):
-        Q[k], V[k] = plant.paper.full_state(xs[k])
-        acc[k] = pin.aba(model, data, Q[k], V[k], plant.full_input(U_all[k]))
-        ee[k, [0, 2]] = plant.paper.ee(xs[k])[0]
+        pin.framesForwardKinematics(model, data, Q[k])
+        ee[k] = data.oMf[ocp.ee_id].translation
         p_G[k] = body.frame(Q[k, 7:]).B_p_G
-    ee[:, 1] = Q[:, 1] + (ee[0, 1] - Q[0, 1])  # planar: the EE keeps its y offset
-    W_p_des = np.column_stack([P_des[:, 0], ee[:, 1], P_des[:, 1]])
     R = quat_to_matrix(Q[:, 3:7])
     meta = RunMeta(
         model=uam.spec(),
@@ -470,13 +593,18 @@ def _result(
         trajectory_spec=traj.describe(),
         stages=tuple((a, min(b, float(t[-1]))) for a, b in traj.stages() if a < t[-1]),
         plant="whole-body-ocp",
-        plant_spec={"rotors": rs.to_dict(), "knot_dt_s": s.knot_dt, "integrator": "Euler"},
+        plant_spec={
+            "rotors": rs.to_dict(),
+            "knot_dt_s": s.knot_dt,
+            "integrator": s.integrator,
+            "models": "crocoddyl DifferentialActionModelFreeFwdDynamics + "
+            "ActuationModelFloatingBaseThrusters",
+        },
         dt=s.knot_dt,
         q0=tuple(float(x) for x in Q[0, 7:]),
         pinuam_version=__version__,
     )
     done = float(t[-1]) >= traj.duration - 1e-9
-    arm = U_all[:, g:]
     res = Result(
         t=t.copy(),
         W_p_B=Q[:, :3].copy(),
@@ -486,7 +614,7 @@ def _result(
         q=Q[:, 7:].copy(),
         qd=V[:, 6:].copy(),
         W_p_EE=ee,
-        W_p_EE_des=W_p_des,
+        W_p_EE_des=np.asarray(W_p_des, dtype=float).copy(),
         U=F[:, 2:].copy(),
         B_w_arm=arm_wrench_series(uam, R, V[:, :6], acc[:, :6], F),
         B_p_G=p_G,
@@ -494,11 +622,11 @@ def _result(
         meta=meta,
         wall_time_s=wall,
         extras={
-            "rotor_thrust": thrust,
+            "rotor_thrust": thrust.copy(),
             "rotor_thrust_cmd": thrust.copy(),
-            "joint_torque": arm.copy(),
+            "joint_torque": U_all[:, r:].copy(),
             "a": acc,
         },
     )
     res.violations = check_run(res, uam, rotors=rs)
-    return res
+    return res, ee_rotation_error(uam, Q, W_R_des)
