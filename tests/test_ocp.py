@@ -7,7 +7,7 @@ pytest.importorskip("crocoddyl")
 
 import pinuam  # noqa: E402
 from pinuam.cli import main  # noqa: E402
-from pinuam.ocp import PlanarPaperStep, SolverSettings, redundancy_bound, state_from_result  # noqa: E402
+from pinuam.ocp import PlanarPaperStep, SolverSettings, redundancy_plan, state_from_result  # noqa: E402
 from pinuam.sim.setup import build_uav  # noqa: E402
 
 
@@ -38,10 +38,19 @@ def test_ee_jacobian(uam):
     np.testing.assert_allclose(D, fd.T, atol=1e-6)
 
 
-def test_redundancy_bound_beats_the_null_space(uam):
-    run = redundancy_bound(uam, "horizontal-line", t_max=3.0, settings=SolverSettings(max_iter=8))
+def test_redundancy_plan_beats_the_null_space(uam):
+    run = redundancy_plan(uam, "horizontal-line", t_max=3.0, settings=SolverSettings(max_iter=8))
     m, w = run.result.metrics(), run.warm.metrics()
-    assert run.result.meta.controller == "redundancy-bound"
+    assert run.result.meta.controller == "redundancy-plan"
+    assert run.status == ("converged" if run.converged else "not converged")
+    d = run.describe()
+    assert d["status"] == run.status and "best plan FDDP found" in d["what"]
+    # the null space's share of the plan's reduction, from the pseudoinverse's run
+    pinv = pinuam.simulate(uam, "horizontal-line", "pseudoinverse", t_max=3.0)
+    share = run.reduction_share(run.warm, pinv)
+    p = pinv.metrics().max_translation_m
+    assert share == pytest.approx((p - w.max_translation_m) / (p - m.max_translation_m))
+    assert 0.0 < share < 1.0
     assert str(m.stop_reason) == "time_cap"
     assert run.cost < run.cost0
     assert m.max_translation_m <= w.max_translation_m
@@ -58,7 +67,31 @@ def test_cli_optimal_json(tmp_path, capsys):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["problem"] == "redundancy" and d["iterations"] <= 3
-    assert pinuam.Result.load(out).meta.controller == "redundancy-bound"
+    assert d["status"] in ("converged", "not converged")
+    assert pinuam.Result.load(out).meta.controller == "redundancy-plan"
+
+
+def test_cli_optimal_says_not_converged_at_the_cap(capsys):
+    rc = main(["optimal", "--dof", "3", "--trajectory", "horizontal-line", "--t-max", "1",
+               "--max-iter", "1"])  # fmt: skip
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "best plan FDDP found (NOT CONVERGED: the last iterate)" in out
+    assert "1 iterations (cap 1), not converged" in out
+    assert "bound" not in out
+
+
+def test_redundancy_bound_is_a_deprecated_alias(uam):
+    from pinuam.ocp import redundancy_bound
+
+    with pytest.warns(DeprecationWarning, match="not a bound; call pinuam.ocp.redundancy_plan"):
+        run = redundancy_bound(uam, "circle", t_max=0.2, settings=SolverSettings(max_iter=1))
+    assert run.result.meta.controller == "redundancy-plan"
+
+
+def test_default_iteration_cap_is_the_one_that_converges_the_paper_cases():
+    """250 iterations: the 6 trajectory/DOF pairs converged in at most 208 (docs/optimal.md)."""
+    assert SolverSettings().max_iter == 250
 
 
 def test_whole_body_respects_bounds_and_tracks(uam):
@@ -119,6 +152,16 @@ def test_cli_optimal_whole_body_json(capsys):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["problem"] == "whole-body" and d["iterations"] <= 5
+
+
+def test_cli_optimal_whole_body_on_a_robot(capsys):
+    rc = main(["optimal", "--problem", "whole-body", "--robot", "borinot_flying_arm_2",
+               "--trajectory", "circle", "--t-max", "0.3", "--max-iter", "10"])  # fmt: skip
+    assert rc == 0
+    assert "whole-body optimum, borinot_flying_arm_2, circle:" in capsys.readouterr().out
+    assert main(["optimal", "--robot", "borinot_flying_arm_2"]) != 0
+    err = capsys.readouterr().err
+    assert "error: --robot needs --problem whole-body" in err and err.count("\n") == 1
 
 
 def test_solver_settings_are_validated_before_any_work():

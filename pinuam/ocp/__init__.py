@@ -1,10 +1,12 @@
 """Optimal control of the UAM with Crocoddyl (the ``ocp`` extra: ``pip install "pinuam[ocp]"``).
 
-:func:`redundancy_bound`: the UAV keeps its hover PID under the paper plant and only the
-arm's motion is optimised (``pinuam optimal --problem redundancy``, ``docs/optimal.md``).
+:func:`redundancy_plan`: the UAV keeps its hover PID under the paper plant and only the
+arm's motion is optimised; the best plan FDDP finds, a local optimum (``pinuam optimal
+--problem redundancy``, ``docs/optimal.md``; ``redundancy_bound`` is its deprecated name).
 :func:`whole_body_optimum`: rotor thrusts and joint torques decided within their limits
-(``--problem whole-body``). :class:`MPCController`: a receding-horizon redundancy
-controller for :func:`pinuam.simulate`.
+(``--problem whole-body``), on Crocoddyl's multibody models. :class:`MPCController`: a
+receding-horizon redundancy controller for :func:`pinuam.simulate`;
+:class:`WholeBodyMPC`: the whole-body problem re-solved at 100 Hz on the full plant.
 
 Importing this package without Crocoddyl, or with a Crocoddyl that computes with another
 Pinocchio than the one that runs (:func:`~pinuam.extras.crocoddyl_status`), raises
@@ -25,6 +27,7 @@ from .redundancy import (  # noqa: E402
     RedundancyWeights,
     SolverSettings,
     redundancy_bound,
+    redundancy_plan,
     redundancy_problem,
 )
 from .tracking import PlanTracking  # noqa: E402
@@ -37,6 +40,7 @@ from .whole_body import (  # noqa: E402
     whole_body_optimum,
     whole_body_problem,
 )
+from .whole_body_mpc import WholeBodyMPC  # noqa: E402
 
 __all__ = [
     "MPCController",
@@ -46,12 +50,14 @@ __all__ = [
     "RedundancyActionModel",
     "RedundancyWeights",
     "SolverSettings",
+    "WholeBodyMPC",
     "WholeBodyOCP",
     "WholeBodyRun",
     "WholeBodySettings",
     "WholeBodyWeights",
     "planar_state",
     "redundancy_bound",
+    "redundancy_plan",
     "redundancy_problem",
     "state_from_result",
     "thrusters",

@@ -1,6 +1,6 @@
 r"""The paper plant of a planar UAM as a discrete map on a small state (no Crocoddyl).
 
-The state of the redundancy bound is the planar UAM state plus the hover PID's two
+The state of the redundancy plan is the planar UAM state plus the hover PID's two
 integrators, ``n_x = 2 (3 + n) + 2``:
 
 ``y = [x, z, phi, q (n), B_vx, B_vz, B_wy, qd (n), int_z, int_phi]``
@@ -90,7 +90,7 @@ class PlanarPaperStep:
 
     def __init__(self, uam: UAM, uav: HoverController) -> None:
         if not uam.is_planar:
-            raise ModelError(f"{uam.name}: the redundancy bound needs a planar UAM")
+            raise ModelError(f"{uam.name}: the redundancy plan needs a planar UAM")
         self.uam, self.model, self.data = uam, uam.model, uam.model.createData()
         self.n = n = uam.n_dof
         self.nx, self.nu = 2 * (3 + n) + 2, n

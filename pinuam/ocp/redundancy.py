@@ -1,4 +1,4 @@
-r"""The redundancy bound: the best arm motion for a UAV that keeps its own controller.
+r"""The redundancy plan: the best arm motion FDDP finds for a UAV that keeps its controller.
 
 The UAV is flown by the paper's hover PID (eq. 4-5, Table 3) under the paper plant
 (prescribed joints, base by eq. 16); only the arm's motion is decided. The optimal
@@ -20,12 +20,23 @@ analytic, with the Gauss-Newton Hessian of the EE and state residuals.
 
 The plan is then flown by the true loop at the paper's 2 ms
 (:class:`~pinuam.ocp.tracking.PlanTracking`: the task closed by eq. 17-18, the plan in
-the null space), so the result is an ordinary :class:`~pinuam.result.Result`.
+the null space), so the result is an ordinary :class:`~pinuam.result.Result`, and its
+figures (the flown run's, not the knots') are the ones to quote.
+
+**What it is, and is not.** FDDP is a local method on a non-convex problem: the result
+is *the best plan FDDP found* from the null-space warm start, a local optimum when
+:attr:`OCPRun.converged` (FDDP's stopping criterion met) and merely the last iterate when
+not. It is not a bound on what any arm motion can reach: another start may find a
+better one. Compare a controller to it as "achieves X % of the reduction of the best
+plan found". The default iteration cap (:class:`SolverSettings`, 250) converges on the
+6 trajectory/DOF pairs of the paper's 12 cases (at most 208 iterations, measured,
+``docs/optimal.md``); a run that stops at the cap says "not converged".
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -48,13 +59,14 @@ __all__ = [
     "RedundancyWeights",
     "SolverSettings",
     "redundancy_bound",
+    "redundancy_plan",
     "redundancy_problem",
 ]
 
 
 @dataclass(frozen=True)
 class RedundancyWeights:
-    """Cost weights of the redundancy bound (module docstring), SI units squared.
+    """Cost weights of the redundancy plan (module docstring), SI units squared.
 
     Attributes:
         ee: EE position error [1/(m² s)].
@@ -82,7 +94,7 @@ class SolverSettings:
     Attributes:
         knot_dt: Time between knots [s].
         substeps: Plant steps per knot (``knot_dt / substeps`` each).
-        max_iter: FDDP iteration cap.
+        max_iter: FDDP iteration cap (250: enough for every paper case to converge).
         threshold: Stop when the expected improvement is below this (Crocoddyl's
             ``th_stop``).
         fd_eps: Relative step of the finite-difference derivatives.
@@ -91,7 +103,7 @@ class SolverSettings:
 
     knot_dt: float = 0.02
     substeps: int = 1
-    max_iter: int = 30
+    max_iter: int = 250
     threshold: float = 1e-7
     fd_eps: float = 1e-7
     gain: float = 5.0
@@ -103,14 +115,16 @@ class SolverSettings:
 
 @dataclass
 class OCPRun:
-    """One solved problem and its flown run.
+    """One solved problem and its flown run: the best plan FDDP found (a local optimum).
 
     Attributes:
-        result: The plan flown by the paper's loop (:class:`~pinuam.result.Result`).
+        result: The plan flown by the paper's loop (:class:`~pinuam.result.Result`):
+            the figures to quote.
         warm: The run the solver started from (the null-space controller's).
         t: Knot times [s]; ``xs``, ``us``: the optimal states and controls.
         iterations: FDDP iterations; ``cost``: final cost; ``cost0``: the warm start's.
-        converged: FDDP's own convergence flag (expected improvement below threshold).
+        converged: FDDP's own convergence flag (expected improvement below threshold):
+            a local optimum; ``False``: stopped at the iteration cap, "not converged".
         solve_time_s: Wall-clock time of the solve [s].
         settings: The solver settings; ``weights``: the cost weights.
     """
@@ -129,9 +143,27 @@ class OCPRun:
     weights: Any
     info: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def status(self) -> str:
+        """``"converged"`` (a local optimum) or ``"not converged"`` (stopped at the cap)."""
+        return "converged" if self.converged else "not converged"
+
+    def reduction_share(self, other: Result, reference: Result) -> float:
+        """The share of this plan's base-translation reduction that ``other`` achieves.
+
+        ``(ref - other) / (ref - plan)`` of the max base translation (flown runs), with
+        ``reference`` the run both reduce from (the pseudoinverse's): 1.0 = as good as the
+        best plan found.
+        """
+        ref = reference.metrics().max_translation_m
+        plan = self.result.metrics().max_translation_m
+        return (ref - other.metrics().max_translation_m) / (ref - plan)
+
     def describe(self) -> dict[str, Any]:
         """A JSON-ready summary: metrics of both runs, the solve, settings and weights."""
         return {
+            "what": "the best plan FDDP found (a local optimum when converged), flown",
+            "status": self.status,
             "metrics": self.result.metrics().as_dict(),
             "warm_start_metrics": self.warm.metrics().as_dict(),
             "iterations": self.iterations,
@@ -147,7 +179,7 @@ class OCPRun:
 
 
 class RedundancyActionModel(crocoddyl.ActionModelAbstract):
-    """One knot of the redundancy bound: the paper plant under the PID, and its cost.
+    """One knot of the redundancy plan: the paper plant under the PID, and its cost.
 
     Args:
         step: The plant map.
@@ -269,7 +301,7 @@ def _warm_start(
     return list(X), list(U)
 
 
-def redundancy_bound(
+def redundancy_plan(
     uam: UAM,
     trajectory: str | Trajectory = "horizontal-line",
     *,
@@ -278,7 +310,9 @@ def redundancy_bound(
     settings: SolverSettings | None = None,
     warm: Result | None = None,
 ) -> OCPRun:
-    """Solve the redundancy bound of ``uam`` on ``trajectory`` and fly it (module docstring).
+    """The best redundancy plan FDDP finds for ``uam`` on ``trajectory``, flown (module docstring).
+
+    A local optimum when ``converged`` (check it, or :attr:`OCPRun.status`), never a bound.
 
     Args:
         uam: A planar UAM (the paper's arms).
@@ -318,7 +352,7 @@ def redundancy_bound(
     xs, us = np.array(solver.xs), np.array(solver.us)
     n = uam.n_dof
     plan = PlanTracking(
-        t, xs[:, 3 : 3 + n], xs[:, 6 + n : 6 + 2 * n], gain=s.gain, name="redundancy-bound"
+        t, xs[:, 3 : 3 + n], xs[:, 6 + n : 6 + 2 * n], gain=s.gain, name="redundancy-plan"
     )
     result = simulate(uam, traj, plan, q0=warm.q[0], t_max=float(warm.t[-1]))
     return OCPRun(
@@ -335,3 +369,18 @@ def redundancy_bound(
         s,
         weights,
     )
+
+
+def redundancy_bound(*args: Any, **kwargs: Any) -> OCPRun:
+    """Deprecated alias of :func:`redundancy_plan` (the result is no bound: issue 19).
+
+    Emits :class:`DeprecationWarning`; the arguments and the result are
+    :func:`redundancy_plan`'s.
+    """
+    warnings.warn(
+        "redundancy_bound is deprecated: the result is the best plan FDDP found (a local "
+        "optimum), not a bound; call pinuam.ocp.redundancy_plan",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return redundancy_plan(*args, **kwargs)

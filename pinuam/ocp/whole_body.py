@@ -33,7 +33,10 @@ planar UAMs, ``hextilt_flying_arm_5``, ``borinot_flying_arm_2``, composed robots
   - ``state``: ``ResidualModelState`` (Pinocchio's ``difference``), weights 0 on the
     base pose, ``q_arm`` on the joints from the start, ``v`` on every velocity;
   - ``control``: ``ResidualModelControl`` about the hover control, ``control`` on the
-    thrusts, ``torque`` on the joint torques.
+    thrusts, ``torque`` on the joint torques;
+  - ``side_force`` (when its weight is > 0 and the rotors are tilted):
+    :class:`SideForceResidual`, the rotors' force across ``z_B``, ``S A T`` (linear in
+    ``u``; the one residual coded here, in Python).
 
   The terminal knot: the same state terms, unscaled, with the velocities weighted
   ``terminal_v``.
@@ -87,6 +90,7 @@ from .planar import check_solver_settings
 
 __all__ = [
     "INTEGRATORS",
+    "SideForceResidual",
     "WholeBodyOCP",
     "WholeBodyRun",
     "WholeBodySettings",
@@ -138,6 +142,7 @@ class WholeBodyWeights:
     torque: float = 1e-3
     ee_rotation: float = 0.0
     ee_rotation_axes: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    side_force: float = 0.0
 
     def __post_init__(self) -> None:
         """Validate: finite non-negative weights, three axis weights."""
@@ -289,6 +294,28 @@ def hover_control(uam: UAM, rotors: RotorSet, q: np.ndarray) -> np.ndarray:
     return np.concatenate([T, g[6:]])
 
 
+class SideForceResidual(crocoddyl.ResidualModelAbstract):
+    """``r = [f_x, f_y]`` of the rotor wrench ``A T`` in B [N]: linear in ``u``, ``R_u = S A``.
+
+    Args:
+        state: The multibody state; ``A``: the (6, r) allocation matrix; ``nu``: controls.
+    """
+
+    def __init__(self, state: Any, A: np.ndarray, nu: int) -> None:
+        crocoddyl.ResidualModelAbstract.__init__(self, state, 2, nu, False, False, True)
+        self.Ru = np.zeros((2, nu))
+        self.Ru[:, : A.shape[1]] = A[:2]
+
+    def calc(self, data: Any, x: np.ndarray, u: np.ndarray | None = None) -> None:
+        """``r = S A T``."""
+        if u is not None:
+            data.r[:] = self.Ru @ u
+
+    def calcDiff(self, data: Any, x: np.ndarray, u: np.ndarray | None = None) -> None:
+        """``R_u = S A`` (constant), ``R_x = 0``."""
+        data.Ru[:, :] = self.Ru
+
+
 class WholeBodyOCP:
     """The whole-body shooting problem on Crocoddyl's models (module docstring).
 
@@ -344,6 +371,7 @@ class WholeBodyOCP:
         self.W_M_EE0 = data.oMf[self.ee_id].copy()
         self._ee: list[Any] = []
         self._rot: list[Any] = []
+        self._py: list[Any] = []
         running = [self._knot(False) for _ in range(self.n_knots)]
         terminal = self._knot(True)
         self.problem = crocoddyl.ShootingProblem(self.x0.copy(), running, terminal)
@@ -382,6 +410,11 @@ class WholeBodyOCP:
             ur = crocoddyl.ResidualModelControl(st, self.u_hover.copy())
             act_u = crocoddyl.ActivationModelWeightedQuad(wu)
             costs.addCost("control", crocoddyl.CostModelResidual(st, act_u, ur), 1.0)
+            A = self.rotors.allocation_matrix()
+            if w.side_force > 0 and np.abs(A[:2]).max() > 1e-12:
+                sf = SideForceResidual(st, A, nu)
+                self._py.append(sf)  # Crocoddyl holds it; keep the Python object alive
+                costs.addCost("side_force", crocoddyl.CostModelResidual(st, sf), w.side_force)
         dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(st, self.actuation, costs)
         dam.u_lb, dam.u_ub = self.u_lb.copy(), self.u_ub.copy()
         h = 0.0 if terminal else self.knot_dt
