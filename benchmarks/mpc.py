@@ -5,10 +5,12 @@ Usage:
         [--horizon 0.15] [--knot-dt 0.01] [--rate 100] [--max-iter 3] [--redundancy]
     python benchmarks/mpc.py --plot docs/img/mpc_solve_times.png --from benchmarks/mpc.json
 
-Cases (``--cases``, default all): ``hextilt`` (hextilt_flying_arm_5, horizontal line, full
-plant with rotor lag), ``hextilt-wind`` (the same in the ``breeze`` wind: 1 N mean along
-+x_W, 0.3 N gusts), ``borinot`` (borinot_flying_arm_2, circle), ``planar4`` (the paper's
-4-DOF UAM on the full plant). Each flies :class:`pinuam.ocp.WholeBodyMPC` through
+Cases (``--cases``, default all): ``hextilt`` (hextilt_flying_arm_5, horizontal line,
+full plant with rotor lag), ``hextilt-wind`` (the same in the ``breeze`` wind: 1 N mean
+along +x_W, 0.3 N gusts), ``borinot`` (borinot_flying_arm_2, horizontal line: on the
+circle its elbow must pass its 1.67 rad limit, as the pseudoinverse's run shows),
+``planar4`` (the paper's 4-DOF UAM on the full plant). Each flies
+:class:`pinuam.ocp.WholeBodyMPC` through
 ``pinuam.simulate(..., plant=FullPlant(...), uav=mpc.uav)`` and reports the solve-time
 percentiles (wall clock of Box-FDDP and its set-up, per solve), the EE error and base
 motion of the flown run, whether any solve planned a thrust or torque at its limit and
@@ -36,7 +38,7 @@ from pinuam.sim.full_plant import FullPlant
 CASES = {
     "hextilt": ("hextilt_flying_arm_5", "horizontal-line", None),
     "hextilt-wind": ("hextilt_flying_arm_5", "horizontal-line", "breeze"),
-    "borinot": ("borinot_flying_arm_2", "circle", None),
+    "borinot": ("borinot_flying_arm_2", "horizontal-line", None),
     "planar4": ("planar4", "horizontal-line", None),
 }
 
@@ -54,8 +56,9 @@ def whole_body_case(name: str, args: argparse.Namespace) -> dict:
     robot, traj, wind = CASES[name]
     uam = _uam(robot)
     mpc = WholeBodyMPC(
-        traj, horizon=args.horizon, knot_dt=args.knot_dt, rate=args.rate, max_iter=args.max_iter
-    )
+        traj, horizon=args.horizon, knot_dt=args.knot_dt, fine=args.fine,
+        coarse_dt=args.coarse_dt, rate=args.rate, max_iter=args.max_iter,
+    )  # fmt: skip
     plant = FullPlant(wind=Wind.preset(wind) if wind else None)
     wall = time.perf_counter()
     res = pinuam.simulate(uam, traj, mpc, plant=plant, uav=mpc.uav, t_max=args.t_max)
@@ -78,6 +81,7 @@ def whole_body_case(name: str, args: argparse.Namespace) -> dict:
         "wall_time_s": wall,
         "timing": t,
         "solve_times_s": [float(x) for x in mpc.solve_times],
+        "cpu_times_s": [float(x) for x in mpc.cpu_times],
         "max_ee_error_m": m.max_ee_error_m,
         "max_translation_m": m.max_translation_m,
         "max_rotation_rad": m.max_rotation_rad,
@@ -115,25 +119,28 @@ def plot(src: str, out: str) -> None:
     with open(src) as f:
         d = json.load(f)
     cases = [c for c in d["cases"] if "solve_times_s" in c]
-    fig, ax = plt.subplots(figsize=(7, 3.6))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
     top = max(max(c["solve_times_s"]) for c in cases) * 1e3
-    bins = np.linspace(0, max(top, 12.0), 80)
-    for c in cases:
-        st = 1e3 * np.asarray(c["solve_times_s"])
-        t = c["timing"]
-        ax.hist(
-            st, bins=bins, histtype="step", lw=1.4,
-            label=f"{c['case']}: median {1e3 * t['solve_time_median_s']:.2f} ms, "
-            f"p99 {1e3 * t['solve_time_p99_s']:.2f} ms",
-        )  # fmt: skip
-    ax.axvline(5.0, color="k", ls="--", lw=0.8)
-    ax.axvline(10.0, color="k", ls=":", lw=0.8)
-    ax.set_xlabel("solve time [ms] (5 ms: median target, 10 ms: p99 target = budget at 100 Hz)")
-    ax.set_ylabel("solves")
-    ax.set_yscale("log")
+    bins = np.linspace(0, min(max(top, 12.0), 60.0), 90)
+    for ax, key, what in ((axes[0], "solve", "wall clock"), (axes[1], "cpu", "thread CPU")):
+        for c in cases:
+            st = 1e3 * np.asarray(c[f"{key}_times_s"])
+            t = c["timing"]
+            ax.hist(
+                np.minimum(st, bins[-1]), bins=bins, histtype="step", lw=1.3,
+                label=f"{c['case']}: median {1e3 * t[f'{key}_time_median_s']:.2f} ms, "
+                f"p99 {1e3 * t[f'{key}_time_p99_s']:.2f} ms",
+            )  # fmt: skip
+        ax.axvline(5.0, color="k", ls="--", lw=0.8)
+        ax.axvline(10.0, color="k", ls=":", lw=0.8)
+        ax.set_xlabel(f"solve time, {what} [ms] (5: median target; 10: p99 target)")
+        ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("solves")
     load = d.get("machine", {}).get("loadavg_start")
-    ax.set_title(f"WholeBodyMPC solve times (load average at start {load})", fontsize=9)
-    ax.legend(fontsize=7)
+    fig.suptitle(
+        f"WholeBodyMPC at 100 Hz, solve times (2-core machine, load average {load})", fontsize=9
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 
@@ -143,8 +150,10 @@ def main() -> None:
     ap.add_argument("--json", help="also write the report to this JSON file")
     ap.add_argument("--t-max", type=float, default=None, help="simulated-time cap [s]")
     ap.add_argument("--cases", default=",".join(CASES), help=f"of {', '.join(CASES)}")
-    ap.add_argument("--horizon", type=float, default=0.15)
+    ap.add_argument("--horizon", type=float, default=0.5)
     ap.add_argument("--knot-dt", type=float, default=0.01)
+    ap.add_argument("--fine", type=float, default=0.1)
+    ap.add_argument("--coarse-dt", type=float, default=0.04)
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--max-iter", type=int, default=3)
     ap.add_argument("--redundancy", action="store_true", help="add the planar redundancy MPC")
@@ -179,9 +188,11 @@ def main() -> None:
         print(
             f"{name}: {t['solves']} solves, median {1e3 * t['solve_time_median_s']:.2f} ms, "
             f"p99 {1e3 * t['solve_time_p99_s']:.2f} ms, max {1e3 * t['solve_time_max_s']:.2f} ms "
-            f"(budget {1e3 * t['budget_s']:.0f} ms, {t['over_budget']} over), iterations "
-            f"{t['iterations_mean']:.2f}; EE error {1e3 * c['max_ee_error_m']:.3f} mm, base "
-            f"{1e3 * c['max_translation_m']:.2f} mm / {1e3 * c['max_rotation_rad']:.2f} mrad, "
+            f"(budget {1e3 * t['budget_s']:.0f} ms, {t['over_budget']} over); CPU median "
+            f"{1e3 * t['cpu_time_median_s']:.2f} ms, p99 {1e3 * t['cpu_time_p99_s']:.2f} ms; "
+            f"iterations {t['iterations_mean']:.2f}; EE error "
+            f"{1e3 * c['max_ee_error_m']:.3f} mm, base {1e3 * c['max_translation_m']:.2f} mm / "
+            f"{1e3 * c['max_rotation_rad']:.2f} mrad, "
             f"thrusts {c['rotor_thrust_range_N'][0]:.2f}-{c['rotor_thrust_range_N'][1]:.2f} N, "
             f"rotors saturated {c['rotors_saturated']}, {c['stop_reason']}",
             flush=True,

@@ -272,3 +272,43 @@ def test_bad_whole_body_input_is_refused_before_any_work(planar):
         whole_body_optimum(planar, t_max=-1.0)
     with pytest.raises(ParameterError, match="orientation must be"):
         whole_body_optimum(planar, t_max=0.1, orientation=np.eye(3))
+
+
+def test_whole_body_mpc_flies_the_hextilt_on_the_full_plant():
+    """100 Hz re-solves on the full plant (rotor lag, servos): tracks, holds the base."""
+    from pinuam.ocp import WholeBodyMPC
+    from pinuam.sim.full_plant import FullPlant
+
+    uam = _uam("hextilt_flying_arm_5")
+    mpc = WholeBodyMPC("horizontal-line")
+    assert mpc.dts.sum() == pytest.approx(0.5) and mpc.n_knots == 20
+    res = pinuam.simulate(uam, "horizontal-line", mpc, plant=FullPlant(), uav=mpc.uav, t_max=0.3)
+    assert str(res.stop_reason) == "time_cap" and res.meta.controller == "whole-body-mpc"
+    t = mpc.timing()
+    assert t["solves"] == 30 and t["budget_s"] == 0.01
+    assert t["iterations_max"] <= 3
+    assert 0 < t["cpu_time_median_s"] and t["solve_time_p99_s"] <= t["solve_time_max_s"]
+    assert t["max_dropped_side_force_N"] < 0.05  # the plan keeps to what the plant takes
+    m = res.metrics()
+    assert m.max_ee_error_m < 1e-3 and m.max_translation_m < 2e-3
+    assert res.violations == ()
+    # row 0 hovers on the plan's own hover wrench
+    np.testing.assert_allclose(res.U[0, 0], mpc.uav.hover_thrust)
+
+
+def test_whole_body_mpc_refuses_bad_settings_and_a_missing_uav_side():
+    from pinuam.errors import ControllerError
+    from pinuam.ocp import WholeBodyMPC
+    from pinuam.sim.full_plant import FullPlant
+
+    with pytest.raises(ControllerError, match="must be > 0"):
+        WholeBodyMPC("circle", max_iter=0)
+    with pytest.raises(ControllerError, match="integrator"):
+        WholeBodyMPC("circle", integrator="rk2")
+    uam = _uam("hextilt_flying_arm_5")
+    mpc = WholeBodyMPC("circle", rate=300.0)
+    with pytest.raises(ControllerError, match="not a multiple of dt"):
+        pinuam.simulate(uam, "circle", mpc, plant=FullPlant(), uav=mpc.uav, t_max=0.01)
+    mpc = WholeBodyMPC("circle")
+    with pytest.raises(ControllerError, match=r"uav=mpc.uav"):
+        pinuam.simulate(uam, "circle", mpc, plant=FullPlant(), t_max=0.01)

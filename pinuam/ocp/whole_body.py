@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -327,8 +327,9 @@ class WholeBodyOCP:
         rotors: Its rotor set.
         x0: The start state ``[q, v]`` (the base and arm references, the hover control).
         weights: Cost weights.
-        knot_dt: Time between knots [s].
-        n_knots: Number of running knots ``K``.
+        knot_dt: Time between knots [s], or one duration per running knot (a grid
+            that coarsens along the horizon, as the MPC's).
+        n_knots: Number of running knots ``K`` (with a single ``knot_dt``).
         integrator: ``"euler"`` or ``"rk4"``.
     """
 
@@ -338,8 +339,8 @@ class WholeBodyOCP:
         rotors: RotorSet,
         x0: np.ndarray,
         weights: WholeBodyWeights,
-        knot_dt: float,
-        n_knots: int,
+        knot_dt: float | Sequence[float],
+        n_knots: int | None = None,
         integrator: str = "euler",
     ) -> None:
         model = uam.model
@@ -348,7 +349,17 @@ class WholeBodyOCP:
         if integrator not in INTEGRATORS:
             raise ParameterError(f"integrator must be one of {', '.join(INTEGRATORS)}")
         self.uam, self.rotors, self.weights = uam, rotors, weights
-        self.knot_dt, self.n_knots, self.integrator = float(knot_dt), int(n_knots), integrator
+        if isinstance(knot_dt, (int, float)):
+            if n_knots is None:
+                raise ParameterError("n_knots is needed with a single knot_dt")
+            dts = np.full(int(n_knots), float(knot_dt))
+        else:
+            dts = np.asarray(knot_dt, dtype=float)
+        if dts.ndim != 1 or dts.size < 1 or not np.all(np.isfinite(dts) & (dts > 0)):
+            raise ParameterError(f"knot durations must be > 0 s, got {knot_dt!r}")
+        self.dts = dts
+        self.t_knots = np.concatenate([[0.0], np.cumsum(dts)])
+        self.knot_dt, self.n_knots, self.integrator = float(dts[0]), len(dts), integrator
         self.state = crocoddyl.StateMultibody(model)
         self.actuation = crocoddyl.ActuationModelFloatingBaseThrusters(
             self.state, thrusters(rotors)
@@ -372,11 +383,11 @@ class WholeBodyOCP:
         self._ee: list[Any] = []
         self._rot: list[Any] = []
         self._py: list[Any] = []
-        running = [self._knot(False) for _ in range(self.n_knots)]
-        terminal = self._knot(True)
+        running = [self._knot(False, float(h)) for h in self.dts]
+        terminal = self._knot(True, 0.0)
         self.problem = crocoddyl.ShootingProblem(self.x0.copy(), running, terminal)
 
-    def _knot(self, terminal: bool) -> Any:
+    def _knot(self, terminal: bool, h: float) -> Any:
         """One knot's integrated action model (the terminal one without control cost)."""
         st, nu, w = self.state, self.nu, self.weights
         costs = crocoddyl.CostModelSum(st, nu)
@@ -417,7 +428,6 @@ class WholeBodyOCP:
                 costs.addCost("side_force", crocoddyl.CostModelResidual(st, sf), w.side_force)
         dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(st, self.actuation, costs)
         dam.u_lb, dam.u_ub = self.u_lb.copy(), self.u_ub.copy()
-        h = 0.0 if terminal else self.knot_dt
         if self.integrator == "rk4":
             iam = crocoddyl.IntegratedActionModelRK(dam, crocoddyl.RKType.four, h)
         else:

@@ -5,14 +5,18 @@ problem of :mod:`pinuam.ocp.whole_body` (Crocoddyl's multibody models, analytic
 derivatives, Box-FDDP within the rotor and torque limits) over a short horizon from the
 measured state, and flies its first knot until the next solve:
 
-* **Horizon and knots** (defaults): 0.15 s in 15 knots of ``knot_dt = 10 ms``
-  (``= 1 / rate``, so the warm start is the previous solution shifted by exactly one
-  knot), semi-implicit Euler; at most ``max_iter = 3`` Box-FDDP iterations per solve
-  (``th_stop = 1e-12``: the cap decides). One problem is built at :meth:`reset` and
-  re-targeted at every solve (the EE path over the horizon, the measured start).
-* **Warm start**: the previous solution shifted by the knots elapsed, its first state
-  replaced by the measurement (Box-FDDP closes the gap); the first solve starts from the
-  hover rollout.
+* **Horizon and knots** (defaults): 0.5 s in 20 knots, the first ``fine = 0.1`` s in
+  knots of ``knot_dt = 10 ms`` (``= 1 / rate``), the rest in knots of ``coarse_dt =
+  40 ms``; semi-implicit Euler; at most ``max_iter = 3`` Box-FDDP iterations per solve
+  (``th_stop = 1e-12``: the cap decides). A horizon as short as 0.15 s (15 knots of
+  10 ms) solved faster but left the slow translation modes to the terminal cost, which
+  does not hold them: the planar UAM drifted out of its plane and diverged after 9.9 s
+  (``docs/optimal.md``). One problem is built at :meth:`reset` and re-targeted at every
+  solve (the EE path over the horizon, the measured start).
+* **Warm start**: the previous solution read at the new knot times (its states
+  interpolated on the tangent space, its controls those of the knot holding each time),
+  its first state replaced by the measurement (Box-FDDP closes the gap); the first solve
+  starts from the hover rollout.
 * **Between solves** (the loop's rate, the hextilt's 2 kHz): the thrusts of the plan's
   current knot with Box-FDDP's feedback gains on the state error (Crocoddyl's
   ``u = u_k - K_k (x (-) x_plan(t))``, ``x_plan`` interpolated on the tangent space
@@ -89,7 +93,9 @@ class WholeBodyMPC(IKController):
             start EE as :func:`pinuam.simulate` places it).
         rotors: The rotor set of the model; default the robot's (:func:`default_rotors`).
         horizon: Horizon length [s].
-        knot_dt: Time between knots [s].
+        knot_dt: Time between the knots of the first ``fine`` seconds [s].
+        fine: The part of the horizon in knots of ``knot_dt`` [s].
+        coarse_dt: Time between the later knots [s].
         rate: Solves per second [Hz]; a whole number of loop steps apart.
         max_iter: Box-FDDP iterations per solve (the cap of the real-time budget).
         weights: Cost weights (default :data:`MPC_WEIGHTS`).
@@ -111,8 +117,10 @@ class WholeBodyMPC(IKController):
         trajectory: str | Trajectory,
         *,
         rotors: RotorSet | None = None,
-        horizon: float = 0.15,
+        horizon: float = 0.5,
         knot_dt: float = 0.01,
+        fine: float = 0.1,
+        coarse_dt: float = 0.04,
         rate: float = 100.0,
         max_iter: int = 3,
         weights: WholeBodyWeights | None = None,
@@ -121,22 +129,31 @@ class WholeBodyMPC(IKController):
         feedback: bool = True,
         orientation: Callable[[float], np.ndarray] | None = None,
     ) -> None:
-        if not (horizon > 0 and knot_dt > 0 and rate > 0 and int(max_iter) >= 1):
-            raise ControllerError("whole-body MPC: horizon, knot_dt, rate, max_iter must be > 0")
-        if horizon < knot_dt:
-            raise ControllerError(f"whole-body MPC: horizon {horizon} s < knot_dt {knot_dt} s")
+        if not (horizon > 0 and knot_dt > 0 and coarse_dt > 0 and rate > 0 and max_iter >= 1):
+            raise ControllerError(
+                "whole-body MPC: horizon, knot_dt, coarse_dt, rate, max_iter must be > 0"
+            )
+        if horizon < knot_dt or fine < 0:
+            raise ControllerError(
+                f"whole-body MPC: horizon {horizon} s < knot_dt {knot_dt} s, or fine < 0"
+            )
         if integrator not in INTEGRATORS:
             raise ControllerError(f"whole-body MPC: integrator must be one of {INTEGRATORS}")
         self.traj = get_trajectory(trajectory)
         self.rotors = rotors
         self.horizon, self.knot_dt, self.rate = float(horizon), float(knot_dt), float(rate)
-        self.n_knots = max(1, int(round(horizon / knot_dt)))
+        n_fine = max(1, int(round(min(fine, horizon) / knot_dt)))
+        n_coarse = max(0, int(round((horizon - n_fine * knot_dt) / coarse_dt)))
+        self.dts = np.array([knot_dt] * n_fine + [coarse_dt] * n_coarse, dtype=float)
+        self.fine, self.coarse_dt = n_fine * float(knot_dt), float(coarse_dt)
+        self.n_knots = len(self.dts)
         self.max_iter, self.gain, self.feedback = int(max_iter), float(gain), bool(feedback)
         self.weights = weights or MPC_WEIGHTS
         self.integrator = integrator
         self.orientation = orientation
         self.uav = WholeBodyMPCUAV(self)
         self.solve_times: list[float] = []
+        self.cpu_times: list[float] = []
         self.iterations: list[int] = []
         self.saturated: list[bool] = []
         self.side_force: list[float] = []
@@ -161,7 +178,7 @@ class WholeBodyMPC(IKController):
         self._every, self._dt = int(round(every)), float(kin.dt)
         self._step = 0
         x0 = np.concatenate([kin.q, np.zeros(uam.model.nv)])
-        ocp = WholeBodyOCP(uam, rs, x0, self.weights, self.knot_dt, self.n_knots, self.integrator)
+        ocp = WholeBodyOCP(uam, rs, x0, self.weights, self.dts, None, self.integrator)
         self.ocp, self.rs = ocp, rs
         self.A = rs.allocation_matrix()
         self.solver = crocoddyl.SolverBoxFDDP(ocp.problem)
@@ -176,12 +193,14 @@ class WholeBodyMPC(IKController):
         self._have_plan = False
         self._t_solve = 0.0
         self._tol = 1e-6 * np.maximum(1.0, np.abs(ocp.u_ub - ocp.u_lb))
-        self.solve_times, self.iterations, self.saturated, self.side_force = [], [], [], []
+        self.solve_times, self.cpu_times, self.iterations = [], [], []
+        self.saturated, self.side_force = [], []
 
     # ------------------------------------------------------------------ the solve
     def _targets(self, t0: float) -> tuple[np.ndarray, np.ndarray | None]:
         """EE position and orientation targets at the knots from ``t0`` [s]."""
-        t = t0 + np.arange(self.n_knots + 1) * self.knot_dt
+        assert self.ocp is not None
+        t = t0 + self.ocp.t_knots
         dp, _ = self.traj.sample(np.minimum(t, self.traj.duration))
         R = None
         if self.orientation is not None:
@@ -193,19 +212,18 @@ class WholeBodyMPC(IKController):
         ocp = self.ocp
         assert ocp is not None
         P, R = self._targets(t0)
-        shift = int(round((t0 - self._t_solve) / self.knot_dt)) if self._have_plan else 0
-        s = min(shift, self.n_knots)
-        X = np.vstack([self._xs[s:], np.repeat(self._xs[-1:], s, axis=0)])
-        U = np.vstack([self._us[s:], np.repeat(self._us[-1:], s, axis=0)])
-        X[0] = x
-        wall = time.perf_counter()
+        dt = t0 - self._t_solve if self._have_plan else 0.0
+        X = [x] + [self._plan_at(dt + tk)[1] for tk in ocp.t_knots[1:]]
+        U = [self._us[self._plan_at(dt + tk)[0]] for tk in ocp.t_knots[:-1]]
+        wall, cpu = time.perf_counter(), time.thread_time()
         ocp.set_targets(P, R)
         ocp.set_x0(x)
-        self.solver.solve(list(X), list(U), self.max_iter, False)
+        self.solver.solve(X, U, self.max_iter, False)
         self._xs, self._us = np.array(self.solver.xs), np.array(self.solver.us)
         if self.feedback:
             self._K = np.array(self.solver.K)
         self.solve_times.append(time.perf_counter() - wall)
+        self.cpu_times.append(time.thread_time() - cpu)
         self.iterations.append(int(self.solver.iter))
         u0 = self._us[0]
         self.saturated.append(
@@ -216,10 +234,14 @@ class WholeBodyMPC(IKController):
     def _plan_at(self, tau: float) -> tuple[int, np.ndarray]:
         """The knot ``j`` holding ``tau`` [s] after the solve, and the plan's state there."""
         assert self.ocp is not None
-        j = min(int(tau / self.knot_dt + 1e-9), self.n_knots - 1)
-        a = min(max(tau / self.knot_dt - j, 0.0), 1.0)
+        tk = self.ocp.t_knots
+        if tau >= tk[-1]:
+            return self.n_knots - 1, self._xs[-1]
+        j = min(int(np.searchsorted(tk, tau + 1e-12, side="right")) - 1, self.n_knots - 1)
+        j = max(j, 0)
+        a = min(max((tau - tk[j]) / (tk[j + 1] - tk[j]), 0.0), 1.0)
         st = self.ocp.state
-        if a == 0.0:
+        if a < 1e-12:
             return j, self._xs[j]
         return j, st.integrate(self._xs[j], a * st.diff(self._xs[j], self._xs[j + 1]))
 
@@ -260,8 +282,13 @@ class WholeBodyMPC(IKController):
 
     # ------------------------------------------------------------------ reports
     def timing(self) -> dict[str, Any]:
-        """Solves, wall-time percentiles [s], the budget, iterations and saturation."""
-        st = np.asarray(self.solve_times)
+        """Solves, wall-time percentiles [s], the budget, iterations and saturation.
+
+        ``cpu_*``: the same percentiles of the solving thread's CPU time
+        (``time.thread_time``), which a loaded machine does not inflate as it does the
+        wall clock (a solve waiting for a core): the estimate of a quiet machine's.
+        """
+        st, ct = np.asarray(self.solve_times), np.asarray(self.cpu_times)
         if st.size == 0:
             return {"solves": 0}
         budget = 1.0 / self.rate
@@ -271,6 +298,9 @@ class WholeBodyMPC(IKController):
             "solve_time_p90_s": float(np.percentile(st, 90)),
             "solve_time_p99_s": float(np.percentile(st, 99)),
             "solve_time_max_s": float(st.max()),
+            "cpu_time_median_s": float(np.median(ct)),
+            "cpu_time_p99_s": float(np.percentile(ct, 99)),
+            "cpu_time_max_s": float(ct.max()),
             "budget_s": budget,
             "over_budget": int(np.sum(st > budget)),
             "iterations_mean": float(np.mean(self.iterations)),
@@ -283,9 +313,11 @@ class WholeBodyMPC(IKController):
         """The horizon, knots, rate, iteration cap, integrator and gain."""
         return {
             "controller": self.name,
-            "horizon_s": self.horizon,
+            "horizon_s": float(self.dts.sum()),
             "knots": self.n_knots,
             "knot_dt_s": self.knot_dt,
+            "fine_s": self.fine,
+            "coarse_dt_s": self.coarse_dt,
             "rate_hz": self.rate,
             "max_iter": self.max_iter,
             "integrator": self.integrator,
