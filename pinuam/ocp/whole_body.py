@@ -339,7 +339,7 @@ class WholeBodyOCP:
         rotors: RotorSet,
         x0: np.ndarray,
         weights: WholeBodyWeights,
-        knot_dt: float | Sequence[float],
+        knot_dt: float | Sequence[float] | np.ndarray,
         n_knots: int | None = None,
         integrator: str = "euler",
     ) -> None:
