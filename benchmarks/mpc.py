@@ -27,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import re
 import time
 
 import numpy as np
@@ -80,8 +81,8 @@ def whole_body_case(name: str, args: argparse.Namespace) -> dict:
         "stop_reason": str(res.stop_reason),
         "wall_time_s": wall,
         "timing": t,
-        "solve_times_s": [float(x) for x in mpc.solve_times],
-        "cpu_times_s": [float(x) for x in mpc.cpu_times],
+        "solve_times_s": [round(float(x), 7) for x in mpc.solve_times],
+        "cpu_times_s": [round(float(x), 7) for x in mpc.cpu_times],
         "max_ee_error_m": m.max_ee_error_m,
         "max_translation_m": m.max_translation_m,
         "max_rotation_rad": m.max_rotation_rad,
@@ -208,7 +209,17 @@ def main() -> None:
     report["machine"]["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(report, f, indent=1)
+            f.write(compact_json(report))
+
+
+def compact_json(d: dict) -> str:
+    """``d`` as indented JSON with each list of numbers on one line (the raw solve times)."""
+    text = json.dumps(d, indent=1)
+    return re.sub(
+        r"\[\s*([-+0-9.eE,\s]+?)\s*\]",
+        lambda m: "[" + ", ".join(x.strip() for x in m.group(1).split(",")) + "]",
+        text,
+    )
 
 
 if __name__ == "__main__":

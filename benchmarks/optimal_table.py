@@ -1,7 +1,10 @@
 """The redundancy plan and the whole-body optimum beside the paper's controllers (docs/optimal.md).
 
 Usage: python benchmarks/optimal_table.py [--json FILE] [--max-iter N] [--wb-max-iter N]
-Prints a markdown table; one row per (trajectory, DOF) pair and method.
+       python benchmarks/optimal_table.py --whole-body-only [--json FILE] [--wb-max-iter N]
+Prints a markdown table; one row per (trajectory, DOF) pair and method. With
+``--whole-body-only``: the whole-body optimum alone (Crocoddyl's multibody models) on the
+paper's 6 pairs and on the example-robot-data robots with rotors, full paths.
 
 The redundancy plan is the best plan FDDP found from the null-space warm start (a local
 optimum when it converged, else "not converged"); every figure is the flown plan's (the
@@ -83,6 +86,58 @@ def run(max_iter: int, wb_iter: int) -> list[dict]:
     return rows
 
 
+ROBOTS = (
+    ("hextilt_flying_arm_5", TRAJECTORY_NAMES),
+    ("borinot_flying_arm_2", ("horizontal-line",)),
+)
+
+
+def whole_body_rows(wb_iter: int) -> list[dict]:
+    """The whole-body optimum on the planar pairs and the robots with rotors (full paths)."""
+    cases = [
+        (f"planar {dof} DOF", pinuam.UAM.planar(dof), t) for t in TRAJECTORY_NAMES for dof in DOFS
+    ]
+    for name, trajs in ROBOTS:
+        uam = pinuam.UAM.from_example_robot_data(name)
+        cases += [(name, uam, t) for t in trajs]
+    rows = []
+    for label, uam, traj in cases:
+        wb = whole_body_optimum(uam, traj, settings=WholeBodySettings(max_iter=wb_iter))
+        d, m = wb.describe(), wb.result.metrics()
+        rows.append(
+            {
+                "robot": label, "trajectory": traj, "iterations": wb.iterations,
+                "converged": wb.converged, "cost": wb.cost, "warm_start_cost": wb.cost0,
+                "solve_time_s": wb.solve_time_s, "knots": d["knots"],
+                "max_translation_m": m.max_translation_m, "max_rotation_rad": m.max_rotation_rad,
+                "max_ee_error_m": m.max_ee_error_m, "max_torque_Nm": m.max_torque_Nm,
+                "rotor_thrust_range_N": d["rotor_thrust_range_N"],
+                "max_abs_joint_torque_Nm": d["max_abs_joint_torque_Nm"],
+                "violations": len(wb.result.violations),
+            }
+        )  # fmt: skip
+        print(f"# {label} {traj}: {wb.iterations} it, {wb.solve_time_s:.2f} s", flush=True)
+    return rows
+
+
+def whole_body_markdown(rows: list[dict]) -> str:
+    """The whole-body-only table."""
+    out = [
+        "| robot | trajectory | max translation [mm] | max rotation [mrad] | max EE error [mm] "
+        "| thrusts [N] | max joint torque [N·m] | Box-FDDP iterations | status | solve time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lo, hi = r["rotor_thrust_range_N"]
+        out.append(
+            f"| {r['robot']} | {r['trajectory']} | {1e3 * r['max_translation_m']:.2f} | "
+            f"{1e3 * r['max_rotation_rad']:.3f} | {1e3 * r['max_ee_error_m']:.3f} | "
+            f"{lo:.2f}-{hi:.2f} | {r['max_abs_joint_torque_Nm']:.3f} | {r['iterations']} | "
+            f"{'converged' if r['converged'] else 'not converged'} | {r['solve_time_s']:.2f} |"
+        )
+    return "\n".join(out)
+
+
 def markdown(rows: list[dict]) -> str:
     head = (
         "| trajectory | DOF | method | max translation [mm] | max rotation [mrad] | "
@@ -136,9 +191,14 @@ def main() -> None:
     ap.add_argument("--json", help="also write the rows to this JSON file")
     ap.add_argument("--max-iter", type=int, default=SolverSettings().max_iter)
     ap.add_argument("--wb-max-iter", type=int, default=WholeBodySettings().max_iter)
+    ap.add_argument("--whole-body-only", action="store_true", help="the whole-body rows only")
     args = ap.parse_args()
-    rows = run(args.max_iter, args.wb_max_iter)
-    print(markdown(rows))
+    if args.whole_body_only:
+        rows = whole_body_rows(args.wb_max_iter)
+        print(whole_body_markdown(rows))
+    else:
+        rows = run(args.max_iter, args.wb_max_iter)
+        print(markdown(rows))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
