@@ -312,3 +312,32 @@ def test_whole_body_mpc_refuses_bad_settings_and_a_missing_uav_side():
     mpc = WholeBodyMPC("circle")
     with pytest.raises(ControllerError, match=r"uav=mpc.uav"):
         pinuam.simulate(uam, "circle", mpc, plant=FullPlant(), t_max=0.01)
+
+
+def test_whole_body_mpc_estimates_a_constant_wind():
+    """1 N along +x_W: the estimate (RNEA residual, filtered) reaches it; the base holds."""
+    from pinuam.ocp import WholeBodyMPC
+    from pinuam.sim.disturbances import Wind
+    from pinuam.sim.full_plant import FullPlant
+
+    uam = _uam("hextilt_flying_arm_5")
+    mpc = WholeBodyMPC("horizontal-line")
+    plant = FullPlant(wind=Wind((1.0, 0.0, 0.0)))
+    res = pinuam.simulate(uam, "horizontal-line", mpc, plant=plant, uav=mpc.uav, t_max=1.2)
+    assert str(res.stop_reason) == "time_cap"
+    np.testing.assert_allclose(mpc.W_f_est, [1.0, 0.0, 0.0], atol=0.05)
+    assert res.metrics().max_translation_m < 0.02
+    # the problem's private model carries it; the UAM's own model keeps its gravity
+    np.testing.assert_allclose(uam.model.gravity.linear, [0.0, 0.0, -9.81])
+    assert mpc.ocp.model.gravity.linear[0] == pytest.approx(mpc.W_f_log[-1][0] / uam.m_total)
+
+
+def test_set_disturbance_is_a_uniform_field_on_the_problem_model(planar):
+    rs = default_rotors(planar)
+    x0 = np.concatenate([planar.configuration(np.zeros(4) + 0.3), np.zeros(planar.model.nv)])
+    ocp = WholeBodyOCP(planar, rs, x0, WholeBodyWeights(), 0.02, 1)
+    ocp.set_disturbance([planar.m_total * 0.5, 0.0, 0.0])
+    x1 = ocp.rollout([ocp.u_hover])[1]
+    # one Euler knot from rest: the base moves 0.5 m/s² along x_W for 20 ms
+    assert x1[planar.model.nq] == pytest.approx(0.5 * 0.02, rel=1e-6)
+    np.testing.assert_allclose(planar.model.gravity.linear, [0.0, 0.0, -9.81])

@@ -360,7 +360,10 @@ class WholeBodyOCP:
         self.dts = dts
         self.t_knots = np.concatenate([[0.0], np.cumsum(dts)])
         self.knot_dt, self.n_knots, self.integrator = float(dts[0]), len(dts), integrator
-        self.state = crocoddyl.StateMultibody(model)
+        # a private copy: the MPC moves its gravity (set_disturbance), never uam.model's
+        self.model = pin.Model(model)
+        self._g0 = np.array(model.gravity.linear, dtype=float)
+        self.state = crocoddyl.StateMultibody(self.model)
         self.actuation = crocoddyl.ActuationModelFloatingBaseThrusters(
             self.state, thrusters(rotors)
         )
@@ -447,6 +450,16 @@ class WholeBodyOCP:
         if W_R_des is not None and self._rot:
             for res, R in zip(self._rot, np.asarray(W_R_des, dtype=float), strict=True):
                 res.reference = R
+
+    def set_disturbance(self, W_f: np.ndarray) -> None:
+        """A constant external force on the UAM [N] (W), as a uniform field ``W_f / m_T``.
+
+        Crocoddyl's free forward dynamics take no external wrench; the force is added to
+        gravity (the problem's private model), which is exact for the total force and the
+        CoM motion and leaves out its torque about the CoM (a wind on the UAV body, whose
+        centre is near the CoM).
+        """
+        self.model.gravity.linear = self._g0 + np.asarray(W_f, dtype=float) / self.uam.m_total
 
     def set_x0(self, x0: np.ndarray) -> None:
         """The initial state of the problem (the MPC's measurement)."""

@@ -30,6 +30,12 @@ measured state, and flies its first knot until the next solve:
   null-space motion, ``qd0 = qd_plan(t + dt) + k_q (q_plan(t) - q)`` (the EE task still
   closed by eq. 17-18, as :class:`~pinuam.ocp.mpc.MPCController`); the planned joint
   torques are not sent.
+* **Disturbance estimate** (``disturbance_tau = 0.3`` s; ``None`` turns it off): at every
+  loop step the base rows of Pinocchio's RNEA at the measured acceleration ``(v - v') / dt``
+  minus the rotor wrench of the modelled motor response (the commands through the RotorS
+  lag) is the wrench the model does not explain; its force, in W and low-pass filtered, is
+  given to the problem at every solve as a uniform field (:meth:`WholeBodyOCP.set_disturbance`).
+  Without it the model knows no wind, and the hextilt in a 1 N breeze diverged after 11 s.
 
 Use: ``mpc = WholeBodyMPC(traj)``, then ``pinuam.simulate(uam, traj, mpc, plant="full",
 uav=mpc.uav)``. The rotors' first-order lag (RotorS, 1/80 s up, 1/40 s down) is not in
@@ -44,6 +50,7 @@ from typing import TYPE_CHECKING, Any
 
 import crocoddyl
 import numpy as np
+import pinocchio as pin
 
 from ..actuation.rotors import RotorSet, default_rotors
 from ..control.base import IKController
@@ -104,6 +111,8 @@ class WholeBodyMPC(IKController):
         feedback: Fly Box-FDDP's feedback gains between solves (else the plan's thrusts).
         orientation: EE orientation target (a function of time [s] to a rotation
             matrix), weighted by ``weights.ee_rotation``; default the start orientation.
+        disturbance_tau: Time constant [s] of the external-force estimate (module
+            docstring); ``None``: no estimate, the model knows no disturbance.
 
     Raises:
         ControllerError: a non-positive horizon, knot time, rate or iteration cap, or an
@@ -128,6 +137,7 @@ class WholeBodyMPC(IKController):
         gain: float = 5.0,
         feedback: bool = True,
         orientation: Callable[[float], np.ndarray] | None = None,
+        disturbance_tau: float | None = 0.3,
     ) -> None:
         if not (horizon > 0 and knot_dt > 0 and coarse_dt > 0 and rate > 0 and max_iter >= 1):
             raise ControllerError(
@@ -151,6 +161,9 @@ class WholeBodyMPC(IKController):
         self.weights = weights or MPC_WEIGHTS
         self.integrator = integrator
         self.orientation = orientation
+        if disturbance_tau is not None and not disturbance_tau > 0:
+            raise ControllerError(f"disturbance_tau must be > 0 s or None, got {disturbance_tau}")
+        self.disturbance_tau = disturbance_tau
         self.uav = WholeBodyMPCUAV(self)
         self.solve_times: list[float] = []
         self.cpu_times: list[float] = []
@@ -177,6 +190,7 @@ class WholeBodyMPC(IKController):
             raise ControllerError(f"MPC: 1/rate = {1 / self.rate} s is not a multiple of dt")
         self._every, self._dt = int(round(every)), float(kin.dt)
         self._step = 0
+        self._kin_uam = uam
         x0 = np.concatenate([kin.q, np.zeros(uam.model.nv)])
         ocp = WholeBodyOCP(uam, rs, x0, self.weights, self.dts, None, self.integrator)
         self.ocp, self.rs = ocp, rs
@@ -193,6 +207,15 @@ class WholeBodyMPC(IKController):
         self._have_plan = False
         self._t_solve = 0.0
         self._tol = 1e-6 * np.maximum(1.0, np.abs(ocp.u_ub - ocp.u_lb))
+        # the external-force estimate: the base rows of RNEA at the measured acceleration
+        # against the rotor wrench of the motors' modelled response (RotorS lag)
+        self._data = uam.model.createData()
+        self._prev: tuple[np.ndarray, np.ndarray] | None = None
+        self._thrust = ocp.u_hover[: ocp.r].copy()
+        self._a_up = 1.0 - np.exp(-kin.dt / rs.tau_up)
+        self._a_down = 1.0 - np.exp(-kin.dt / rs.tau_down)
+        self.W_f_est = np.zeros(3)
+        self.W_f_log: list[np.ndarray] = []
         self.solve_times, self.cpu_times, self.iterations = [], [], []
         self.saturated, self.side_force = [], []
 
@@ -245,6 +268,23 @@ class WholeBodyMPC(IKController):
             return j, self._xs[j]
         return j, st.integrate(self._xs[j], a * st.diff(self._xs[j], self._xs[j + 1]))
 
+    def _estimate(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Update the external-force estimate from the step that reached ``(q, v)``.
+
+        ``f = RNEA(q', v', (v - v') / dt)[:6] - A T`` (the base rows: the wrench on the base
+        that the model's inputs do not explain, in B; ``T`` the motors' modelled thrusts),
+        rotated to W and low-pass filtered with ``disturbance_tau``.
+        """
+        if self._prev is not None and self.disturbance_tau is not None:
+            q0, v0 = self._prev
+            uam = self._kin_uam
+            a = (v - v0) / self._dt
+            f = pin.rnea(uam.model, self._data, q0, v0, a)[:6] - self.A @ self._thrust
+            R = pin.Quaternion(q0[3:7]).toRotationMatrix()
+            alpha = min(1.0, self._dt / self.disturbance_tau)
+            self.W_f_est += alpha * (R @ f[:3] - self.W_f_est)
+        self._prev = (q.copy(), v.copy())
+
     def wrench(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The base wrench ``A T`` [N, N·m] (B) to fly at the state ``k-1``; solves when due."""
         ocp = self.ocp
@@ -253,13 +293,21 @@ class WholeBodyMPC(IKController):
         k = self._step
         t = (k - 1) * self._dt
         x = np.concatenate([q, v])
+        self._estimate(q, v)
         if not self._have_plan or (k - 1) % self._every == 0:
+            if self.disturbance_tau is not None:
+                ocp.set_disturbance(self.W_f_est)
+                self.W_f_log.append(self.W_f_est.copy())
             self.solve(x, t)
         j, x_plan = self._plan_at(t - self._t_solve)
         u = self._us[j]
         if self.feedback:
             u = np.clip(u - self._K[j] @ ocp.state.diff(x_plan, x), ocp.u_lb, ocp.u_ub)
-        w = self.A @ u[: ocp.r]
+        T_cmd = u[: ocp.r]
+        self._thrust = self._thrust + np.where(T_cmd > self._thrust, self._a_up, self._a_down) * (
+            T_cmd - self._thrust
+        )
+        w = self.A @ T_cmd
         if (k - 1) % self._every == 0:
             self.side_force.append(float(np.hypot(w[0], w[1])))
         return w
@@ -307,6 +355,7 @@ class WholeBodyMPC(IKController):
             "iterations_max": int(np.max(self.iterations)),
             "saturated_solves": int(np.sum(self.saturated)),
             "max_dropped_side_force_N": float(max(self.side_force, default=0.0)),
+            "final_external_force_estimate_N": self.W_f_est.tolist(),
         }
 
     def describe(self) -> dict[str, Any]:
@@ -322,5 +371,6 @@ class WholeBodyMPC(IKController):
             "max_iter": self.max_iter,
             "integrator": self.integrator,
             "feedback": self.feedback,
+            "disturbance_tau_s": self.disturbance_tau,
             "gain": self.gain,
         }
