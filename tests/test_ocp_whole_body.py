@@ -341,3 +341,21 @@ def test_set_disturbance_is_a_uniform_field_on_the_problem_model(planar):
     # one Euler knot from rest: the base moves 0.5 m/s² along x_W for 20 ms
     assert x1[planar.model.nq] == pytest.approx(0.5 * 0.02, rel=1e-6)
     np.testing.assert_allclose(planar.model.gravity.linear, [0.0, 0.0, -9.81])
+
+
+def test_control_bounds_as_constraints_for_a_constrained_solver(planar):
+    """constraints=True: each running knot bounds u by a ConstraintModelResidual."""
+    rs = default_rotors(planar)
+    x0 = np.concatenate([planar.configuration(np.zeros(4) + 0.3), np.zeros(planar.model.nv)])
+    ocp = WholeBodyOCP(planar, rs, x0, WholeBodyWeights(), 0.02, 3, constraints=True)
+    m = ocp.problem.runningModels[0]
+    assert m.ng == ocp.nu and len(ocp.boxes) == 3
+    # (the manager's g_lb/g_ub getters return garbage in Crocoddyl 3.2.1's bindings: read
+    # the constraint's own bounds)
+    np.testing.assert_allclose(ocp.boxes[0].lb, ocp.u_lb)
+    np.testing.assert_allclose(ocp.boxes[0].ub, ocp.u_ub)
+    d = m.createData()
+    u = ocp.u_hover + 1.0
+    m.calc(d, x0, u)
+    np.testing.assert_allclose(d.g, u)  # the residual is the control itself
+    assert ocp.problem.terminalModel.ng == 0

@@ -331,6 +331,10 @@ class WholeBodyOCP:
             that coarsens along the horizon, as the MPC's).
         n_knots: Number of running knots ``K`` (with a single ``knot_dt``).
         integrator: ``"euler"`` or ``"rk4"``.
+        constraints: Also state the control bounds as Crocoddyl constraints
+            (``ConstraintModelResidual`` of ``ResidualModelControl`` in each running knot's
+            ``ConstraintModelManager``), for a constrained solver such as mim-solvers'
+            ``SolverCSQP``; Box-FDDP reads the box ``u_lb``, ``u_ub`` either way.
     """
 
     def __init__(
@@ -342,8 +346,10 @@ class WholeBodyOCP:
         knot_dt: float | Sequence[float] | np.ndarray,
         n_knots: int | None = None,
         integrator: str = "euler",
+        constraints: bool = False,
     ) -> None:
         model = uam.model
+        self.constraints = bool(constraints)
         if model.joints[1].shortname() != "JointModelFreeFlyer":
             raise ModelError(f"{uam.name}: the whole-body problem needs a free-flyer base")
         if integrator not in INTEGRATORS:
@@ -386,6 +392,7 @@ class WholeBodyOCP:
         self._ee: list[Any] = []
         self._rot: list[Any] = []
         self._py: list[Any] = []
+        self.boxes: list[Any] = []  # the constraints (constraints=True), one per running knot
         running = [self._knot(False, float(h)) for h in self.dts]
         terminal = self._knot(True, 0.0)
         self.problem = crocoddyl.ShootingProblem(self.x0.copy(), running, terminal)
@@ -429,7 +436,15 @@ class WholeBodyOCP:
                 sf = SideForceResidual(st, A, nu)
                 self._py.append(sf)  # Crocoddyl holds it; keep the Python object alive
                 costs.addCost("side_force", crocoddyl.CostModelResidual(st, sf), w.side_force)
-        dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(st, self.actuation, costs)
+        if self.constraints and not terminal:
+            cons = crocoddyl.ConstraintModelManager(st, nu)
+            ub = crocoddyl.ResidualModelControl(st, nu)
+            box = crocoddyl.ConstraintModelResidual(st, ub, self.u_lb.copy(), self.u_ub.copy())
+            cons.addConstraint("control_box", box)
+            self.boxes.append(box)
+            dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(st, self.actuation, costs, cons)
+        else:
+            dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(st, self.actuation, costs)
         dam.u_lb, dam.u_ub = self.u_lb.copy(), self.u_ub.copy()
         if self.integrator == "rk4":
             iam = crocoddyl.IntegratedActionModelRK(dam, crocoddyl.RKType.four, h)
