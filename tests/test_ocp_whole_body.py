@@ -359,3 +359,20 @@ def test_control_bounds_as_constraints_for_a_constrained_solver(planar):
     m.calc(d, x0, u)
     np.testing.assert_allclose(d.g, u)  # the residual is the control itself
     assert ocp.problem.terminalModel.ng == 0
+
+
+def test_whole_body_on_a_composed_robot_with_its_rotors_given():
+    """A composed UAM (iris + so101) has no known layout: rotors= gives it; without, one line."""
+    from pinuam.actuation.rotors import quad_x
+
+    uam = pinuam.UAM.compose("iris", "so101", ((0.0, 0.0, -0.1), (math.pi, 0.0, 0.0)),
+                             max_thrust_N=60.0)  # fmt: skip
+    with pytest.raises(ParameterError, match="no rotor layout is known; give rotors="):
+        whole_body_optimum(uam, "circle", t_max=0.2)
+    run = whole_body_optimum(
+        uam, "circle", t_max=0.6, rotors=quad_x(0.25, thrust_max=15.0),
+        settings=WholeBodySettings(max_iter=30),
+    )  # fmt: skip
+    assert run.converged and run.cost < run.cost0
+    assert run.result.metrics().max_ee_error_m < 1e-3
+    assert run.result.violations == ()

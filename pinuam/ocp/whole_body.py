@@ -581,6 +581,12 @@ def whole_body_optimum(
     T = float(traj.duration if t_max is None else min(t_max, traj.duration))
     K = max(1, int(round(T / s.knot_dt)))
     t = np.arange(K + 1) * s.knot_dt
+    if orientation is not None and not callable(orientation):
+        if np.shape(orientation) != (K + 1, 3, 3):
+            raise ParameterError(
+                f"orientation must be (knots = {K + 1}, 3, 3) or a function of t, "
+                f"got {np.shape(orientation)}"
+            )
     axes = task_axes_of(uam)
     q_arm0 = initial_posture(uam, q0, uam.is_planar, axes)
     x0 = np.concatenate([uam.configuration(q_arm0), np.zeros(uam.model.nv)])
