@@ -1,0 +1,920 @@
+#!/usr/bin/env python3
+"""Write every table of the docs that quotes a run from the benchmarks' JSON files.
+
+Usage::
+
+    python benchmarks/docs_tables.py           # rewrite the tables in place
+    python benchmarks/docs_tables.py --check   # exit 1 when a doc's table differs
+
+A generated table sits between two marker comments in the Markdown::
+
+    <!-- table:NAME:begin -->
+    ...generated, do not edit...
+    <!-- table:NAME:end -->
+
+``NAME`` is a key of :data:`TABLES`: a function of the loaded JSON files that returns the
+table's Markdown. The prose around the markers stays hand-written. A doc that names a table
+this script does not know, or a table the docs never place, is an error.
+
+A run is **chaotic** (:func:`chaotic_reasons`) when it saturates a rotor, a servo or a joint
+rate command, when it stops before the end it was asked for, or when a 1e-9 relative change
+of the plant's masses (``perturbed`` in ``real_plant.json``) changes its stop, its stop time
+by more than 2 ms (a control step at 500 Hz) or one of its metrics by more than 1 %. A
+chaotic run is quoted only by its stop reason and time and the order of magnitude of its
+metrics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import json
+import math
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from pinuam.paper import (
+    CONTROLLER_NAMES,
+    DOFS,
+    TABLE_OF,
+    TRAJECTORY_NAMES,
+    Case,
+    mean_reductions,
+    paper_metrics,
+    paper_value,
+)
+from pinuam.result import OK_STOP_REASONS, format_sig
+from pinuam.violations import SATURATION_KINDS, Violation, summary_lines
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+#: The Markdown files that may hold generated tables.
+DOCS = (*sorted((ROOT / "docs").glob("*.md")), ROOT / "README.md", HERE / "README.md")
+
+#: What a chaotic run's metric may change under the 1e-9 mass perturbation (relative).
+CHAOS_REL = 0.01
+#: ... and its stop time [s].
+CHAOS_DT_S = 2e-3
+
+MARK = "†"  # noqa: RUF001  (the mark of a chaotic run in the tables)
+
+_SUP = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")  # noqa: RUF001
+
+
+def load(name: str) -> Any:
+    """``benchmarks/NAME.json``."""
+    with open(HERE / f"{name}.json", encoding="utf-8") as f:
+        return json.load(f)
+
+
+# ---------------------------------------------------------------------- chaos and precision
+def chaotic_reasons(row: dict[str, Any]) -> list[str]:
+    """Why a ``real_plant.json`` run row is chaotic (empty: it is not). See the module doc."""
+    reasons = []
+    sat = sorted(k.split("_")[0] for k in row["violation_kinds"] if k in SATURATION_KINDS)
+    if sat:
+        reasons.append(f"saturates ({', '.join(sat)})")
+    if not row["ok"]:
+        reasons.append("stops early")
+    p = row.get("perturbed")
+    if p is not None:
+        if p["stop"] != row["stop"] or abs(p["t_end_s"] - row["t_end_s"]) > CHAOS_DT_S:
+            reasons.append(f"1e-9 mass: {p['stop']} at {p['t_end_s']:.1f} s")
+        else:
+            worst = max(_METRIC_KEYS, key=lambda k: _rel(p[k], row[k]))
+            if _rel(p[worst], row[worst]) > CHAOS_REL:
+                reasons.append(
+                    f"1e-9 mass: {_METRIC_NAME[worst]} {100 * _rel(p[worst], row[worst]):.0f} % off"
+                )
+    return reasons
+
+
+_METRIC_KEYS = ("translation_mm", "rotation_mrad", "torque_Nm", "ee_error_mm")
+_METRIC_NAME = {
+    "translation_mm": "translation",
+    "rotation_mrad": "rotation",
+    "torque_Nm": "torque",
+    "ee_error_mm": "EE error",
+}
+
+
+def _rel(a: float, b: float) -> float:
+    scale = max(abs(a), abs(b))
+    return 0.0 if scale == 0 else abs(a - b) / scale
+
+
+def magnitude(x: float) -> str:
+    """The order of magnitude of ``x``: ``~10²`` for 66.7 (what a chaotic run reproduces)."""
+    if not math.isfinite(x) or x <= 0:
+        return str(x)
+    return "~10" + str(round(math.log10(x))).translate(_SUP)
+
+
+def sig(x: float) -> str:
+    """``x`` to 3 significant figures (:func:`pinuam.result.format_sig`)."""
+    return format_sig(x)
+
+
+def _given(x: float) -> str:
+    """A number the paper prints, as it prints it (no trailing zeros)."""
+    return f"{x:.3g}"
+
+
+def printed_tolerance(text: str) -> float:
+    """Half a unit of the last digit ``text`` prints: ``139.5`` → 0.05, ``1.25e-04`` → 5e-7.
+
+    A number without a decimal point counts 3 significant figures (``12300`` → 50).
+    """
+    text = text.strip()
+    mant, _, exp = text.lower().partition("e")
+    e = int(exp) if exp else 0
+    if "." in mant:
+        unit = 10.0 ** -len(mant.split(".")[1])
+    else:
+        digits = len(mant.lstrip("-"))
+        unit = 10.0 ** max(digits - 3, 0)
+    return 0.5 * unit * 10.0**e
+
+
+# ---------------------------------------------------------------------- real_plant.json
+def _stop_cell(row: dict[str, Any]) -> str:
+    if row["ok"]:
+        return str(row["stop"])
+    return f"**{row['stop']}** at {row['t_end_s']:.1f} s"
+
+
+def run_table(rows: list[dict[str, Any]]) -> str:
+    """The table of a section of run rows (robots, disturbances, rotor time constants)."""
+    out = [
+        "| run | stop | max translation [mm] | max rotation [mrad] | max EE error [mm] "
+        "| limits crossed | chaotic |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        why = chaotic_reasons(r)
+        fmt = magnitude if why else sig
+        label = f"{r['label']} {MARK}" if why else r["label"]
+        out.append(
+            f"| {label} | {_stop_cell(r)} | {fmt(r['translation_mm'])} "
+            f"| {fmt(r['rotation_mrad'])} | {fmt(r['ee_error_mm'])} "
+            f"| {', '.join(r['violation_kinds']) or '—'} | {'; '.join(why) or '—'} |"
+        )
+    return "\n".join(out)
+
+
+def _case_rows(rows: list[dict[str, Any]], plant: str) -> dict[tuple, dict[str, Any]]:
+    out = {}
+    for r in rows:
+        s = r["spec"]
+        if s["plant"] == plant:
+            out[(s["trajectory"], int(s["robot"].split(":")[1]), s["controller"])] = r
+    return out
+
+
+def _paper_metrics(r: dict[str, Any]) -> dict[str, float]:
+    """A ``real_plant.json`` row as a :func:`pinuam.paper.mean_reductions` metrics dict."""
+    return {
+        "max_rotation_rad": 1e-3 * r["rotation_mrad"],
+        "max_translation_right_m": r["translation_right_m"],
+        "max_translation_left_m": r["translation_left_m"],
+        "max_torque_Nm": r["torque_Nm"],
+        "max_ee_error_m": 1e-3 * r["ee_error_mm"],
+    }
+
+
+#: Rows of Tables 4-6: label, unit, the metric of ``real_plant.json``, and of the paper.
+_CASE_ROWS = (
+    ("Maximum rotation", "mrad", "rotation_mrad", "max_rotation_rad", 1e3),
+    ("Max translation right", "m", "translation_right_m", "max_translation_right_m", 1.0),
+    ("Max translation left", "m", "translation_left_m", "max_translation_left_m", 1.0),
+    ("Max arm torque on UAV", "N·m", "torque_Nm", "max_torque_Nm", 1.0),
+)
+_EE_ROW = ("Max EE error", "mm", "ee_error_mm", "max_ee_error_m", 1e3)
+_COLS = [(d, c) for d in DOFS for c in CONTROLLER_NAMES]
+_HEAD = "|  | " + " | ".join(
+    f"{d} DOF {'opt.' if c == 'nullspace' else 'non-opt.'}" for d, c in _COLS
+) + " |\n|---|---|---|---|---|"  # fmt: skip
+
+
+def _cell(r: dict[str, Any] | None, key: str) -> str:
+    if r is None:
+        return "—"
+    return (magnitude if chaotic_reasons(r) else sig)(r[key])
+
+
+def _case_stop(r: dict[str, Any] | None) -> str:
+    if r is None:
+        return "—"
+    return r["stop"] if r["ok"] else f"{r['stop']} @ {r['t_end_s']:.1f} s"
+
+
+def plant_comparison(data: dict[str, Any]) -> str:
+    """docs/real_plant.md, table 1: the 12 cases, each cell ``paper plant → full plant``."""
+    paper = _case_rows(data["paper_cases"], "paper")
+    full = _case_rows(data["paper_cases"], "full")
+    lines: list[str] = []
+    for traj in TRAJECTORY_NAMES:
+        lines += [f"#### Table {TABLE_OF[traj]} — {traj}: paper plant → full plant", "", _HEAD]
+        for label, unit, key, _, _ in (*_CASE_ROWS, _EE_ROW):
+            cells = [
+                f"{_cell(paper.get((traj, d, c)), key)} → {_cell(full.get((traj, d, c)), key)}"
+                for d, c in _COLS
+            ]
+            lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
+        stops = [
+            f"{_case_stop(paper.get((traj, d, c)))} → {_case_stop(full.get((traj, d, c)))}"
+            for d, c in _COLS
+        ]
+        lines += ["| Stop | " + " | ".join(stops) + " |", ""]
+    for name, rows in (("paper plant", paper), ("full plant", full)):
+        red = mean_reductions({k: _paper_metrics(r) for k, r in rows.items()})
+        lines.append(
+            f"Mean reduction of the max horizontal base displacement, {name}: "
+            f"{red['mean_reduction_base_displacement']:.0%}  "
+        )
+    chaotic = [r["label"] for r in data["paper_cases"] if chaotic_reasons(r)]
+    lines.append(f"Chaotic runs among the 24: {', '.join(chaotic) or 'none'}.")
+    return "\n".join(lines)
+
+
+def paper_side_by_side(data: dict[str, Any]) -> str:
+    """docs/reproduction.md: Tables 4-7 of the paper plant, each cell ``ours (paper)``."""
+    ours = _case_rows(data["paper_cases"], "paper")
+    lines: list[str] = []
+    for traj in TRAJECTORY_NAMES:
+        lines += [f"#### Table {TABLE_OF[traj]} — {traj}: ours (paper)", "", _HEAD]
+        for label, unit, key, pkey, scale in _CASE_ROWS:
+            cells = [
+                f"{_cell(ours.get((traj, d, c)), key)} "
+                f"({_given(scale * paper_value(Case(traj, d, c), pkey))})"
+                for d, c in _COLS
+            ]
+            lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
+        lines += ["| Stop | " + " | ".join(_case_stop(ours.get((traj, *k))) for k in _COLS) + " |"]
+        lines.append("")
+    lines += ["#### Table 7 — maximum EE position error: ours (paper)", "", _HEAD]
+    for traj in TRAJECTORY_NAMES:
+        cells = [
+            f"{_cell(ours.get((traj, d, c)), 'ee_error_mm')} "
+            f"({_given(1e3 * paper_value(Case(traj, d, c), 'max_ee_error_m'))})"
+            for d, c in _COLS
+        ]
+        lines.append(f"| {traj} [mm] | " + " | ".join(cells) + " |")
+    red = mean_reductions({k: _paper_metrics(r) for k, r in ours.items()})
+    pap = mean_reductions(paper_metrics())
+    lines += [
+        "",
+        f"Mean reduction of the max horizontal base displacement: "
+        f"{red['mean_reduction_base_displacement']:.0%} "
+        f"(paper {pap['mean_reduction_base_displacement']:.0%})  ",
+        f"Mean reduction of the max EE position error: {red['mean_reduction_ee_error']:.0%} "
+        f"(paper {pap['mean_reduction_ee_error']:.0%})",
+    ]
+    return "\n".join(lines)
+
+
+def eq17_table(data: dict[str, Any]) -> str:
+    """docs/reproduction.md: the 12 cases' EE error and reductions under readings of eq. 17."""
+    readings = [("full (default, as printed)", _case_rows(data["paper_cases"], "paper"))]
+    names = {"no-rotation": "no rotation into body axes", "no-omega": "without omega x r"}
+    for v, label in names.items():
+        rows = [r for r in data["eq17_variants"] if r["spec"]["options"]["eq17"] == v]
+        readings.append((label, _case_rows(rows, "paper")))
+    out = [
+        "| eq. 17 reading | EE error range [mm] | mean EE reduction | mean base reduction |",
+        "|---|---|---|---|",
+    ]
+    for label, rows in readings:
+        ee = [r["ee_error_mm"] for r in rows.values()]
+        red = mean_reductions({k: _paper_metrics(r) for k, r in rows.items()})
+        chaotic = any(chaotic_reasons(r) for r in rows.values())
+        out.append(
+            f"| {label}{' ' + MARK if chaotic else ''} | {min(ee):.2f}-{max(ee):.2f} "
+            f"| {red['mean_reduction_ee_error']:.0%} "
+            f"| {red['mean_reduction_base_displacement']:.0%} |"
+        )
+    pm = paper_metrics()
+    ee = [1e3 * m["max_ee_error_m"] for m in pm.values()]
+    red = mean_reductions(pm)
+    out.append(
+        f"| paper | {min(ee):.1f}-{max(ee):.1f} | {red['mean_reduction_ee_error']:.0%} "
+        f"| {red['mean_reduction_base_displacement']:.0%} |"
+    )
+    return "\n".join(out)
+
+
+def convergence_table(data: dict[str, Any]) -> str:
+    """docs/real_plant.md, table 5: the physics integrator's error against its step."""
+    out = [
+        "| physics step h [ms] | error of the final state vs h = 0.025 ms "
+        "| ratio to the next coarser |",
+        "|---|---|---|",
+    ]
+    prev = None
+    for row in data["convergence"]:
+        e = row["error"]
+        ratio = "" if prev is None else f"{prev / e:.2f}"
+        out.append(f"| {1e3 * row['h_s']:g} | {e:.3e} | {ratio} |")
+        prev = e
+    return "\n".join(out)
+
+
+def timing_table(data: dict[str, Any]) -> str:
+    """docs/real_plant.md: the 4-DOF null-space circle's wall time under both plants."""
+    t = data["timing"]
+    return "\n".join(
+        [
+            "| 4-DOF null-space circle, 15 s | loop wall time [s] | real-time factor |",
+            "|---|---|---|",
+            f"| paper plant | {t['paper']['wall_s']:.3f} | {t['paper']['rtf']:.0f}x |",
+            f"| full plant (1 kHz physics, 500 Hz control) | {t['full']['wall_s']:.3f} "
+            f"| {t['full']['rtf']:.0f}x |",
+            "",
+            f"The whole `benchmarks/real_plant.py` took {data['runtime_s']:.0f} s "
+            f"({data['cpus']} CPUs, Python {data['python']}, pinuam {data['pinuam_version']}).",
+        ]
+    )
+
+
+def row_by_label(data: dict[str, Any], label: str) -> dict[str, Any]:
+    for key in ("robots", "disturbances", "rotor_tau", "paper_cases", "limits"):
+        for r in data[key]:
+            if r["label"] == label:
+                return r
+    raise KeyError(label)
+
+
+#: The run whose warnings docs/real_plant.md shows.
+WARNINGS_RUN = "hextilt_flying_arm_5 · nullspace · full"
+
+
+#: The hextilt's circle under the paper plant (``pinuam simulate --robot ... --trajectory circle``).
+CIRCLE_RUN = "hextilt_flying_arm_5 · nullspace · paper · circle"
+
+
+def warnings_block(data: dict[str, Any], label: str = WARNINGS_RUN) -> str:
+    """docs/real_plant.md: the CLI's warning lines of run ``label``, from its record."""
+    r = row_by_label(data, label)
+    lines = summary_lines([Violation.from_dict(v) for v in r["violations"]])
+    if r["failure"]:
+        lines.append(f"error: {r['failure']}")
+    return "```\n" + "\n".join(lines) + "\n```"
+
+
+# ---------------------------------------------------------------------- controllers.json
+_SHORT = {
+    "pseudoinverse": "pinv",
+    "nullspace": "nullspace",
+    "generalized-jacobian": "GJ",
+    "generalized-jacobian-nullspace": "GJ + nullspace",
+}
+
+
+def cli_chaotic_reasons(row: dict[str, Any]) -> list[str]:
+    """:func:`chaotic_reasons` of a ``pinuam simulate --json`` row (``controllers.json``).
+
+    These are paper-plant runs, without rotors or servos and without a perturbed rerun: a
+    saturated joint rate command or an early stop makes them chaotic.
+    """
+    reasons = []
+    if any("saturated" in line for line in row["stderr"]):
+        reasons.append("saturates")
+    if row["stop_reason"] not in OK_STOP_REASONS:
+        reasons.append("stops early")
+    return reasons
+
+
+def controller_values(r: dict[str, Any]) -> tuple[float, ...]:
+    """The numbers of a ``controllers.json`` row, in the table's units and column order."""
+    return (1e3 * r["max_rotation_rad"], r["max_translation_right_m"],
+            r["max_translation_left_m"], r["max_torque_Nm"], 1e3 * r["max_ee_error_m"],
+            r["max_joint_speed_radps"])  # fmt: skip
+
+
+def controllers_table(rows: list[dict[str, Any]]) -> str:
+    """A table of docs/controllers.md: one ``pinuam simulate`` command per row."""
+    out = [
+        "| case | controller | max rotation [mrad] | max transl. right [m] "
+        "| max transl. left [m] | max torque [N·m] | max EE error [mm] "
+        "| max joint speed [rad/s] | stop |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ctrl = _SHORT[r["controller"]]
+        if "stop_reason" not in r:
+            why = "not redundant" if "redundant" in " ".join(r["stderr"]) else "refused"
+            out.append(f"| {r['case']} | {ctrl} | refused: {why} | | | | | | |")
+            continue
+        chaotic = cli_chaotic_reasons(r)
+        values = controller_values(r)
+        if chaotic:
+            ctrl += f" {MARK}"
+            cells = [magnitude(v) for v in values]
+        else:
+            formats = (sig, "{:.3f}".format, "{:.3f}".format, "{:.3f}".format, sig,
+                       "{:.2f}".format)  # fmt: skip
+            cells = [f(v) for f, v in zip(formats, values, strict=True)]
+        if r["stop_reason"] in OK_STOP_REASONS:
+            crossed = any("joint position limits crossed" in line for line in r["stderr"])
+            stop = r["stop_reason"] + ("*" if crossed else "")
+        else:
+            stop = f"{r['stop_reason']} ({r['sim_time_s']:.2f} s)"
+        out.append(f"| {r['case']} | {ctrl} | " + " | ".join(cells) + f" | {stop} |")
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------- ee_error_dt.json
+def ee_error_dt_table(data: dict[str, Any]) -> str:
+    """docs/controllers.md: the max EE error against the time step (``ee_error_dt.py``)."""
+    rows = data["rows"]
+    dts = sorted({r["dt_ms"] for r in rows}, reverse=True)
+    ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+    out = [
+        "| controller | " + " | ".join(f"dt = {dt:g} ms" for dt in dts) + " | e(dt) / e(dt/2) |",
+        "|---|" + "---|" * (len(dts) + 1),
+    ]
+    for c in ctrls:
+        cells = []
+        for dt in dts:
+            (r,) = [r for r in rows if r["controller"] == c and r["dt_ms"] == dt]
+            if r["stop_reason"] in OK_STOP_REASONS:
+                cells.append(sig(r["max_ee_error_mm"]))
+            else:  # chaotic: the stop, its time to the second (it moves by tenths)
+                cells.append(f"{r['stop_reason']} {MARK} at ~{r['sim_time_s']:.0f} s")
+        ratios = data["halving_ratios"][c]
+        lo, hi = min(ratios), max(ratios)
+        ratio = f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f}-{hi:.2f}"
+        out.append(f"| {c} | " + " | ".join(cells) + f" | {ratio} |")
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------- workspace.json
+_REASON = {
+    "joint_speed": "joint speed",
+    "uav_translation": "UAV translation",
+    "ee_error": "EE error",
+    "time_cap": "time cap",
+}
+
+
+def _minus(text: str) -> str:
+    return text.replace("-", "\u2212")  # the typographic minus of the doc
+
+
+def _ws_rows(s: dict[str, Any]) -> list[str]:
+    """One scan's column of :func:`workspace_table`, after the stop counts."""
+    x0, _, z0 = s["ee_start_m"]
+    ext, reach = s["extent"], s["reach_m"]
+    return [
+        f"({round(x0, 3) + 0.0:.0f}, {_minus(f'{z0:.3f}')}) m",  # + 0.0: no "-0"
+        f"{reach['0']:.3f} / {reach['180']:.3f} m",
+        f"{reach['270']:.3f} m",
+        _minus(f"{ext['x_min_m']:+.3f} … {ext['x_max_m']:+.3f} m"),
+        _minus(f"{ext['z_min_m']:+.3f} … {ext['z_max_m']:+.3f} m"),
+        f"{s['mean_distance_m']:.3f} / {s['min_distance_m']:.3f} / {s['max_distance_m']:.3f} m",
+        f"{1e3 * s['max_ee_error_m']:.2f} mm",
+    ]
+
+
+_WS_LABELS = (
+    "EE start in W (x, z)",
+    "reach along +x / \u2212x (ray 0° / 180°)",
+    "reach straight down (270°, the arm stretched)",
+    "extent from the start, x",
+    "extent from the start, z",
+    "mean / min / max distance",
+    "largest EE error on any ray",
+)
+
+
+def workspace_table(data: dict[str, Any]) -> str:
+    """docs/workspace.md: the 720-ray scans of the 3- and 4-DOF UAMs."""
+    a, b = data["scans"]["3"], data["scans"]["4"]
+    rows = [("rays", str(a["rays"]), str(b["rays"]))]
+    colours = {"joint_speed": "green", "uav_translation": "red", "ee_error": "blue",
+               "time_cap": "grey"}  # fmt: skip
+    keys = list(colours) + sorted((set(a["stop_counts"]) | set(b["stop_counts"])) - set(colours))
+    for key in keys:
+        label = f"`{key}` ({colours[key]})" if key in colours else f"`{key}`"
+        rows.append((label, str(a["stop_counts"].get(key, 0)), str(b["stop_counts"].get(key, 0))))
+
+    def area(s: dict[str, Any]) -> str:
+        return f"**{s['area_m2']:.4f} m²** ({1e4 * s['area_m2']:.0f} cm²)"
+
+    rows.append(("**area**", area(a), f"{area(b)}, **×{data['compare']['area_ratio']:.2f}**"))
+    rows += list(zip(_WS_LABELS, _ws_rows(a), _ws_rows(b), strict=True))
+    out = ["| | 3 DOF | 4 DOF |", "| --- | --- | --- |"]
+    out += [f"| {k} | {x} | {y} |" for k, x, y in rows]
+    return "\n".join(out)
+
+
+def workspace_sectors_table(data: dict[str, Any]) -> str:
+    """docs/workspace.md: stop reasons and mean distance per sector of ray directions."""
+
+    def cell(sec: dict[str, Any]) -> str:
+        counts = sorted(sec["stop_counts"].items(), key=lambda kv: -kv[1])
+        reasons = ", ".join(f"{n} {_REASON.get(k, k)}" for k, n in counts)
+        return f"{reasons} · {sec['mean_distance_m']:.3f} m"
+
+    a, b = data["scans"]["3"]["sectors"], data["scans"]["4"]["sectors"]
+    out = ["| sector | 3 DOF | 4 DOF |", "| --- | --- | --- |"]
+    out += [f"| {name} | {cell(a[name])} | {cell(b[name])} |" for name in a]
+    return "\n".join(out)
+
+
+def workspace_variants_table(data: dict[str, Any]) -> str:
+    """docs/workspace.md: the Section 5 scans beside the other settings' (stop counts, area)."""
+
+    def cell(v: dict[str, Any]) -> str:
+        c = v["stop_counts"]
+        counts = " / ".join(str(c.get(k, 0)) for k in _REASON)
+        return f"{counts} · {v['area_m2']:.4f} m²"
+
+    rows = [("Section 5 settings (above)", data["scans"])]
+    rows += list(data["variants"].items())
+    out = ["| run | 3 DOF | 4 DOF |", "| --- | --- | --- |"]
+    out += [f"| {name} | {cell(v['3'])} | {cell(v['4'])} |" for name, v in rows]
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------- optimal_table.json
+#: The rows of ``optimal_table.json`` that are not the paper's controllers (own tables).
+_OCP_ROWS = ("whole-body", "redundancy-plan")
+
+
+def optimal_methods_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: the paper's controllers (the pairs' runs ``optimal_table.py`` flew)."""
+    out = [
+        "| trajectory | DOF | method | max translation [mm] | max rotation [mrad] "
+        "| max arm torque [N·m] | max EE error [mm] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for k, m in r["metrics"].items():
+            if k in _OCP_ROWS:
+                continue  # their own tables
+            out.append(
+                f"| {r['trajectory']} | {r['dof']} | {k} | {1e3 * m['max_translation_m']:.2f} "
+                f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
+                f"| {1e3 * m['max_ee_error_m']:.3f} |"
+            )
+    return "\n".join(out)
+
+
+def optimal_plan_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: the redundancy plan (the best plan FDDP found), flown, and its solve."""
+    out = [
+        "| trajectory | DOF | flown plan: max translation [mm] | max EE error [mm] "
+        "| FDDP iterations (cap) | status | cost (warm → plan) "
+        "| null space achieves, of the plan's reduction | solve time [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        m = r["metrics"]["redundancy-plan"]
+        out.append(
+            f"| {r['trajectory']} | {r['dof']} | {1e3 * m['max_translation_m']:.2f} "
+            f"| {1e3 * m['max_ee_error_m']:.3f} | {r['iterations']} ({r['max_iter']}) "
+            f"| {r['status']} | {r['warm_start_cost']:.3g} → {r['cost']:.3g} "
+            f"| {100 * r['nullspace_share_of_plan_reduction']:.1f} % | {r['solve_time_s']:.1f} |"
+        )
+    return "\n".join(out)
+
+
+def optimal_whole_body_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: the whole-body optimum on every robot (``whole_body_table.json``)."""
+    out = [
+        "| robot | trajectory | max translation [mm] | max rotation [mrad] | max EE error [mm] "
+        "| thrusts [N] | max joint torque [N·m] | Box-FDDP iterations | status "
+        "| solve time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lo, hi = r["rotor_thrust_range_N"]
+        out.append(
+            f"| {r['robot']} | {r['trajectory']} | {1e3 * r['max_translation_m']:.2f} "
+            f"| {1e3 * r['max_rotation_rad']:.3f} | {1e3 * r['max_ee_error_m']:.3f} "
+            f"| {lo:.2f}-{hi:.2f} | {r['max_abs_joint_torque_Nm']:.3f} | {r['iterations']} "
+            f"| {'converged' if r['converged'] else 'not converged'} "
+            f"| {r['solve_time_s']:.2f} |"
+        )
+    return "\n".join(out)
+
+
+def mpc_table(d: dict[str, Any]) -> str:
+    """docs/optimal.md: WholeBodyMPC on the full plant, and the redundancy MPC's solve time."""
+    out = [
+        "| case | solves | wall median [ms] | wall p99 [ms] | wall max [ms] | CPU median [ms] "
+        "| CPU p99 [ms] | iterations (mean) | max EE error [mm] | base [mm] / [mrad] "
+        "| rotors saturated | run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    red = None
+    for c in d["cases"]:
+        t = c["timing"]
+        if "solve_times_s" not in c:
+            red = c
+            continue
+        name = f"{c['robot']}, {c['trajectory']}" + (f", {c['wind']} wind" if c["wind"] else "")
+        run = c["stop_reason"] + (
+            "" if c["stop_reason"] == "completed" else f" at {c['t_end_s']:.2f} s"
+        )
+        out.append(
+            f"| {name} | {t['solves']} | {1e3 * t['solve_time_median_s']:.2f} "
+            f"| {1e3 * t['solve_time_p99_s']:.2f} | {1e3 * t['solve_time_max_s']:.2f} "
+            f"| {1e3 * t['cpu_time_median_s']:.2f} | {1e3 * t['cpu_time_p99_s']:.2f} "
+            f"| {t['iterations_mean']:.2f} | {1e3 * c['max_ee_error_m']:.3f} "
+            f"| {1e3 * c['max_translation_m']:.2f} / {1e3 * c['max_rotation_rad']:.2f} "
+            f"| {'yes' if c['rotors_saturated'] else 'no'} | {run} |"
+        )
+    load = d["machine"]
+    out += [
+        "",
+        f"Load average {load['loadavg_start']} at the start, {load['loadavg_end']} at the end "
+        f"({load['cpus']} cores).",
+    ]
+    if red is not None:
+        t = red["timing"]
+        out += [
+            "",
+            f"The redundancy MPC (`MPCController`, planar 4 DOF, 20 Hz, {t['solves']} solves): "
+            f"median {1e3 * t['solve_time_median_s']:.1f} ms, max "
+            f"{1e3 * t['solve_time_max_s']:.1f} ms against the {1e3 * t['budget_s']:.0f} ms "
+            f"budget; max EE error {1e3 * red['max_ee_error_m']:.3f} mm.",
+        ]
+    return "\n".join(out)
+
+
+def ocp_solvers_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: Box-FDDP against mim-solvers' CSQP (``ocp_solvers.json``)."""
+    out = [
+        "| robot | problem | solver | cost | iterations | converged | wall time [ms] "
+        "| largest bound violation |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['robot']} | {r['case']} | {r['solver']} | {r['cost']:.6g} "
+            f"| {r['iterations']} | {r['converged']} | {1e3 * r['wall_time_median_s']:.2f} "
+            f"| {r['max_bound_violation']:.1e} |"
+        )
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------- timings (not rerun)
+def _by_engine(rows: list[dict[str, Any]], *keys: str) -> dict[tuple, dict[str, dict]]:
+    out: dict[tuple, dict[str, dict]] = {}
+    for r in rows:
+        out.setdefault(tuple(r[k] for k in keys), {})[r["engine"]] = r
+    return out
+
+
+def fast_cases_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the 12 paper cases in both engines (``realtime.py``)."""
+    out = [
+        "| trajectory | DOF | controller | python | compiled | speed-up | compiled, whole call |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for (t, n, c), e in _by_engine(data["cases"], "trajectory", "dof", "controller").items():
+        p, f = e["python"], e["compiled"]
+        out.append(
+            f"| {t} | {n} | {c} | {1e3 * p['wall_s']:.1f} ms, {p['rtf']:.0f}x, "
+            f"{p['us_per_step']:.2f} us | {1e3 * f['wall_s']:.2f} ms, {f['rtf']:.0f}x, "
+            f"{f['us_per_step']:.2f} us | {p['wall_s'] / f['wall_s']:.1f}x "
+            f"| {1e3 * f['call_s']:.1f} ms ({f['rtf_call']:.0f}x) |"
+        )
+    return "\n".join(out)
+
+
+def fast_targets_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: issue 14's targets against what ``realtime.py`` measured."""
+    tg, ws = data["targets"], data["workspace"]
+    (circle,) = [
+        r for r in data["cases"]
+        if (r["trajectory"], r["dof"], r["controller"], r["engine"])
+        == ("circle", 4, "nullspace", "compiled")
+    ]  # fmt: skip
+    full = data["full_plant_4dof_nullspace_circle"]["compiled"]
+    met = lambda ok: "met" if ok else "**not met**"  # noqa: E731
+    floor = data["floor_us"]["4"]["floor"]
+    return "\n".join(
+        [
+            "| target (issue 14) | measured | |",
+            "| --- | --- | --- |",
+            f"| a paper-plant step <= 3x the bare-Pinocchio floor | {circle['us_per_step']:.2f} us "
+            f"against {floor:.2f} us: {tg['step_over_floor']:.2f}x "
+            f"| {met(tg['step_over_floor_met'])} |",
+            f"| a paper-plant run >= 300x real time (4-DOF null-space circle) "
+            f"| {tg['rtf_4dof_nullspace_circle']:.0f}x ({1e3 * circle['wall_s']:.1f} ms for 15 s; "
+            f"the whole `simulate` call {1e3 * circle['call_s']:.1f} ms, "
+            f"{circle['rtf_call']:.0f}x) | {met(tg['rtf_met'])} |",
+            f"| a full-plant run >= 150x real time (1 kHz physics, 500 Hz control) "
+            f"| {tg['rtf_full_plant']:.0f}x ({1e3 * full['wall_s']:.1f} ms, "
+            f"{full['us_per_step']:.1f} us per control step; whole call "
+            f"{1e3 * full['call_s']:.1f} ms) | {met(tg['rtf_full_plant_met'])} |",
+            f"| {ws['rays']} rays x {{3, 4}} DOF <= 10 s together on {ws['cores']} cores "
+            f"| {ws['all_cores_3_and_4dof_s']:.1f} s ({ws['all_cores_3dof_s']:.1f} + "
+            f"{ws['all_cores_4dof_s']:.1f} s; 1 core {ws['1_core_3_and_4dof_s']:.1f} s) "
+            f"| {met(tg['workspace_met'])} |",
+        ]
+    )
+
+
+def fast_scaling_dof_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the step's cost against the number of arm joints."""
+    out = [
+        "| n | controller | floor [us] | python [us/step] | compiled [us/step] |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for (n, c), e in _by_engine(data["scaling_dof"], "n_dof", "controller").items():
+        p, f = e["python"], e["compiled"]
+        out.append(
+            f"| {n} | {c} | {p['floor_us']:.2f} | {p['us_per_step']:.2f} "
+            f"({p['step_over_floor']:.1f}x) | {f['us_per_step']:.2f} "
+            f"({f['step_over_floor']:.2f}x) |"
+        )
+    return "\n".join(out)
+
+
+def fast_scaling_batch_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the compiled batch's cost per step against the batch size."""
+    out = [
+        "| runs | steps in all | loop [us/step] | whole call [us/step] |",
+        "| --- | --- | --- | --- |",
+    ]
+    for r in data["scaling_batch"]:
+        out.append(
+            f"| {r['batch']} | {r['steps']} | {r['loop_us_per_step']:.2f} "
+            f"| {r['call_us_per_step']:.2f} |"
+        )
+    return "\n".join(out)
+
+
+#: The user IK controllers of ``core_callbacks.py``, as the README names them.
+_USER_IK = {
+    "user-gram": "eq. 9 in numpy (`J^T (J J^T)^-1 b`: a 2x2 `solve`, two products)",
+    "user-zero": "returns zeros (the loop's own cost around a Python call)",
+}
+_HEXTILT = {
+    "pseudoinverse": "pseudoinverse",
+    "nullspace": "nullspace (CoG)",
+    "generalized-jacobian": "generalized Jacobian",
+}
+
+
+def callbacks_user_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: a Python IK controller called back by the compiled loop."""
+    out = [
+        "| controller | python loop | compiled loop, called back | speed-up |",
+        "| --- | --- | --- | --- |",
+    ]
+    for key, label in _USER_IK.items():
+        e = data["user_ik"][key]
+        out.append(
+            f"| {label} | {e['python']['us_per_step']:.2f} us/step "
+            f"| {e['compiled']['us_per_step']:.2f} us/step | {e['speedup']:.2f}x |"
+        )
+    return "\n".join(out)
+
+
+def callbacks_cost_text(data: dict[str, Any]) -> str:
+    """docs/architecture.md: what a callback costs, in one paragraph (``core_callbacks.json``)."""
+    zero, gram = data["user_ik"]["user-zero"], data["user_ik"]["user-gram"]
+    return (
+        "Measured by `python benchmarks/core_callbacks.py --json benchmarks/core_callbacks.json`:"
+        " a Python controller that returns zeros runs the compiled loop at "
+        f"{zero['compiled']['us_per_step']:.2f} µs per step, against "
+        f"{zero['python']['us_per_step']:.1f} µs for the Python loop around the same controller. "
+        "A real controller's own numpy work (a 2x2 `np.linalg.solve` and two products: "
+        f"{gram['compiled']['us_per_step']:.2f} against {zero['compiled']['us_per_step']:.2f} µs "
+        "in the compiled loop) then dominates both loops."
+    )
+
+
+def _timing_stop(r: dict[str, Any]) -> str:
+    if r["stop"] in OK_STOP_REASONS:
+        return r["stop"]
+    return f"{r['stop']} at {r['simulated_s']:.1f} s"
+
+
+def callbacks_hextilt_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md: the hextilt's full plant in both engines."""
+    out = [
+        "| controller | python loop | compiled loop | compiled, whole call | speed-up (loop) "
+        "| stop (python / compiled) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for key, label in _HEXTILT.items():
+        e = data["hextilt_full_plant"][key]
+        p, f = e["python"], e["compiled"]
+        chaotic = any(r["stop"] not in OK_STOP_REASONS for r in (p, f))
+        out.append(
+            f"| {label}{' ' + MARK if chaotic else ''} | {p['us_per_step']:.1f} us/step, "
+            f"{p['realtime_factor']:.1f}x | {f['us_per_step']:.1f} us/step, "
+            f"{f['realtime_factor']:.1f}x | {f['whole_call_realtime_factor']:.1f}x "
+            f"| {e['speedup']:.1f}x | {_timing_stop(p)} / {_timing_stop(f)} |"
+        )
+    return "\n".join(out)
+
+
+#: Every generated table: name → (JSON file in benchmarks/, renderer).
+TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
+    "real_plant:cases": ("real_plant", plant_comparison),
+    "real_plant:robots": ("real_plant", lambda d: run_table(d["robots"])),
+    "real_plant:disturbances": ("real_plant", lambda d: run_table(d["disturbances"])),
+    "real_plant:rotor_tau": ("real_plant", lambda d: run_table(d["rotor_tau"])),
+    "real_plant:convergence": ("real_plant", convergence_table),
+    "real_plant:timing": ("real_plant", timing_table),
+    "real_plant:warnings": ("real_plant", warnings_block),
+    "real_plant:warnings_circle": ("real_plant", lambda d: warnings_block(d, CIRCLE_RUN)),
+    "reproduction:tables": ("real_plant", paper_side_by_side),
+    "reproduction:eq17": ("real_plant", eq17_table),
+    "ee_error_dt": ("ee_error_dt", ee_error_dt_table),
+    "realtime:cases": ("results_fast", fast_cases_table),
+    "realtime:targets": ("results_fast", fast_targets_table),
+    "realtime:scaling_dof": ("results_fast", fast_scaling_dof_table),
+    "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
+    "core_callbacks:user_ik": ("core_callbacks", callbacks_user_table),
+    "core_callbacks:hextilt": ("core_callbacks", callbacks_hextilt_table),
+    "core_callbacks:cost": ("core_callbacks", callbacks_cost_text),
+    "workspace:scans": ("workspace", workspace_table),
+    "workspace:sectors": ("workspace", workspace_sectors_table),
+    "workspace:variants": ("workspace", workspace_variants_table),
+    "optimal:methods": ("optimal_table", optimal_methods_table),
+    "optimal:plan": ("optimal_table", optimal_plan_table),
+    "optimal:whole_body": ("whole_body_table", optimal_whole_body_table),
+    "optimal:mpc": ("mpc", mpc_table),
+    "optimal:solvers": ("ocp_solvers", ocp_solvers_table),
+    "controllers:paper_cases": ("controllers", lambda d: controllers_table(d["paper_cases"])),
+    "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
+    "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
+}
+
+_BLOCK = re.compile(
+    r"(<!-- table:(?P<name>[\w:.-]+):begin -->\n)(?P<body>.*?)(<!-- table:(?P=name):end -->)",
+    re.S,
+)
+
+
+def render(name: str, cache: dict[str, Any] | None = None) -> str:
+    """The Markdown of table ``name`` (the JSON files read once per ``cache``)."""
+    cache = {} if cache is None else cache
+    source, fn = TABLES[name]
+    if source not in cache:
+        cache[source] = load(source)
+    return fn(cache[source])
+
+
+def rewrite(text: str, cache: dict[str, Any], seen: set[str]) -> str:
+    """``text`` with every marked table regenerated."""
+
+    def sub(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in TABLES:
+            raise SystemExit(f"unknown table {name!r} (known: {', '.join(TABLES)})")
+        seen.add(name)
+        note = "<!-- generated by benchmarks/docs_tables.py: edit the JSON, not this -->\n"
+        # blank lines around the content: the comments stay HTML blocks of their own
+        return f"{m.group(1)}{note}\n{render(name, cache)}\n\n{m.group(4)}"
+
+    return _BLOCK.sub(sub, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 when a table is out of date")
+    args = ap.parse_args(argv)
+    cache: dict[str, Any] = {}
+    seen: set[str] = set()
+    stale = []
+    for path in DOCS:
+        old = path.read_text(encoding="utf-8")
+        new = rewrite(old, cache, seen)
+        if new == old:
+            continue
+        rel = path.relative_to(ROOT)
+        if args.check:
+            stale.append(str(rel))
+            sys.stdout.writelines(
+                difflib.unified_diff(
+                    old.splitlines(True), new.splitlines(True), f"{rel} (now)", f"{rel} (JSON)"
+                )
+            )
+        else:
+            path.write_text(new, encoding="utf-8")
+            print(f"rewrote {rel}")
+    missing = sorted(set(TABLES) - seen)
+    if missing:
+        print(f"tables no doc places: {', '.join(missing)}", file=sys.stderr)
+        return 1
+    if stale:
+        print(f"out of date: {', '.join(stale)}; run python benchmarks/docs_tables.py")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

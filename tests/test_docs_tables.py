@@ -1,0 +1,257 @@
+"""benchmarks/docs_tables.py: the docs' run tables are what the JSON gives, and a sample
+of the documented rows reruns to the digits the docs print."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses and the lambdas look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return _load("docs_tables")
+
+
+@pytest.fixture(scope="module")
+def real_plant():
+    return _load("real_plant")
+
+
+@pytest.fixture(scope="module")
+def data(tables):
+    return tables.load("real_plant")
+
+
+def test_docs_tables_are_current(tables, capsys):
+    assert tables.main(["--check"]) == 0, capsys.readouterr().out
+
+
+def test_printed_tolerance(tables):
+    assert tables.printed_tolerance("139.5") == pytest.approx(0.05)
+    assert tables.printed_tolerance("0.0142") == pytest.approx(5e-5)
+    assert tables.printed_tolerance("15.0") == pytest.approx(0.05)
+    assert tables.printed_tolerance("1.250e-04") == pytest.approx(5e-8)
+    assert tables.printed_tolerance("12300") == pytest.approx(50)
+    assert tables.magnitude(66.7) == "~10²"
+    assert tables.magnitude(1572.0) == "~10³"
+    assert tables.magnitude(0.5) == "~10⁰"  # log10 = -0.30 rounds to 0
+
+
+def test_chaotic_reasons(tables):
+    base = {"stop": "completed", "ok": True, "t_end_s": 15.0, "violation_kinds": []}
+    metrics = {"translation_mm": 19.1, "rotation_mrad": 1.27, "torque_Nm": 0.2, "ee_error_mm": 1.0}
+    row = {**base, **metrics, "perturbed": {**base, **metrics}}
+    assert tables.chaotic_reasons(row) == []
+    row["perturbed"] = {**base, **metrics, "ee_error_mm": 1.02}  # 2 % off
+    assert tables.chaotic_reasons(row) == ["1e-9 mass: EE error 2 % off"]
+    row["perturbed"] = {**base, **metrics, "ee_error_mm": 1.005}  # 0.5 %: not chaotic
+    assert tables.chaotic_reasons(row) == []
+    row["violation_kinds"] = ["joint_position", "servo_saturation"]
+    assert tables.chaotic_reasons(row) == ["saturates (servo)"]
+    row = {**row, "ok": False, "stop": "diverged", "t_end_s": 12.52}
+    row["perturbed"] = {**base, **metrics, "stop": "singular", "t_end_s": 12.29}
+    assert tables.chaotic_reasons(row) == [
+        "saturates (servo)",
+        "stops early",
+        "1e-9 mass: singular at 12.3 s",
+    ]
+
+
+#: Rows the test reruns: cheap ones of each table (a few seconds in all), one chaotic.
+SAMPLE = (
+    "horizontal-line · 3 DOF · pseudoinverse · paper",
+    "circle · 4 DOF · nullspace · full",
+    "hextilt_flying_arm_5 · pseudoinverse · full",
+    "borinot_flying_arm_2 · generalized-jacobian · full",
+    "hextilt · generalized-jacobian · mass +10 %",
+    "tau_up 5.0 ms, tau_down 5.0 ms · generalized-jacobian",
+    "hextilt_flying_arm_5 · nullspace · full",  # chaotic: stop, time, orders of magnitude
+)
+
+
+@pytest.mark.parametrize("label", SAMPLE)
+def test_documented_row_reruns(tables, real_plant, data, label):
+    old = tables.row_by_label(data, label)
+    new = real_plant.measure(label, old["spec"], perturb=True)  # and the 1e-9 mass rerun
+    if new["engine"] != old["engine"] and tables.chaotic_reasons(old):
+        pytest.skip(f"chaotic row of the {old['engine']} engine, rerun by {new['engine']}")
+    assert new["stop"] == old["stop"]
+    assert new["violation_kinds"] == old["violation_kinds"]
+    assert bool(tables.chaotic_reasons(new)) == bool(tables.chaotic_reasons(old))
+    keys = ("translation_mm", "rotation_mrad", "ee_error_mm")
+    if tables.chaotic_reasons(old):
+        # quoted as the stop reason, its time to 0.1 s and orders of magnitude
+        assert abs(new["t_end_s"] - old["t_end_s"]) <= 0.05
+        for key in keys:
+            assert tables.magnitude(new[key]) == tables.magnitude(old[key]), key
+        return
+    assert new["t_end_s"] == pytest.approx(old["t_end_s"])
+    for key in (*keys, "translation_right_m", "translation_left_m", "torque_Nm"):
+        printed = tables.sig(old[key])
+        tol = tables.printed_tolerance(printed)
+        assert abs(new[key] - float(printed)) <= tol * (1 + 1e-9), (key, printed, new[key])
+
+
+def test_sample_rows_are_in_the_docs(tables, data):
+    """The sampled rows are the ones the docs print (so the rerun checks the docs)."""
+    real_plant_md = (ROOT / "docs" / "real_plant.md").read_text(encoding="utf-8")
+    for label in SAMPLE[2:]:
+        line = tables.run_table([tables.row_by_label(data, label)]).splitlines()[-1]
+        assert line in real_plant_md, line
+    # the paper cases: the cell of the 3-DOF pseudoinverse's EE error in table 4
+    old = tables.row_by_label(data, SAMPLE[0])
+    assert f"| Max EE error [mm] | {tables.sig(old['ee_error_mm'])} → " in real_plant_md
+
+
+#: controllers.json rows the test reruns (the ``pinuam simulate`` command of each).
+CLI_SAMPLE = (
+    ("paper_cases", "3 DOF horizontal-line", "generalized-jacobian"),
+    ("robots", "hextilt tilted-line", "pseudoinverse"),
+    ("robots", "borinot horizontal-line", "nullspace"),  # refused
+    ("robots_limits", "hextilt circle", "pseudoinverse"),  # chaotic: stops at a joint limit
+)
+
+
+@pytest.fixture(scope="module")
+def controllers():
+    return _load("controllers_table")
+
+
+@pytest.mark.parametrize(("section", "case", "controller"), CLI_SAMPLE)
+def test_documented_command_reruns(tables, controllers, section, case, controller):
+    (old,) = [
+        r
+        for r in tables.load("controllers")[section]
+        if (r["case"], r["controller"]) == (case, controller)
+    ]
+    new = controllers.run_argv(old["argv"])
+    assert new["exit"] == old["exit"]
+    line = tables.controllers_table([old]).splitlines()[-1]
+    assert line in (ROOT / "docs" / "controllers.md").read_text(encoding="utf-8")
+    if "stop_reason" not in old:  # a refusal: the same one line
+        assert new["stderr"] == old["stderr"]
+        return
+    assert new["stop_reason"] == old["stop_reason"]
+    assert abs(new["sim_time_s"] - old["sim_time_s"]) <= 0.005  # printed to 0.01 s
+    printed = [c.strip() for c in line.split("|")[3:9]]
+    for text, value in zip(printed, tables.controller_values(new), strict=True):
+        if text.startswith("~"):
+            assert tables.magnitude(value) == text
+        else:
+            assert abs(value - float(text)) <= tables.printed_tolerance(text) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("dof", [3, 4])
+def test_documented_workspace_rays_rerun(tables, dof):
+    """The rays whose reach docs/workspace.md prints (0°, 180°, 270°), rerun one by one."""
+    import math
+
+    import pinuam
+    from pinuam import workspace
+
+    old = tables.load("workspace")["scans"][str(dof)]
+    degrees = [int(d) for d in old["reach_m"]]
+    angles = workspace.ray_angles(old["rays"])[[d * old["rays"] // 360 for d in degrees]]
+    assert [math.degrees(a) for a in angles] == pytest.approx(degrees)
+    scan = workspace.scan(pinuam.UAM.planar(dof), angles=angles, workers=1)
+    table = tables.workspace_table(tables.load("workspace"))
+    for deg, ray in zip(degrees, scan.rays, strict=True):
+        printed = f"{old['reach_m'][str(deg)]:.3f}"
+        assert printed in table
+        assert abs(ray.distance_m - float(printed)) <= 5e-4 * (1 + 1e-9), (deg, ray.distance_m)
+
+
+def test_real_plant_reading_claims(tables, data):
+    """The "Reading" bullets of docs/real_plant.md, against the JSON they summarise."""
+    rows = {r["label"]: r for key in ("robots", "disturbances", "rotor_tau") for r in data[key]}
+    chaotic = {label for label, r in rows.items() if tables.chaotic_reasons(r)}
+    # the 12 cases complete under the full plant, within every limit, none chaotic
+    full = [r for r in data["paper_cases"] if r["spec"]["plant"] == "full"]
+    assert len(full) == 12
+    assert all(r["ok"] and not r["violation_kinds"] and not tables.chaotic_reasons(r) for r in full)
+    # ... the pseudoinverse's EE error shrinks a little under the full plant
+    paper = {
+        r["label"].rsplit(" · ", 1)[0]: r
+        for r in data["paper_cases"]
+        if r["spec"]["plant"] == "paper"
+    }
+    for r in full:
+        key = r["label"].rsplit(" · ", 1)[0]
+        if r["spec"]["controller"] == "pseudoinverse":
+            assert r["ee_error_mm"] < paper[key]["ee_error_mm"], key
+    # ... the null space still cuts the base displacement about as much as under the paper
+    # plant, and still lowers the rotation and the arm torque in all six pairs
+    from pinuam.paper import mean_reductions
+
+    red = {
+        plant: mean_reductions(
+            {
+                (r["spec"]["trajectory"], int(r["spec"]["robot"][-1]), r["spec"]["controller"]):
+                tables._paper_metrics(r)
+                for r in data["paper_cases"] if r["spec"]["plant"] == plant
+            }
+        )["mean_reduction_base_displacement"]
+        for plant in ("paper", "full")
+    }  # fmt: skip
+    assert abs(red["full"] - red["paper"]) < 0.05 and red["full"] > 0.5
+    for r in full:
+        if r["spec"]["controller"] == "nullspace":
+            pinv = next(
+                x for x in full if x["label"] == r["label"].replace("nullspace", "pseudoinverse")
+            )
+            assert r["rotation_mrad"] < pinv["rotation_mrad"]
+            assert r["torque_Nm"] < pinv["torque_Nm"]
+    # the paper's UAV cannot fly in wind: the planar breeze run diverges
+    assert rows["planar 4-DOF · nullspace · wind breeze"]["stop"] == "diverged"
+    # the SE(3) loop holds the base: every full-plant translation below its paper-plant one
+    for label, r in rows.items():
+        if label.endswith(" · full") and label not in chaotic:
+            assert r["translation_mm"] < rows[label[: -len("full")] + "paper"]["translation_mm"]
+    # the hextilt's null space saturates under RotorS time constants and does not finish
+    ns = rows["hextilt_flying_arm_5 · nullspace · full"]
+    assert not ns["ok"] and "servo_saturation" in ns["violation_kinds"]
+    # (the limits table: its positions crossed, saturations, no joint torque past a limit)
+    assert {"joint_position", "rotor_saturation"} <= set(ns["violation_kinds"])
+    assert "joint_torque" not in ns["violation_kinds"]
+    circle = tables.row_by_label(data, tables.CIRCLE_RUN)
+    assert circle["ok"] and circle["violation_kinds"] == ["joint_position"]
+    # ... with faster motors it still saturates; only the fastest keeps the EE at ~1 mm
+    taus = [label for label in rows if label.startswith("tau_up") and label.endswith("nullspace")]
+    assert all(label in chaotic for label in taus)
+    assert tables.magnitude(rows[taus[0]]["ee_error_mm"]) == "~10⁰"
+    assert all(rows[label]["ee_error_mm"] > 10 for label in taus[1:])
+    # the generalized Jacobian never saturates there, hundredths of a millimetre
+    gj = [label for label in rows if label.startswith("tau_up") and label.endswith("-jacobian")]
+    assert len(gj) == 5 and not chaotic & set(gj)
+    assert all(0.01 < rows[label]["ee_error_mm"] < 0.1 for label in gj)
+    # disturbances: model errors cost millimetres, a joint limit crossed at +10 % mass
+    mass = rows["hextilt · generalized-jacobian · mass +10 %"]
+    inertia = rows["hextilt · generalized-jacobian · inertia -20 %, CoG +20 %"]
+    assert 1 < mass["ee_error_mm"] < 10 and "joint_position" in mass["violation_kinds"]
+    assert 1 < inertia["ee_error_mm"] < 10 and inertia["label"] not in chaotic
+    # noise and wind saturate the servos; the wind's EE error is ~100 mm, >10 % off at 1e-9
+    for label in ("noise low", "noise high", "wind breeze", "wind gusty"):
+        assert f"hextilt · generalized-jacobian · {label}" in chaotic
+    for label in ("wind breeze", "wind gusty"):
+        r = rows[f"hextilt · generalized-jacobian · {label}"]
+        assert tables.magnitude(r["ee_error_mm"]) == "~10²"
+        assert "joint_position" in r["violation_kinds"]
+        p = r["perturbed"]
+        assert max(tables._rel(p[k], r[k]) for k in tables._METRIC_KEYS) > 0.1
+    # the integrator is first order below 0.5 ms: the error halves with the step
+    errors = [c["error"] for c in data["convergence"]]
+    assert 1.8 < errors[-3] / errors[-2] < 2.2 and 1.8 < errors[-2] / errors[-1] < 2.2
