@@ -542,8 +542,12 @@ def workspace_variants_table(data: dict[str, Any]) -> str:
 
 
 # ---------------------------------------------------------------------- optimal_table.json
+#: The rows of ``optimal_table.json`` that are not the paper's controllers (own tables).
+_OCP_ROWS = ("whole-body", "redundancy-plan")
+
+
 def optimal_methods_table(rows: list[dict[str, Any]]) -> str:
-    """docs/optimal.md: the paper's controllers beside the redundancy bound (not rerun)."""
+    """docs/optimal.md: the paper's controllers (the pairs' runs ``optimal_table.py`` flew)."""
     out = [
         "| trajectory | DOF | method | max translation [mm] | max rotation [mrad] "
         "| max arm torque [N·m] | max EE error [mm] |",
@@ -551,8 +555,8 @@ def optimal_methods_table(rows: list[dict[str, Any]]) -> str:
     ]
     for r in rows:
         for k, m in r["metrics"].items():
-            if k == "whole-body":
-                continue  # its own table
+            if k in _OCP_ROWS:
+                continue  # their own tables
             out.append(
                 f"| {r['trajectory']} | {r['dof']} | {k} | {1e3 * m['max_translation_m']:.2f} "
                 f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
@@ -561,70 +565,102 @@ def optimal_methods_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
-def optimal_bound_table(rows: list[dict[str, Any]]) -> str:
-    """docs/optimal.md: how the redundancy bound's FDDP solves went."""
+def optimal_plan_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: the redundancy plan (the best plan FDDP found), flown, and its solve."""
     out = [
-        "| trajectory | DOF | null-space share of the bound's reduction | FDDP iterations "
-        "| converged | cost (warm → optimal) | solve time [s] | bound ≤ null space | EE ≤ 1 mm |",
+        "| trajectory | DOF | flown plan: max translation [mm] | max EE error [mm] "
+        "| FDDP iterations (cap) | status | cost (warm → plan) "
+        "| null space achieves, of the plan's reduction | solve time [s] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        m = r["metrics"]["redundancy-plan"]
         out.append(
-            f"| {r['trajectory']} | {r['dof']} | {100 * r['nullspace_share']:.1f} % "
-            f"| {r['iterations']} | {r['converged']} "
-            f"| {r['warm_start_cost']:.3g} → {r['cost']:.3g} | {r['solve_time_s']:.1f} "
-            f"| {r['bound_le_nullspace']} | {r['bound_ee_le_1mm']} |"
+            f"| {r['trajectory']} | {r['dof']} | {1e3 * m['max_translation_m']:.2f} "
+            f"| {1e3 * m['max_ee_error_m']:.3f} | {r['iterations']} ({r['max_iter']}) "
+            f"| {r['status']} | {r['warm_start_cost']:.3g} → {r['cost']:.3g} "
+            f"| {100 * r['nullspace_share_of_plan_reduction']:.1f} % | {r['solve_time_s']:.1f} |"
         )
     return "\n".join(out)
 
 
 def optimal_whole_body_table(rows: list[dict[str, Any]]) -> str:
-    """docs/optimal.md: the whole-body optimum (thrusts and joint torques as controls)."""
+    """docs/optimal.md: the whole-body optimum on every robot (``whole_body_table.json``)."""
     out = [
-        "| trajectory | DOF | whole body: max translation [mm] | max rotation [mrad] "
-        "| max arm torque [N·m] | max EE error [mm] | thrusts [N] | max joint torque [N·m] "
-        "| solve time [s] | Box-FDDP iterations | converged |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| robot | trajectory | max translation [mm] | max rotation [mrad] | max EE error [mm] "
+        "| thrusts [N] | max joint torque [N·m] | Box-FDDP iterations | status "
+        "| solve time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        m, w = r["metrics"]["whole-body"], r["whole_body"]
-        lo, hi = w["rotor_thrust_range_N"]
+        lo, hi = r["rotor_thrust_range_N"]
         out.append(
-            f"| {r['trajectory']} | {r['dof']} | {1e3 * m['max_translation_m']:.2f} "
-            f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
-            f"| {1e3 * m['max_ee_error_m']:.3f} | {lo:.2f}-{hi:.2f} "
-            f"| {w['max_abs_joint_torque_Nm']:.3f} | {w['solve_time_s']:.1f} "
-            f"| {w['iterations']} | {w['converged']} |"
+            f"| {r['robot']} | {r['trajectory']} | {1e3 * r['max_translation_m']:.2f} "
+            f"| {1e3 * r['max_rotation_rad']:.3f} | {1e3 * r['max_ee_error_m']:.3f} "
+            f"| {lo:.2f}-{hi:.2f} | {r['max_abs_joint_torque_Nm']:.3f} | {r['iterations']} "
+            f"| {'converged' if r['converged'] else 'not converged'} "
+            f"| {r['solve_time_s']:.2f} |"
         )
     return "\n".join(out)
 
 
 def mpc_table(d: dict[str, Any]) -> str:
-    """docs/optimal.md: the receding-horizon controller beside the null-space one."""
-    c, t = d["controller"], d["timing"]
-    label = (
-        f"MPC ({c['horizon_s']:g} s, {1e3 * c['knot_dt_s']:g} ms knots, {c['rate_hz']:g} Hz, "
-        f"{c['max_iter']} it.)"
-    )
+    """docs/optimal.md: WholeBodyMPC on the full plant, and the redundancy MPC's solve time."""
     out = [
-        "| | max translation [mm] | max rotation [mrad] | max arm torque [N·m] "
-        "| max EE error [mm] |",
-        "|---|---|---|---|---|",
+        "| case | solves | wall median [ms] | wall p99 [ms] | wall max [ms] | CPU median [ms] "
+        "| CPU p99 [ms] | iterations (mean) | max EE error [mm] | base [mm] / [mrad] "
+        "| rotors saturated | run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for key, name in (("mpc", label), ("nullspace", "null space (k0 = 2e3)")):
-        m = d["metrics"][key]
-        out.append(
-            f"| {name} | {1e3 * d['max_translation_m'][key]:.2f} "
-            f"| {1e3 * m['max_rotation_rad']:.3f} | {m['max_torque_Nm']:.4f} "
-            f"| {1e3 * m['max_ee_error_m']:.3f} |"
+    red = None
+    for c in d["cases"]:
+        t = c["timing"]
+        if "solve_times_s" not in c:
+            red = c
+            continue
+        name = f"{c['robot']}, {c['trajectory']}" + (f", {c['wind']} wind" if c["wind"] else "")
+        run = c["stop_reason"] + (
+            "" if c["stop_reason"] == "completed" else f" at {c['t_end_s']:.2f} s"
         )
+        out.append(
+            f"| {name} | {t['solves']} | {1e3 * t['solve_time_median_s']:.2f} "
+            f"| {1e3 * t['solve_time_p99_s']:.2f} | {1e3 * t['solve_time_max_s']:.2f} "
+            f"| {1e3 * t['cpu_time_median_s']:.2f} | {1e3 * t['cpu_time_p99_s']:.2f} "
+            f"| {t['iterations_mean']:.2f} | {1e3 * c['max_ee_error_m']:.3f} "
+            f"| {1e3 * c['max_translation_m']:.2f} / {1e3 * c['max_rotation_rad']:.2f} "
+            f"| {'yes' if c['rotors_saturated'] else 'no'} | {run} |"
+        )
+    load = d["machine"]
     out += [
         "",
-        f"Solve time ({t['solves']} solves): median {1e3 * t['solve_time_median_s']:.1f} ms, "
-        f"max {1e3 * t['solve_time_max_s']:.1f} ms against the {1e3 * t['budget_s']:.0f} ms "
-        f"budget (the median {'within' if t['real_time_median'] else 'past'} it, the max "
-        f"{'within' if t['real_time_max'] else 'past'} it).",
+        f"Load average {load['loadavg_start']} at the start, {load['loadavg_end']} at the end "
+        f"({load['cpus']} cores).",
     ]
+    if red is not None:
+        t = red["timing"]
+        out += [
+            "",
+            f"The redundancy MPC (`MPCController`, planar 4 DOF, 20 Hz, {t['solves']} solves): "
+            f"median {1e3 * t['solve_time_median_s']:.1f} ms, max "
+            f"{1e3 * t['solve_time_max_s']:.1f} ms against the {1e3 * t['budget_s']:.0f} ms "
+            f"budget; max EE error {1e3 * red['max_ee_error_m']:.3f} mm.",
+        ]
+    return "\n".join(out)
+
+
+def ocp_solvers_table(rows: list[dict[str, Any]]) -> str:
+    """docs/optimal.md: Box-FDDP against mim-solvers' CSQP (``ocp_solvers.json``)."""
+    out = [
+        "| robot | problem | solver | cost | iterations | converged | wall time [ms] "
+        "| largest bound violation |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['robot']} | {r['case']} | {r['solver']} | {r['cost']:.6g} "
+            f"| {r['iterations']} | {r['converged']} | {1e3 * r['wall_time_median_s']:.2f} "
+            f"| {r['max_bound_violation']:.1e} |"
+        )
     return "\n".join(out)
 
 
@@ -808,9 +844,10 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "workspace:sectors": ("workspace", workspace_sectors_table),
     "workspace:variants": ("workspace", workspace_variants_table),
     "optimal:methods": ("optimal_table", optimal_methods_table),
-    "optimal:bound": ("optimal_table", optimal_bound_table),
-    "optimal:whole_body": ("optimal_table", optimal_whole_body_table),
+    "optimal:plan": ("optimal_table", optimal_plan_table),
+    "optimal:whole_body": ("whole_body_table", optimal_whole_body_table),
     "optimal:mpc": ("mpc", mpc_table),
+    "optimal:solvers": ("ocp_solvers", ocp_solvers_table),
     "controllers:paper_cases": ("controllers", lambda d: controllers_table(d["paper_cases"])),
     "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
     "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
