@@ -1,13 +1,16 @@
 // The full plant (pinuam.sim.full_plant.FullPlant): rotors with first-order lag and
 // limits, computed-torque servos on the floating-base model, ABA with the rotor (and
-// wind) wrench on the base, semi-implicit Euler at the physics step h. FullPlant holds
+// wind) wrench on the base, the joints' stops and friction, semi-implicit Euler (W-frame
+// linear velocity) or RK4 at the physics step h. FullPlant holds
 // one run's settings, rows and state; FullPlantStep is the loop's part that steps it
 // (its methods are the loop's, moved here unchanged: they read the controllers' model
-// and Data, the IK's joint rates qd_ and a buffer of their own, q_next_).
+// and Data and the IK's joint rates qd_).
 #pragma once
 
 #include "allocation.hpp"
 #include "common.hpp"
+#include "integrators.hpp"
+#include "joint_stops.hpp"
 #include "model.hpp"
 #include "run.hpp"
 
@@ -28,9 +31,15 @@ struct FullPlant {
   bool compiled_allocation = false;  // the saturated demand by `allocator` (allocation.hpp)
   pinuam::Allocator allocator;
   py::object wind = py::none();  // () -> W_f (3), one draw per physics step
+  // the joints' stops and friction (joint_stops.hpp); rk4: else semi-implicit Euler
+  pinuam::PassiveJoints passive;
+  bool rk4 = false;
+  std::unique_ptr<Model> model_aug;  // dyn->model with the implicit step's extra armature
+  VecX arm0, tau_servo, tau_stop, tau_fric;
+  pinuam::PassiveJoints::Torques pt;
   // rows (FullPlant._Rows), filled at row k-1 by step k
   CArray r_thrust, r_thrust_cmd, r_thrust_sp, r_tau, r_tau_cmd, r_rate_cmd, r_f_ext, r_a, r_quat,
-      r_nu, r_f_applied;
+      r_nu, r_f_applied, r_tau_servo, r_tau_stop, r_tau_fric;
   // state, read back into the Python plant after the run
   VecX thrust, q_ref, qd_cmd_prev, tau, tau_cmd, qd_raw, hold_sp, hold_qd, q_end, v_end;
   Vec6 B_f_ext = Vec6::Zero(), B_f_applied = Vec6::Zero(), hold_f = Vec6::Zero();
@@ -47,16 +56,9 @@ struct FullPlantStep {
   Data& data_;      // the loop's Data of model_ (the servos' floating-base model)
   const VecX& qd_;  // the IK's joint rates of this step (n) [rad/s]
   int nq_, nv_, n_;
-  VecX q_next_;
 
   FullPlantStep(const Model& model, Data& data, const VecX& qd)
-      : model_(model),
-        data_(data),
-        qd_(qd),
-        nq_(model.nq),
-        nv_(model.nv),
-        n_(model.nv - 6),
-        q_next_(VecX::Zero(model.nq)) {}
+      : model_(model), data_(data), qd_(qd), nq_(model.nq), nv_(model.nv), n_(model.nv - 6) {}
 
   void prepare_full(FullPlant& P, py::ssize_t rows) {
     if (!P.dyn || P.dyn->model.nq != nq_ || P.dyn->model.nv != nv_)
@@ -81,6 +83,15 @@ struct FullPlantStep {
     rows_of(P.r_quat, rows, 4, "quat");
     rows_of(P.r_nu, rows, 6, "nu");
     rows_of(P.r_f_applied, rows, 6, "B_f_applied");
+    rows_of(P.r_tau_servo, rows, n_, "joint_servo_torque");
+    rows_of(P.r_tau_stop, rows, n_, "joint_stop_torque");
+    rows_of(P.r_tau_fric, rows, n_, "joint_friction_torque");
+    if (!P.passive.sized(n_)) throw std::invalid_argument("joint stop arrays must have n entries");
+    P.model_aug = std::make_unique<Model>(P.dyn->model);
+    P.arm0 = P.dyn->model.armature;
+    P.tau_servo = VecX::Zero(n_);
+    P.tau_stop = VecX::Zero(n_);
+    P.tau_fric = VecX::Zero(n_);
     P.fext.assign(P.dyn->model.njoints, pin::Force::Zero());
     P.data = std::make_unique<Data>(P.dyn->model);
     P.touched = false;
@@ -135,9 +146,12 @@ struct FullPlantStep {
         record_row(P, k - 1, q, v, a, demand, setpoint);
         a_first = a.head<6>();
       }
-      v += a * P.h;
-      pin::integrate(P.dyn->model, q, v * P.h, q_next_);
-      q.swap(q_next_);  // no allocation per step: the two buffers trade places
+      if (P.rk4)  // the servo torques and the wrench held, the passive torques per stage
+        pinuam::rk4_step(
+            P.dyn->model, q, v, P.h,
+            [&](const VecX& qs, const VecX& vs) { return held_accel(P, qs, vs); }, a);
+      else
+        pinuam::euler_step(P.dyn->model, q, v, a, P.h);
     }
     P.q_ref = P.q_ref + qd_cmd * r.dt;
     P.q_end = q;
@@ -182,10 +196,21 @@ struct FullPlantStep {
       P.B_f_applied = F_rotor;
     }
     P.fext[1] = pin::Force(P.B_f_applied);
-    P.tau_full.tail(n_) = sat;
-    P.tau = sat;
+    P.tau_servo = sat;
     P.tau_cmd = tau;
-    return pin::aba(P.dyn->model, *P.data, q, v, P.tau_full, P.fext);
+    return passive_aba(P, q, v);
+  }
+
+  // The stops' and friction's torques and ABA (joint_stops.hpp; FullPlant._physics).
+  VecX passive_aba(FullPlant& P, const VecX& q, const VecX& v) {
+    return pinuam::passive_aba(P.passive, P.rk4, P.h, P.dyn->model, *P.model_aug, P.arm0, *P.data,
+                               q, v, P.tau_servo, P.tau_full, P.fext, P.pt, P.tau_fric, P.tau_stop,
+                               P.tau);
+  }
+
+  // FullPlant._held_accel: an RK4 stage, the step's servo torques and wrench held.
+  VecX held_accel(FullPlant& P, const VecX& q, const VecX& v) {
+    return pinuam::held_accel(P.passive, P.dyn->model, *P.data, q, v, P.tau_servo, P.fext);
   }
 
   // FullPlant._record_row: row k, its state, the inputs applied from it, ABA's a.
@@ -207,5 +232,8 @@ struct FullPlantStep {
     put(P.r_quat, q.segment<4>(3));
     put(P.r_nu, v.head<6>());
     put(P.r_f_applied, P.B_f_applied);
+    put(P.r_tau_servo, P.tau_servo);
+    put(P.r_tau_stop, P.tau_stop);
+    put(P.r_tau_fric, P.tau_fric);
   }
 };

@@ -13,8 +13,9 @@
 //   rk4:   classical RK4 on y = (dp, theta, dq, W_v, B_w, qd) about the step's start,
 //          W_R_B(theta) = W_R_B exp(theta), theta' = J_r(theta)^-1 B_w (Munthe-Kaas 1999;
 //          J_r^-1 of SO(3): Sola et al. 2018, eq. 144), the controls held (order 4).
-// Included by fastloop.cpp after its type aliases (VecX, Vec3, Mat3).
 #pragma once
+
+#include "common.hpp"
 
 #include <cmath>
 
@@ -36,8 +37,8 @@ inline Mat3 skew3(const Vec3& t) {
 inline Mat3 jr_inv(const Vec3& theta) {
   const double t2 = theta.dot(theta);
   const double t = std::sqrt(t2);
-  const double c = t < 1e-4 ? 1.0 / 12.0 + t2 / 720.0
-                            : 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+  const double c =
+      t < 1e-4 ? 1.0 / 12.0 + t2 / 720.0 : 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
   const Mat3 S = skew3(theta);
   return Mat3::Identity() + 0.5 * S + c * (S * S);
 }
@@ -104,8 +105,8 @@ void rk4_step(const ModelT& model, VecX& q, VecX& v, double h, Accel&& accel, co
   const VecX k3 = f(y0 + (0.5 * h) * k2, nullptr);
   const VecX k4 = f(y0 + h * k3, nullptr);
   const VecX y = y0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  const VecX q_next = local_config(model, q, Vec3(y.head<3>()), Vec3(y.segment<3>(3)),
-                                   VecX(y.segment(6, n)));
+  const VecX q_next =
+      local_config(model, q, Vec3(y.head<3>()), Vec3(y.segment<3>(3)), VecX(y.segment(6, n)));
   v.head<3>() = rot_of(q_next).transpose() * Vec3(y.segment<3>(6 + n));
   v.tail(3 + n) = y.tail(3 + n);
   q = q_next;

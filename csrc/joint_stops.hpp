@@ -10,8 +10,9 @@
 // torques() also returns C = -dtau/dqd and K = -dtau/dq, with which the semi-implicit
 // Euler step treats these torques implicitly (linearised backward Euler: an extra
 // armature C h + K h^2 in ABA).
-// Included by fastloop.cpp after its type aliases (VecX).
 #pragma once
+
+#include "common.hpp"
 
 #include <cmath>
 
@@ -53,8 +54,8 @@ struct PassiveJoints {
   }
 
   bool sized(Eigen::Index n) const {
-    return lower.size() == n && upper.size() == n && k_stop.size() == n &&
-           d_stop.size() == n && damping.size() == n && friction.size() == n && v_s > 0;
+    return lower.size() == n && upper.size() == n && k_stop.size() == n && d_stop.size() == n &&
+           damping.size() == n && friction.size() == n && v_s > 0;
   }
 };
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "common.hpp"
+#include "integrators.hpp"
 
 // The joint types pinuam's arms use (the compiled model refuses any other), plus the
 // mimic joint Pinocchio 4's model code requires: 10 types instead of Pinocchio's 25, so
@@ -112,5 +113,24 @@ struct Dynamics {
     ForceVector fext(model.njoints, pin::Force::Zero());
     fext[1] = pin::Force(B_f);
     return pin::aba(model, data, q, v, tau, fext);
+  }
+  // One physics step (csrc/integrators.hpp) with tau and B_f held: for the tests.
+  std::pair<VecX, VecX> step(const VecX& q0, const VecX& v0, const VecX& tau, const Vec6& B_f,
+                             double h, const std::string& integrator) const {
+    Data data(model);
+    ForceVector fext(model.njoints, pin::Force::Zero());
+    fext[1] = pin::Force(B_f);
+    VecX q = q0, v = v0;
+    auto accel = [&](const VecX& qs, const VecX& vs) {
+      return VecX(pin::aba(model, data, qs, vs, tau, fext));
+    };
+    const VecX a = accel(q, v);
+    if (integrator == "euler")
+      pinuam::euler_step(model, q, v, a, h);
+    else if (integrator == "rk4")
+      pinuam::rk4_step(model, q, v, h, accel, a);
+    else
+      throw std::invalid_argument("integrator must be euler or rk4");
+    return {q, v};
   }
 };

@@ -289,10 +289,11 @@ def test_full_plant_disturbances_equal(models) -> None:
         )
 
     # 3.4 s: from t = 3.5 s the arm passes near a singularity (cond(J J^T) above 1e4 at
-    # row 1750) and (with the former LOCAL-twist integrator) the gusts saturated the rotors; the IK's rates multiply
-    # the loops' last-bit differences (numpy's and Eigen's products) by the condition
-    # number there, and the two runs part by millimetres. Up to it they agree within
-    # FULL_TOL, row by row; the saturated allocation is compared by the next test.
+    # row 1750; with the former LOCAL-twist integrator the gusts then saturated the
+    # rotors); the IK's rates multiply the loops' last-bit differences (numpy's and
+    # Eigen's products) by the condition number there, and the two runs part by
+    # millimetres. Up to it they agree within FULL_TOL, row by row; the saturated
+    # allocation is compared by the next test.
     ref, got = _full_pair(models[4], "circle", make, controller="nullspace", t_max=3.4)
     from pinuam.control.objectives import step_kinematics
 
@@ -417,7 +418,7 @@ def test_armature_is_part_of_the_compiled_model() -> None:
         ref = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="python")
         got = pinuam.simulate(uam, "circle", "nullspace", t_max=1.0, plant=plant, engine="compiled")
         if plant == "full":  # assert_same_full_run says why
-            assert_same_run(ref, got, FULL_TOL, rel=True)
+            assert_same_run(ref, got, FULL_TOL)
         else:
             assert_same_run(ref, got)
 
