@@ -10,7 +10,9 @@ from hypothesis.extra.numpy import arrays
 
 from pinuam.control.linalg import SINGULAR_TOL, min_norm_solution, pseudoinverse, solve_gram
 
-EL = st.floats(-1.0, 1.0, allow_nan=False)
+#: Entries of a Jacobian: O(1) or exactly zero. Tiny ones (1e-152, subnormals) make J J^T
+#: underflow, where neither numpy's SVD nor any solve has a meaningful answer to compare.
+EL = st.floats(-1.0, 1.0, allow_nan=False).map(lambda x: 0.0 if abs(x) < 1e-6 else x)
 
 
 @settings(max_examples=200, deadline=None)
