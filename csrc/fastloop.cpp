@@ -73,6 +73,9 @@ PYBIND11_MODULE(_fastloop, m) {
       .def_readwrite("v_min", &FullPlant::v_min)
       .def_readwrite("kp", &FullPlant::kp)
       .def_readwrite("kd", &FullPlant::kd)
+      .def_readwrite("ff_damping", &FullPlant::ff_damping)
+      .def_readwrite("ff_friction", &FullPlant::ff_friction)
+      .def_readwrite("ff_v_s", &FullPlant::ff_v_s)
       .def_readwrite("c_base", &FullPlant::c_base)
       .def_readwrite("allocate", &FullPlant::allocate)
       .def("set_allocator",

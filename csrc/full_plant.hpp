@@ -26,6 +26,10 @@ struct FullPlant {
   MatX A, demand_map;  // allocation matrix (6 x r) and its weighted pinv (r x 6)
   VecX lb, ub, alpha_up, alpha_down, vel_lim, eff_lim;
   double v_min = INFINITY, kp = 0, kd = 0;
+  // the servos' friction feed-forward d qd_ref + f tanh(qd_ref / v_s) from the controllers'
+  // URDF (JointServos.friction_feedforward; empty: off)
+  VecX ff_damping, ff_friction;
+  double ff_v_s = 0.01;
   Vec3 c_base = Vec3::Zero();
   py::object allocate = py::none();  // B_f_ctrl[2:] -> thrusts, for a saturated demand
   bool compiled_allocation = false;  // the saturated demand by `allocator` (allocation.hpp)
@@ -86,6 +90,9 @@ struct FullPlantStep {
     rows_of(P.r_tau_servo, rows, n_, "joint_servo_torque");
     rows_of(P.r_tau_stop, rows, n_, "joint_stop_torque");
     rows_of(P.r_tau_fric, rows, n_, "joint_friction_torque");
+    if (P.ff_damping.size() != P.ff_friction.size() ||
+        (P.ff_damping.size() != 0 && P.ff_damping.size() != n_) || !(P.ff_v_s > 0))
+      throw std::invalid_argument("servo friction feed-forward: n entries (or none) and v_s > 0");
     if (!P.passive.sized(n_)) throw std::invalid_argument("joint stop arrays must have n entries");
     P.model_aug = std::make_unique<Model>(P.dyn->model);
     P.arm0 = P.dyn->model.armature;
@@ -179,7 +186,11 @@ struct FullPlantStep {
                const VecX& qdd_ref) {
     const Vec6 F_rotor = P.A * P.thrust;
     const VecX a_cmd = qdd_ref + P.kp * (q_ref - q.tail(n_)) + P.kd * (qd_ref - v.tail(n_));
-    const VecX tau = P.M_eff * a_cmd + P.h_m - P.G_T * (P.h_b - F_rotor);
+    VecX tau = P.M_eff * a_cmd + P.h_m - P.G_T * (P.h_b - F_rotor);
+    if (P.ff_damping.size() != 0)  // the friction the servos know, at the reference rate
+      tau += (P.ff_damping.array() * qd_ref.array() +
+              P.ff_friction.array() * (qd_ref.array() / P.ff_v_s).tanh())
+                 .matrix();
     const VecX sat = tau.cwiseMax(-P.eff_lim).cwiseMin(P.eff_lim);
     if (!P.wind.is_none()) {
       const Mat3 R = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();

@@ -101,6 +101,7 @@ _PLANT_KEYS = (
     "joint_friction",
     "joint_stops",
     "integrator",
+    "servo_friction_ff",
 )
 _WIND_KEYS = ("mean", "gust_std", "gust_tau")
 _NOISE_KEYS = ("position", "attitude", "velocity", "rate", "joint", "joint_rate")
@@ -505,6 +506,8 @@ class PlantChoice:
         joint_friction: The URDF joint damping and friction (default on).
         joint_stops: Physical stops at the URDF position limits (default on).
         integrator: ``euler`` (default) or ``rk4`` (:mod:`pinuam.sim.integrators`).
+        servo_friction_ff: The servos' friction feed-forward (``None``: with the
+            friction, :class:`~pinuam.sim.full_plant.FullPlant`).
     """
 
     kind: PlantKind = PlantKind.PAPER
@@ -517,6 +520,7 @@ class PlantChoice:
     joint_friction: bool = True
     joint_stops: bool = True
     integrator: str = "euler"
+    servo_friction_ff: bool | None = None
 
     def wind_for(self, seed: int) -> Wind | None:
         """The wind of the run with ``seed``."""
@@ -545,7 +549,7 @@ class PlantChoice:
         if self.physics_dt is not None:
             kw["physics_dt"] = self.physics_dt
         kw.update(joint_friction=self.joint_friction, joint_stops=self.joint_stops,
-                  integrator=self.integrator)  # fmt: skip
+                  integrator=self.integrator, servo_friction_ff=self.servo_friction_ff)  # fmt: skip
         return FullPlant(self.rotors, **kw)
 
 
@@ -586,6 +590,8 @@ def _plant(value: Any) -> PlantChoice:
         _rotors(d["rotors"]) if "rotors" in d else None,
         _bool(d.get("joint_friction", True), "plant.joint_friction"),
         _bool(d.get("joint_stops", True), "plant.joint_stops"), integrator,
+        None if "servo_friction_ff" not in d
+        else _bool(d["servo_friction_ff"], "plant.servo_friction_ff"),
     )  # fmt: skip
     choice.wind_for(0), choice.noise_for(0)  # validate the presets and values now
     return choice

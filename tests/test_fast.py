@@ -276,6 +276,21 @@ def test_full_plant_equals_the_python_loop(controller, trajectory, models) -> No
     assert_same_full_run(ref, got)
 
 
+@pytest.mark.parametrize("ff", [True, False])
+def test_full_plant_servo_friction_feed_forward_equal(ff) -> None:
+    """The hextilt (URDF damping and friction on every joint), with and without the
+    servos' friction feed-forward (pinuam.actuation.servos)."""
+    from pinuam.sim.full_plant import FullPlant
+
+    hextilt = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    runs = [pinuam.simulate(hextilt, "horizontal-line", "pseudoinverse", t_max=1.5, engine=e,
+                            plant=FullPlant(servo_friction_ff=ff))
+            for e in ("python", "compiled")]  # fmt: skip
+    assert runs[1].meta.engine == "compiled"
+    assert_same_full_run(*runs)
+    assert runs[0].meta.plant_spec["servo_friction_ff"]["enabled"] is ff
+
+
 def test_full_plant_disturbances_equal(models) -> None:
     """Gusty wind (drawn per physics step), seeded sensor noise and a heavier arm."""
     from pinuam.sim.disturbances import ModelMismatch, SensorNoise, Wind

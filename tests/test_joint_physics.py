@@ -131,9 +131,10 @@ def test_friction_is_in_the_recorded_joint_torque_and_is_what_acted(hextilt):
     off = pinuam.simulate(hextilt, traj, "pseudoinverse", plant="full", joint_friction=False,
                           engine="python")  # fmt: skip
     assert np.all(off.extras["joint_friction_torque"] == 0.0)
-    # without friction the servos track exactly; with it the servos, whose gains scale
-    # with the joints' inertias, lag by about f / (kp m) (docs/real_plant.md, Reading)
-    assert off.ee_error.max() < 1e-3 < r.ee_error.max()
+    # without friction the servos track exactly; with it their friction feed-forward
+    # (the URDF's, at the reference rate) keeps them on track (tests/test_servo_friction.py
+    # has the lag of about f / (kp m) without it)
+    assert off.ee_error.max() < 1e-4 and r.ee_error.max() < 1e-4
 
 
 def test_the_paper_plant_has_no_joint_friction(hextilt):
@@ -165,9 +166,13 @@ def test_the_hextilt_null_space_run_keeps_its_joints_at_their_stops_in_both_engi
         assert np.all(r.q <= hextilt.q_upper + bound)
         assert np.abs(r.extras["joint_stop_torque"]).max() > 0  # the stops were reached
     py, c = runs["python"], runs["compiled"]
-    # chaotic: the rows agree up to the first servo saturation
+    # chaotic: the rows agree until shortly before the first servo saturation (10.97 s):
+    # with the servos' friction feed-forward the engines' last-bit differences grow
+    # tenfold every 40 ms from 1e-12 at 10.76 s as the arm is driven into it, so the
+    # rows are compared up to 0.4 s before it
     sat = np.abs(py.extras["joint_torque_cmd"]) > np.array(py.meta.plant_spec["effort_limit_Nm"])
     first = int(np.argmax(sat.any(axis=1))) if sat.any() else len(py.t)
+    first -= int(round(0.4 / (py.t[1] - py.t[0])))
     assert first > 100
     for key in ("joint_torque", "joint_friction_torque", "a"):
         np.testing.assert_allclose(c.extras[key][:first], py.extras[key][:first],

@@ -19,6 +19,23 @@ the first six entries of :math:`\dot v`; a plant passes its latest estimate, or 
 :math:`M` is Pinocchio's CRBA and :math:`h` its ``nonLinearEffects`` (Coriolis,
 centrifugal *and* gravity, so gravity is counted once), both at the FULL state
 :math:`(q, v)` with the base twist in the LOCAL frame.
+
+**Friction feed-forward** (``friction_compensation=True``). The computed torque above is
+model-based but its gains scale with the joint inertias (``kp M_eff`` is 0.04-5 N·m/rad
+on the hextilt), far softer than the URDF friction it would otherwise fight as a
+tracking error. The servo adds the friction its model knows (the controllers' URDF
+``<dynamics damping friction>``, Pinocchio's ``model.damping`` and ``model.friction``),
+evaluated at the *reference* rate, with the plant's friction law
+(:mod:`pinuam.actuation.joint_stops`: Andersson et al. 2007, eq. 4, the same ``v_s``):
+
+.. math:: \tau_{ff} = d\, \dot q_{ref} + f \tanh(\dot q_{ref} / v_s),
+
+the model-based friction compensation reviewed by Olsson et al., "Friction models and
+friction compensation", European Journal of Control 4, 1998 (feed-forward from the
+desired velocity, which the measured velocity's noise does not enter). It is part of the
+servo torque and saturated with it. While the joint tracks (``qd = qd_ref``) it cancels
+the plant's friction exactly when the model is exact, so the steady error of a constant
+rate, ``(d qd_ref + f tanh(qd_ref / v_s)) / (kp M_eff)`` without it, vanishes.
 """
 
 from __future__ import annotations
@@ -34,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from pinuam.errors import ParameterError
 
 from ..model import UAM
+from .joint_stops import COULOMB_SMOOTHING_SPEED
 
 __all__ = [
     "FloatingBaseModel",
@@ -161,10 +179,15 @@ class JointServos:
             ``effortLimit`` (0 or > 1e10 is read as no limit).
         velocity_limit: Rate limits [rad/s]; default the URDF's ``velocityLimit``
             (likewise).
+        friction_compensation: Add the friction feed-forward of the module docstring
+            from the URDF damping and friction of ``uam`` (default off).
 
     Attributes:
         effort_limit: Per-joint torque limit [N·m] (inf: none).
         velocity_limit: Per-joint rate limit [rad/s] (inf: none).
+        ff_damping: The feed-forward's viscous coefficients ``d`` [N·m·s/rad] (0: off).
+        ff_friction: The feed-forward's Coulomb torques ``f`` [N·m] (0: off).
+        ff_v_s: Its smoothing speed ``v_s`` [rad/s] (the plant's).
     """
 
     def __init__(
@@ -173,7 +196,12 @@ class JointServos:
         gains: ServoGains | None = None,
         effort_limit: ArrayLike | None = None,
         velocity_limit: ArrayLike | None = None,
+        friction_compensation: bool = False,
     ) -> None:
+        if not isinstance(friction_compensation, (bool, np.bool_)):
+            raise ParameterError(
+                f"friction_compensation must be True or False, got {friction_compensation!r}"
+            )
         self.uam = uam
         self.gains = gains if gains is not None else ServoGains.default()
         self.data = uam.model.createData()
@@ -184,6 +212,26 @@ class JointServos:
         self.velocity_limit = _limit(
             "velocity_limit", velocity_limit, uam.model.velocityLimit[uam.arm_v_index], n
         )
+        self.friction_compensation = bool(friction_compensation)
+        iv = uam.arm_v_index
+        on = self.friction_compensation
+        self.ff_damping = np.array(uam.model.damping[iv], dtype=float) if on else np.zeros(n)
+        self.ff_friction = np.array(uam.model.friction[iv], dtype=float) if on else np.zeros(n)
+        self.ff_v_s = COULOMB_SMOOTHING_SPEED
+
+    def friction_feedforward(self, qd_ref: np.ndarray) -> np.ndarray:
+        r"""``d qd_ref + f tanh(qd_ref / v_s)`` [N·m] (module docstring; 0 when off)."""
+        return self.ff_damping * qd_ref + self.ff_friction * np.tanh(qd_ref / self.ff_v_s)
+
+    def to_dict(self) -> dict[str, object]:
+        """The friction feed-forward for ``plant_spec``."""
+        return {
+            "enabled": self.friction_compensation,
+            "model": "tau_ff = d qd_ref + f tanh(qd_ref / v_s), the controllers' URDF d, f",
+            "damping_Nms_per_rad": [float(x) for x in self.ff_damping],
+            "friction_Nm": [float(x) for x in self.ff_friction],
+            "v_s": float(self.ff_v_s),
+        }
 
     def torque(
         self,
@@ -218,6 +266,8 @@ class JointServos:
         M = pin.crba(uam.model, d, q)
         h = pin.nonLinearEffects(uam.model, d, q, v)
         tau = M[np.ix_(iv, iv)] @ a_cmd + h[iv]
+        if self.friction_compensation:
+            tau = tau + self.friction_feedforward(np.asarray(qd_ref, dtype=float))
         if B_a_base is not None:
             tau = tau + M[iv, :6] @ np.asarray(B_a_base, dtype=float)
         lim = self.effort_limit
@@ -261,7 +311,8 @@ class JointServos:
                    - H_{bm}^T H_b^{-1} (h_b - F), \qquad
             a_{cmd} = \ddot q_{ref} + k_p (q_{ref} - q) + k_d (\dot q_{ref} - \dot q)
 
-        (``h`` = ``nonLinearEffects``, gravity included once). ``F`` is the wrench on the
+        (``h`` = ``nonLinearEffects``, gravity included once), plus the friction
+        feed-forward :math:`\tau_{ff}(\dot q_{ref})` when it is on. ``F`` is the wrench on the
         base the servos assume (the rotors'): with the actual wrench and the exact model
         this makes :math:`\ddot q = a_{cmd}` exactly. Plain computed torque with ``M_mm``
         (method :meth:`torque`) overestimates the arm's inertia on a light base.
@@ -279,6 +330,8 @@ class JointServos:
         g = self.gains
         a_cmd = qdd_ref + g.kp * (q_ref - q[7:]) + g.kd * (qd_ref - v[6:])
         tau = m.M_eff @ a_cmd + m.h_m - m.G_T @ (m.h_b - B_f_base)
+        if self.friction_compensation:
+            tau = tau + self.friction_feedforward(qd_ref)
         lim = self.effort_limit
         sat = np.minimum(np.maximum(tau, -lim), lim)
         return ServoTorque(sat, np.abs(tau) > lim, tau)

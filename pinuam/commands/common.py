@@ -225,6 +225,13 @@ def add_plant_arguments(p: argparse.ArgumentParser) -> None:
         help="full plant: drop the URDF joint damping and friction (on by default)",
     )
     g.add_argument(
+        "--no-servo-friction-ff",
+        dest="servo_friction_ff",
+        action="store_false",
+        default=None,
+        help="full plant: no friction feed-forward in the joint servos (on with the friction)",
+    )
+    g.add_argument(
         "--no-joint-stops",
         dest="joint_stops",
         action="store_false",
@@ -253,7 +260,8 @@ def plant_from_args(args: argparse.Namespace) -> Any:
     extra = {"--physics-dt": args.physics_dt, "--wind": args.wind, "--noise": args.noise,
              "--mismatch": args.mismatch, "--integrator": args.integrator,
              "--no-joint-friction": args.joint_friction,
-             "--no-joint-stops": args.joint_stops}  # fmt: skip
+             "--no-joint-stops": args.joint_stops,
+             "--no-servo-friction-ff": args.servo_friction_ff}  # fmt: skip
     given = [k for k, v in extra.items() if v is not None]
     if args.seed is not None and args.wind is None and args.noise is None:
         raise ParameterError("--seed seeds --wind gusts and --noise: give one of them")
@@ -270,7 +278,7 @@ def plant_from_args(args: argparse.Namespace) -> Any:
         kw["noise"] = SensorNoise.preset(args.noise, args.seed or 0)
     if args.mismatch is not None:
         kw["mismatch"] = ModelMismatch.parse(args.mismatch)
-    for key in ("joint_friction", "joint_stops", "integrator"):
+    for key in ("joint_friction", "joint_stops", "integrator", "servo_friction_ff"):
         if getattr(args, key) is not None:
             kw[key] = getattr(args, key)
     return FullPlant(**kw)

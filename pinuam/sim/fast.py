@@ -658,6 +658,9 @@ def _full_plant(plant: FullPlant) -> Any:
     P.vel_lim, P.eff_lim = plant.servos.velocity_limit, plant.servos.effort_limit
     P.v_min = float(plant._v_min)
     P.kp, P.kd = float(plant.servos.gains.kp), float(plant.servos.gains.kd)
+    sv = plant.servos
+    if sv.friction_compensation:  # the servos' friction feed-forward (JointServos)
+        P.ff_damping, P.ff_friction, P.ff_v_s = sv.ff_damping, sv.ff_friction, float(sv.ff_v_s)
     P.c_base = np.asarray(uam.B_p_CoGbase, dtype=float)
     alloc = plant.alloc
     if type(alloc) is Allocator:  # attitude before altitude, compiled (csrc/allocation.hpp)

@@ -20,8 +20,10 @@ convergence):
    (:meth:`~pinuam.actuation.JointServos.floating_base_torque`: the arm's inertia as seen
    with a free base, ``H_m - H_bm^T H_b^-1 H_bm``, times the PD-corrected reference
    acceleration, plus the bias with the rotor wrench the motor model predicts from the
-   commands), saturated at the effort limits. The PD runs at the physics rate, the
-   servos' model terms (CRBA, ``nonLinearEffects``) at the control rate;
+   commands, plus the friction feed-forward ``d qd_ref + f tanh(qd_ref / v_s)`` of the
+   controllers' URDF when ``servo_friction_ff``), saturated at the effort limits. The PD
+   runs at the physics rate, the servos' model terms (CRBA, ``nonLinearEffects``) at the
+   control rate;
 4. the motors' first-order response (RotorS time constants) moves each thrust toward its
    command (:func:`~pinuam.actuation.rotors.motor_step`, exact for a held command);
 5. the joints' passive torques: the URDF position limits as unilateral stops, the URDF
@@ -129,6 +131,9 @@ class FullPlant(Plant):
         joint_stops: Make the URDF position limits physical stops (default on).
         integrator: ``"euler"`` (semi-implicit, default) or ``"rk4"``
             (:mod:`pinuam.sim.integrators`).
+        servo_friction_ff: The servos' friction feed-forward from the controllers'
+            model's URDF damping and friction at the reference rate
+            (:mod:`pinuam.actuation.servos`); default ``joint_friction``.
     """
 
     kind = PlantKind.FULL
@@ -148,12 +153,19 @@ class FullPlant(Plant):
         joint_friction: bool = True,
         joint_stops: bool = True,
         integrator: str = "euler",
+        servo_friction_ff: bool | None = None,
     ) -> None:
         if integrator not in INTEGRATORS:
             raise ParameterError(
                 f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}"
             )
-        for name, flag in (("joint_friction", joint_friction), ("joint_stops", joint_stops)):
+        if servo_friction_ff is None:
+            servo_friction_ff = joint_friction
+        for name, flag in (
+            ("joint_friction", joint_friction),
+            ("joint_stops", joint_stops),
+            ("servo_friction_ff", servo_friction_ff),
+        ):
             if not isinstance(flag, (bool, np.bool_)):
                 raise ParameterError(f"{name} must be True or False, got {flag!r}")
         for name, value, cls in (
@@ -178,6 +190,7 @@ class FullPlant(Plant):
         self.adds_noise = self.noise.active
         self.joint_friction, self.joint_stops = bool(joint_friction), bool(joint_stops)
         self.integrator = integrator
+        self.servo_friction_ff = bool(servo_friction_ff)
 
     # ------------------------------------------------------------------ set-up
     def default_dt(self, uam: UAM) -> float | None:
@@ -228,7 +241,10 @@ class FullPlant(Plant):
         self.rotor_set.check_hover(uam.m_total, uam.gravity)
         self.alloc = Allocator(self.rotor_set)
         self.A = self.rotor_set.allocation_matrix()
-        self.servos = JointServos(uam, self.servo_gains, self.effort_limit, self.velocity_limit)
+        self.servos = JointServos(
+            uam, self.servo_gains, self.effort_limit, self.velocity_limit,
+            friction_compensation=self.servo_friction_ff,
+        )  # fmt: skip
         mis = self.mismatch
         self.model = perturbed_model(uam.model, mis) if mis and mis.active else uam.model
         self.data = self.model.createData()
@@ -528,6 +544,7 @@ class FullPlant(Plant):
             "rotors": self.rotor_set.to_dict(),
             "gravity_mps2": [float(x) for x in self.model.gravity.linear],
             "servo_gains": {"kp": self.servo_gains.kp, "kd": self.servo_gains.kd},
+            "servo_friction_ff": self.servos.to_dict(),
             "effort_limit_Nm": [float(x) for x in self.servos.effort_limit],
             "velocity_limit_radps": [float(x) for x in self.servos.velocity_limit],
             "wind": self.wind.to_dict(),
