@@ -308,7 +308,7 @@ def eq17_table(data: dict[str, Any]) -> str:
 
 
 def convergence_table(data: dict[str, Any]) -> str:
-    """docs/real_plant.md, table 5: the physics integrator's error against its step."""
+    """docs/real_plant.md, table 5d: the default plant's Euler error against its step."""
     out = [
         "| physics step h [ms] | error of the final state vs h = 0.025 ms "
         "| ratio to the next coarser |",
@@ -320,6 +320,37 @@ def convergence_table(data: dict[str, Any]) -> str:
         ratio = "" if prev is None else f"{prev / e:.2f}"
         out.append(f"| {1e3 * row['h_s']:g} | {e:.3e} | {ratio} |")
         prev = e
+    return "\n".join(out)
+
+
+def integrators_tumble_table(data: dict[str, Any]) -> str:
+    """docs/real_plant.md, table 5a: the torque-free tumble's drifts (integrators.json)."""
+    out = [
+        "| step | motion | speed drift | energy drift | angular momentum drift |",
+        "|---|---|---|---|---|",
+    ]
+    for r in data["tumble_table"]:
+        out.append(
+            f"| {r['method']} | {r['motion']} | {r['speed']:.2e} | {r['energy']:.2e} "
+            f"| {r['momentum']:.2e} |"
+        )
+    return "\n".join(out)
+
+
+def _orders_table(rows: list[dict[str, Any]], ref: str) -> str:
+    """Tables 5b and 5c: the final-state error per physics step and the observed orders."""
+    hs = ", ".join(f"{1e3 * h:g}" for h in rows[0]["h_s"])
+    out = [
+        f"| robot | integrator | error at h = {hs} ms{ref} | observed orders |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["h_s"] != rows[0]["h_s"]:
+            raise SystemExit("integrators.json: the rows of one table must share their steps")
+        out.append(
+            f"| {r['robot']} | {r['method']} | {', '.join(f'{e:.2e}' for e in r['errors'])} "
+            f"| {', '.join(f'{p:.2f}' for p in r['orders'])} |"
+        )
     return "\n".join(out)
 
 
@@ -828,6 +859,12 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "real_plant:rotor_tau": ("real_plant", lambda d: run_table(d["rotor_tau"])),
     "real_plant:convergence": ("real_plant", convergence_table),
     "real_plant:timing": ("real_plant", timing_table),
+    "integrators:tumble": ("integrators", integrators_tumble_table),
+    "integrators:open_loop": ("integrators", lambda d: _orders_table(d["open_loop_table"], "")),
+    "integrators:closed_loop": (
+        "integrators",
+        lambda d: _orders_table(d["closed_loop_table"], " (vs RK4 at 2 ms / 128)"),
+    ),
     "real_plant:warnings": ("real_plant", warnings_block),
     "real_plant:warnings_circle": ("real_plant", lambda d: warnings_block(d, CIRCLE_RUN)),
     "reproduction:tables": ("real_plant", paper_side_by_side),

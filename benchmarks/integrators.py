@@ -5,13 +5,14 @@ Usage::
 
     python benchmarks/integrators.py [--json FILE]
 
-Prints Markdown: (a) a torque-free tumbling body at 10 rad/s, h = 1 ms, 1 s: the speed,
-energy and angular momentum drift of the former LOCAL-twist step, of the semi-implicit
-Euler with the base's linear velocity in W, and of RK4; (b) the open-loop convergence
-(joint torques and base wrench held over each 2 ms control step) on the planar 4-DOF arm
-and the hextilt; (c) the closed-loop convergence of the full plant at a fixed 500 Hz
-control rate (planar 4-DOF arm and hextilt, pseudoinverse, joint friction off so that
-RK4 is stable on the hextilt).
+``--json benchmarks/integrators.json`` writes what ``benchmarks/docs_tables.py`` turns into
+table 5 of docs/real_plant.md. Prints Markdown: (a) a torque-free tumbling body at
+10 rad/s, h = 1 ms, 1 s: the speed, energy and angular momentum drift of the former
+LOCAL-twist step, of the semi-implicit Euler with the base's linear velocity in W, and
+of RK4; (b) the open-loop convergence (joint torques and base wrench held over each 2 ms
+control step) on the planar 4-DOF arm and the hextilt; (c) the closed-loop convergence
+of the full plant at a fixed 500 Hz control rate (planar 4-DOF arm and hextilt,
+pseudoinverse, joint friction off so that RK4 is stable on the hextilt).
 """
 
 from __future__ import annotations
@@ -31,7 +32,9 @@ import pinuam  # noqa: E402
 from pinuam.sim.full_plant import FullPlant  # noqa: E402
 from pinuam.trajectories import Waypoints  # noqa: E402
 
+#: The physics steps of the open-loop (b) and closed-loop (c) tables [s].
 H_OPEN = [2e-3 / 2**i for i in range(4)]
+H_CLOSED = [1e-3 / 2**i for i in range(4)]
 
 
 def tumble_table() -> tuple[str, list]:
@@ -68,7 +71,8 @@ def open_loop_table() -> tuple[str, list]:
             orders = [float(np.log2(errs[i] / errs[i + 1])) for i in range(len(errs) - 1)]
             out.append(f"| {robot} | {method} | {', '.join(f'{e:.2e}' for e in errs)} | "
                        f"{', '.join(f'{p:.2f}' for p in orders)} |")  # fmt: skip
-            rows.append({"robot": robot, "method": method, "errors": errs, "orders": orders})
+            rows.append({"robot": robot, "method": method, "h_s": H_OPEN, "errors": errs,
+                         "orders": orders})  # fmt: skip
     return "\n".join(out), rows
 
 
@@ -94,12 +98,12 @@ def closed_loop_table() -> tuple[str, list]:
 
         ref = final(2e-3 / 128, "rk4")
         for method in ("euler", "rk4"):
-            hs = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
-            errs = [float(np.linalg.norm(final(h, method) - ref)) for h in hs]
+            errs = [float(np.linalg.norm(final(h, method) - ref)) for h in H_CLOSED]
             orders = [float(np.log2(errs[i] / errs[i + 1])) for i in range(len(errs) - 1)]
             out.append(f"| {robot} | {method} | {', '.join(f'{e:.2e}' for e in errs)} | "
                        f"{', '.join(f'{p:.2f}' for p in orders)} |")  # fmt: skip
-            rows.append({"robot": robot, "method": method, "errors": errs, "orders": orders})
+            rows.append({"robot": robot, "method": method, "h_s": H_CLOSED, "errors": errs,
+                         "orders": orders})  # fmt: skip
     return "\n".join(out), rows
 
 

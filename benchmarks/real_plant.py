@@ -69,7 +69,8 @@ def spec(
 ) -> dict[str, Any]:
     """A run's arguments as JSON: ``robot`` an example-robot-data name or ``planar:N``;
     ``full`` (full plant only): ``wind`` / ``noise`` ``[preset, seed]`` (seed ``None``:
-    the preset's default), ``mismatch`` ``{factor: value}``, ``tau`` ``[up, down]`` [s];
+    the preset's default), ``mismatch`` ``{factor: value}``, ``tau`` ``[up, down]`` [s],
+    ``joint_friction`` / ``servo_friction_ff`` ``false`` (the :class:`FullPlant` switches);
     ``options``: further keywords of :func:`pinuam.simulate` (``eq17``, ``t_max``)."""
     out: dict[str, Any] = {
         "robot": robot,
@@ -112,6 +113,9 @@ def plant_of(s: dict[str, Any], mass_factor: float = 1.0) -> FullPlant | str:
         mm["mass"] = mm.get("mass", 1.0) * mass_factor
     if mm:
         kw["mismatch"] = ModelMismatch(**mm)
+    for key in ("joint_friction", "servo_friction_ff"):
+        if key in f:
+            kw[key] = bool(f[key])
     if "tau" in f:
         up, down = f["tau"]
         base = for_robot(s["robot"])
@@ -140,6 +144,9 @@ def call_text(s: dict[str, Any]) -> str:
     if "mismatch" in f:
         args = ", ".join(f"{k}={v!r}" for k, v in f["mismatch"].items())
         parts.append(f"mismatch=ModelMismatch({args})")
+    for key in ("joint_friction", "servo_friction_ff"):
+        if key in f:
+            parts.append(f"{key}={bool(f[key])!r}")
     if "tau" in f:
         up, down = f["tau"]
         parts.append(f"rotors=<for_robot({r!r}) with tau_up={up!r}, tau_down={down!r}>")
@@ -221,6 +228,13 @@ def robot_specs() -> list[tuple[str, dict]]:
                 continue  # 2 joints for the 2-D task: not redundant
             for plant in ("paper", "full"):
                 out.append((f"{name} · {c} · {plant}", spec(name, c, plant)))
+    # the hextilt's URDF friction (0.1 N·m, 0.1 N·m·s/rad): without the servos' friction
+    # feed-forward, and without the friction (the frictionless arm)
+    for c in ("pseudoinverse", "generalized-jacobian"):
+        for label, f in (("no servo friction ff", {"servo_friction_ff": False}),
+                         ("no joint friction", {"joint_friction": False})):  # fmt: skip
+            out.append((f"hextilt_flying_arm_5 · {c} · full, {label}",
+                        spec("hextilt_flying_arm_5", c, **f)))  # fmt: skip
     return out
 
 

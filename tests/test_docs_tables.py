@@ -221,37 +221,79 @@ def test_real_plant_reading_claims(tables, data):
     for label, r in rows.items():
         if label.endswith(" · full") and label not in chaotic:
             assert r["translation_mm"] < rows[label[: -len("full")] + "paper"]["translation_mm"]
-    # the hextilt's null space saturates under RotorS time constants and does not finish
+    # the friction feed-forward: without it every IK lags by some tens of millimetres;
+    # with it the EE error is the frictionless arm's, to the printed digits
+    for c in ("pseudoinverse", "generalized-jacobian"):
+        full = rows[f"hextilt_flying_arm_5 · {c} · full"]
+        no_ff = rows[f"hextilt_flying_arm_5 · {c} · full, no servo friction ff"]
+        no_fric = rows[f"hextilt_flying_arm_5 · {c} · full, no joint friction"]
+        assert not chaotic & {full["label"], no_ff["label"], no_fric["label"]}
+        assert 10 < no_ff["ee_error_mm"] < 100 and full["ee_error_mm"] < 0.1
+        assert tables.sig(full["ee_error_mm"]) == tables.sig(no_fric["ee_error_mm"])
+    # the hextilt's null space saturates its servos under RotorS time constants (chaotic)
     ns = rows["hextilt_flying_arm_5 · nullspace · full"]
-    assert not ns["ok"] and "servo_saturation" in ns["violation_kinds"]
+    assert ns["label"] in chaotic and "servo_saturation" in ns["violation_kinds"]
     # (the limits table: its positions crossed, saturations, no joint torque past a limit)
     assert {"joint_position", "rotor_saturation"} <= set(ns["violation_kinds"])
     assert "joint_torque" not in ns["violation_kinds"]
     circle = tables.row_by_label(data, tables.CIRCLE_RUN)
     assert circle["ok"] and circle["violation_kinds"] == ["joint_position"]
-    # ... with faster motors it still saturates; only the fastest keeps the EE at ~1 mm
+    # ... with faster motors it still saturates its servos, but its EE error is millimetres;
+    # at the RotorS time constants (the last row, the robots' default) hundreds of them
     taus = [label for label in rows if label.startswith("tau_up") and label.endswith("nullspace")]
     assert all(label in chaotic for label in taus)
-    assert tables.magnitude(rows[taus[0]]["ee_error_mm"]) == "~10⁰"
-    assert all(rows[label]["ee_error_mm"] > 10 for label in taus[1:])
+    assert all("servo_saturation" in rows[label]["violation_kinds"] for label in taus)
+    assert all(tables.magnitude(rows[label]["ee_error_mm"]) == "~10⁰" for label in taus[:-1])
+    assert rows[taus[-1]]["ee_error_mm"] > 100
     # the generalized Jacobian never saturates there, hundredths of a millimetre
     gj = [label for label in rows if label.startswith("tau_up") and label.endswith("-jacobian")]
     assert len(gj) == 5 and not chaotic & set(gj)
     assert all(0.01 < rows[label]["ee_error_mm"] < 0.1 for label in gj)
-    # disturbances: model errors cost millimetres, a joint limit crossed at +10 % mass
+    # disturbances: +10 % mass saturates a servo and presses a joint into its stop (order
+    # 10² mm); inertia and CoG errors cost millimetres, within every limit
     mass = rows["hextilt · generalized-jacobian · mass +10 %"]
     inertia = rows["hextilt · generalized-jacobian · inertia -20 %, CoG +20 %"]
-    assert 1 < mass["ee_error_mm"] < 10 and "joint_position" in mass["violation_kinds"]
+    assert mass["label"] in chaotic and tables.magnitude(mass["ee_error_mm"]) == "~10²"
+    assert {"joint_position", "servo_saturation"} <= set(mass["violation_kinds"])
     assert 1 < inertia["ee_error_mm"] < 10 and inertia["label"] not in chaotic
-    # noise and wind saturate the servos; the wind's EE error is ~100 mm, >10 % off at 1e-9
+    assert not inertia["violation_kinds"]
+    # noise saturates the servos (millimetres); wind the servos and rotors, the arm in its
+    # stops, hundreds of millimetres, >10 % off at 1e-9
     for label in ("noise low", "noise high", "wind breeze", "wind gusty"):
         assert f"hextilt · generalized-jacobian · {label}" in chaotic
+    for label in ("noise low", "noise high"):
+        r = rows[f"hextilt · generalized-jacobian · {label}"]
+        assert 1 < r["ee_error_mm"] < 100 and "servo_saturation" in r["violation_kinds"]
     for label in ("wind breeze", "wind gusty"):
         r = rows[f"hextilt · generalized-jacobian · {label}"]
-        assert tables.magnitude(r["ee_error_mm"]) == "~10²"
-        assert "joint_position" in r["violation_kinds"]
+        assert 100 < r["ee_error_mm"] < 1000
+        assert {"joint_position", "rotor_saturation", "servo_saturation"} <= set(
+            r["violation_kinds"]
+        )
         p = r["perturbed"]
         assert max(tables._rel(p[k], r[k]) for k in tables._METRIC_KEYS) > 0.1
-    # the integrator is first order below 0.5 ms: the error halves with the step
+    # the integrator is first order below 0.5 ms: the error halves with the step (5d);
+    # coarser, the ratio is below 2
     errors = [c["error"] for c in data["convergence"]]
     assert 1.8 < errors[-3] / errors[-2] < 2.2 and 1.8 < errors[-2] / errors[-1] < 2.2
+    assert errors[0] / errors[1] < 1.8
+    # 5a-c (integrators.json): W-frame Euler and RK4 hold the spin's speed to rounding,
+    # Euler drifts on the tumble, RK4 does not; open loop orders 1 and 4; closed loop 1
+    integ = tables.load("integrators")
+    tumble = {(r["method"], r["motion"]): r for r in integ["tumble_table"]}
+    assert tumble[("explicit-local", "spin about z")]["speed"] > 1e-2
+    for m in ("euler", "rk4"):
+        assert abs(tumble[(m, "spin about z")]["speed"]) < 1e-10
+    assert tumble[("euler", "tumble")]["energy"] > 1e-3
+    assert abs(tumble[("rk4", "tumble")]["energy"]) < 1e-10
+    for r in integ["open_loop_table"]:
+        expect = 1.0 if r["method"] == "euler" else 4.0
+        assert all(abs(p - expect) < 0.1 for p in r["orders"]), r
+    for r in integ["closed_loop_table"]:
+        assert all(0.5 < p < 1.2 for p in r["orders"]), r
+    rk4 = {r["robot"]: r for r in integ["closed_loop_table"] if r["method"] == "rk4"}
+    for r in integ["closed_loop_table"]:
+        if r["method"] == "euler":  # smaller, not by an order
+            assert all(
+                0.1 * e < g < e for e, g in zip(r["errors"], rk4[r["robot"]]["errors"], strict=True)
+            )
