@@ -500,7 +500,7 @@ class PlantChoice:
         wind: A wind preset name (:data:`~pinuam.sim.disturbances.WIND_PRESETS`) or
             ``{"mean": [N, N, N], "gust_std": N, "gust_tau": s}``.
         noise: A noise preset name or the six standard deviations (SI).
-        mismatch: Factors on the plant's masses, inertias and CoG offsets.
+        mismatch: Factors on the plant's masses, inertias, CoG offsets and joint friction.
         seeds: Seeds of the wind gusts and the noise; one run per seed.
         rotors: The rotor set (``None``: the model's default).
         joint_friction: The URDF joint damping and friction (default on).
@@ -582,7 +582,7 @@ def _plant(value: Any) -> PlantChoice:
         )
     mismatch = None
     if "mismatch" in d:
-        m = _table(d["mismatch"], "plant.mismatch", ("mass", "inertia", "cog"))
+        m = _table(d["mismatch"], "plant.mismatch", ("mass", "inertia", "cog", "friction"))
         mismatch = ModelMismatch(**{k: _num(v, f"plant.mismatch.{k}") for k, v in m.items()})
     choice = PlantChoice(
         kind, physics_dt, _disturbance(d.get("wind"), "wind", _WIND_KEYS),

@@ -276,15 +276,18 @@ def test_full_plant_equals_the_python_loop(controller, trajectory, models) -> No
     assert_same_full_run(ref, got)
 
 
-@pytest.mark.parametrize("ff", [True, False])
-def test_full_plant_servo_friction_feed_forward_equal(ff) -> None:
+@pytest.mark.parametrize(("ff", "friction"), [(True, 1.0), (False, 1.0), (True, 2.0)])
+def test_full_plant_servo_friction_feed_forward_equal(ff, friction) -> None:
     """The hextilt (URDF damping and friction on every joint), with and without the
-    servos' friction feed-forward (pinuam.actuation.servos)."""
+    servos' friction feed-forward (pinuam.actuation.servos), and with the plant's friction
+    twice what the servos know."""
+    from pinuam.sim.disturbances import ModelMismatch
     from pinuam.sim.full_plant import FullPlant
 
     hextilt = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    mis = ModelMismatch(friction=friction)
     runs = [pinuam.simulate(hextilt, "horizontal-line", "pseudoinverse", t_max=1.5, engine=e,
-                            plant=FullPlant(servo_friction_ff=ff))
+                            plant=FullPlant(servo_friction_ff=ff, mismatch=mis))
             for e in ("python", "compiled")]  # fmt: skip
     assert runs[1].meta.engine == "compiled"
     assert_same_full_run(*runs)

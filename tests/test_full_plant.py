@@ -103,7 +103,8 @@ def test_model_mismatch_changes_the_plant_not_the_controllers(hextilt):
     r = pinuam.simulate(hextilt, STILL, "pseudoinverse", plant=heavy, t_max=2.0)
     # 10 % more mass than the controllers know: the UAV sinks before the loops catch up
     assert r.W_p_B[-1, 2] - r.W_p_B[0, 2] < -1e-3
-    assert r.meta.plant_spec["mismatch"] == {"mass": 1.1, "inertia": 1.0, "cog": 1.0}
+    assert r.meta.plant_spec["mismatch"] == {"mass": 1.1, "inertia": 1.0, "cog": 1.0,
+                                             "friction": 1.0}  # fmt: skip
 
 
 def test_rows_replay_exactly_and_agree_with_pinocchio(tmp_path):

@@ -8,6 +8,7 @@ import pytest
 import pinuam
 from pinuam.actuation.servos import JointServos
 from pinuam.errors import ParameterError
+from pinuam.sim.disturbances import ModelMismatch
 from pinuam.sim.full_plant import FullPlant
 from pinuam.trajectories import Waypoints
 
@@ -44,15 +45,7 @@ def _constant_rate(uam, joint, rate, t_end=2.5, **kw):
 
 @pytest.mark.parametrize("joint", [0, 1])  # the two heaviest: a wrist lags 0.3 rad, slow to settle
 def test_the_feed_forward_removes_the_friction_lag_of_a_constant_rate(joint):
-    # the URDF's friction on this joint only: the others, frictionless, settle at their
-    # steady error (with friction their near-rest slope f / v_s would hold them for
-    # minutes), so the steady state is the linear one below
-    hextilt = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
-    for name in ("damping", "friction"):
-        x = np.array(getattr(hextilt.model, name))
-        x[6:] = 0.0
-        x[6 + joint] = 0.1  # the hextilt URDF's d = f = 0.1 on every joint
-        setattr(hextilt.model, name, x)
+    hextilt = _one_joint_friction(joint)  # the steady state is then the linear one below
     off, e_off = _constant_rate(hextilt, joint, RATE, servo_friction_ff=False)
     on, e_on = _constant_rate(hextilt, joint, RATE)
     assert on.servo_friction_ff and not off.servo_friction_ff
@@ -72,6 +65,34 @@ def test_the_feed_forward_removes_the_friction_lag_of_a_constant_rate(joint):
     for p in (on, off):
         assert p.rows.joint_friction_torque[-2, joint] == pytest.approx(-tau_f[joint], rel=0.05)
         assert np.all(np.abs(p.rows.joint_servo_torque) <= p.servos.effort_limit)
+
+
+def _one_joint_friction(joint):
+    """The hextilt with the URDF's d = f = 0.1 on ``joint`` only (the others frictionless,
+    so that they settle at their steady error: with friction their near-rest slope f / v_s
+    would hold them for minutes)."""
+    uam = pinuam.UAM.from_example_robot_data("hextilt_flying_arm_5")
+    for name in ("damping", "friction"):
+        x = np.array(getattr(uam.model, name))
+        x[6:] = 0.0
+        x[6 + joint] = 0.1
+        setattr(uam.model, name, x)
+    return uam
+
+
+def test_under_a_friction_mismatch_the_servo_compensates_what_it_knows():
+    """The plant's friction twice the model's: the uncompensated half lags as the whole
+    friction of the model does without the feed-forward."""
+    uam = _one_joint_friction(0)
+    _, e_off = _constant_rate(uam, 0, RATE, servo_friction_ff=False)
+    plant, e_mis = _constant_rate(uam, 0, RATE, mismatch=ModelMismatch(friction=2.0))
+    assert plant.passive.friction[0] == pytest.approx(0.2)  # the plant's: twice the URDF's
+    assert plant.servos.ff_friction[0] == pytest.approx(0.1)  # the servos': the URDF's
+    assert plant.describe()["mismatch"]["friction"] == 2.0
+    assert e_mis[-1] == pytest.approx(e_off[-1], rel=0.02)
+    assert ModelMismatch.parse("friction=2").friction == 2.0
+    with pytest.raises(ParameterError, match="use mass=, inertia=, cog=, friction="):
+        ModelMismatch.parse("stiction=2")
 
 
 def test_the_feed_forward_is_the_controllers_friction_at_the_reference_rate(hextilt):

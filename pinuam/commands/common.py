@@ -213,8 +213,8 @@ def add_plant_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--mismatch",
         default=None,
-        metavar="mass=F,inertia=F,cog=F",
-        help="plant bodies differ from the controllers' model by these factors",
+        metavar="mass=F,inertia=F,cog=F,friction=F",
+        help="plant bodies and joint friction differ from the controllers' model by these factors",
     )
     g.add_argument("--seed", type=int, default=None, help="seed of the wind gusts and noise")
     g.add_argument(

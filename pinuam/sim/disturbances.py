@@ -225,25 +225,28 @@ class ModelMismatch:
         mass: Factor on every body's mass.
         inertia: Factor on every body's rotational inertia about its CoG.
         cog: Factor on every body's CoG offset from its joint.
+        friction: Factor on every joint's URDF damping and Coulomb friction (the plant's;
+            the servos' friction feed-forward keeps the controllers' model's).
     """
 
     mass: float = 1.0
     inertia: float = 1.0
     cog: float = 1.0
+    friction: float = 1.0
 
     def __post_init__(self) -> None:
         """Validate: positive finite factors (a zero mass is not a body)."""
-        for name in ("mass", "inertia", "cog"):
+        for name in ("mass", "inertia", "cog", "friction"):
             object.__setattr__(self, name, _positive(f"mismatch {name}", getattr(self, name)))
 
     @property
     def active(self) -> bool:
         """True when any factor differs from 1."""
-        return (self.mass, self.inertia, self.cog) != (1.0, 1.0, 1.0)
+        return (self.mass, self.inertia, self.cog, self.friction) != (1.0, 1.0, 1.0, 1.0)
 
     @classmethod
     def parse(cls, text: str) -> ModelMismatch:
-        """``"mass=1.1,inertia=0.9,cog=1.2"`` (any subset) as a mismatch.
+        """``"mass=1.1,inertia=0.9,cog=1.2,friction=2"`` (any subset) as a mismatch.
 
         Raises:
             ParameterError: an unknown key or a bad number.
@@ -251,9 +254,10 @@ class ModelMismatch:
         kw: dict[str, float] = {}
         for item in filter(None, (s.strip() for s in str(text).split(","))):
             key, _, value = item.partition("=")
-            if key.strip() not in ("mass", "inertia", "cog"):
+            if key.strip() not in ("mass", "inertia", "cog", "friction"):
                 raise ParameterError(
-                    f"unknown mismatch {key.strip()!r} in {text!r}; use mass=, inertia=, cog="
+                    f"unknown mismatch {key.strip()!r} in {text!r}; "
+                    "use mass=, inertia=, cog=, friction="
                 )
             try:
                 kw[key.strip()] = float(value)
@@ -263,7 +267,8 @@ class ModelMismatch:
 
     def to_dict(self) -> dict[str, float]:
         """JSON-ready factors."""
-        return {"mass": self.mass, "inertia": self.inertia, "cog": self.cog}
+        return {"mass": self.mass, "inertia": self.inertia, "cog": self.cog,
+                "friction": self.friction}  # fmt: skip
 
 
 def perturbed_model(model: pin.Model, mismatch: ModelMismatch) -> pin.Model:
@@ -276,4 +281,6 @@ def perturbed_model(model: pin.Model, mismatch: ModelMismatch) -> pin.Model:
             np.asarray(Y.lever) * mismatch.cog,
             np.asarray(Y.inertia) * mismatch.inertia,
         )
+    out.damping = np.asarray(model.damping) * mismatch.friction
+    out.friction = np.asarray(model.friction) * mismatch.friction
     return out

@@ -274,6 +274,9 @@ class FullPlant(Plant):
     def _reset_joints(self, q0: np.ndarray) -> None:
         """The passive joint model at the physics step (:mod:`pinuam.actuation.joint_stops`).
 
+        The damping and friction are the plant's (``self.model``, with the mismatch); the
+        servos' feed-forward has the controllers' (``uam.model``).
+
         Raises:
             ParameterError: ``rk4`` on joints too stiff for it at this step.
         """
@@ -282,8 +285,8 @@ class FullPlant(Plant):
         H = np.triu(H) + np.triu(H, 1).T
         m_min = 1.0 / np.diag(np.linalg.inv(H))[6:]  # the base and every other joint free
         self.passive = PassiveJoints.build(
-            uam.q_lower, uam.q_upper, m_min, np.diag(H)[6:], self.h, uam.model.damping[6:],
-            uam.model.friction[6:], stops=self.joint_stops, joint_friction=self.joint_friction,
+            uam.q_lower, uam.q_upper, m_min, np.diag(H)[6:], self.h, self.model.damping[6:],
+            self.model.friction[6:], stops=self.joint_stops, joint_friction=self.joint_friction,
         )  # fmt: skip
         self._arm0 = np.array(self.model.armature, dtype=float)
         self._model_aug = pin.Model(self.model)  # ABA's extra armature of the implicit step
