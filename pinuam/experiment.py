@@ -101,6 +101,7 @@ _PLANT_KEYS = (
     "joint_friction",
     "joint_stops",
     "integrator",
+    "servo_friction_ff",
 )
 _WIND_KEYS = ("mean", "gust_std", "gust_tau")
 _NOISE_KEYS = ("position", "attitude", "velocity", "rate", "joint", "joint_rate")
@@ -499,12 +500,14 @@ class PlantChoice:
         wind: A wind preset name (:data:`~pinuam.sim.disturbances.WIND_PRESETS`) or
             ``{"mean": [N, N, N], "gust_std": N, "gust_tau": s}``.
         noise: A noise preset name or the six standard deviations (SI).
-        mismatch: Factors on the plant's masses, inertias and CoG offsets.
+        mismatch: Factors on the plant's masses, inertias, CoG offsets and joint friction.
         seeds: Seeds of the wind gusts and the noise; one run per seed.
         rotors: The rotor set (``None``: the model's default).
         joint_friction: The URDF joint damping and friction (default on).
         joint_stops: Physical stops at the URDF position limits (default on).
         integrator: ``euler`` (default) or ``rk4`` (:mod:`pinuam.sim.integrators`).
+        servo_friction_ff: The servos' friction feed-forward (``None``: with the
+            friction, :class:`~pinuam.sim.full_plant.FullPlant`).
     """
 
     kind: PlantKind = PlantKind.PAPER
@@ -517,6 +520,7 @@ class PlantChoice:
     joint_friction: bool = True
     joint_stops: bool = True
     integrator: str = "euler"
+    servo_friction_ff: bool | None = None
 
     def wind_for(self, seed: int) -> Wind | None:
         """The wind of the run with ``seed``."""
@@ -545,7 +549,7 @@ class PlantChoice:
         if self.physics_dt is not None:
             kw["physics_dt"] = self.physics_dt
         kw.update(joint_friction=self.joint_friction, joint_stops=self.joint_stops,
-                  integrator=self.integrator)  # fmt: skip
+                  integrator=self.integrator, servo_friction_ff=self.servo_friction_ff)  # fmt: skip
         return FullPlant(self.rotors, **kw)
 
 
@@ -578,7 +582,7 @@ def _plant(value: Any) -> PlantChoice:
         )
     mismatch = None
     if "mismatch" in d:
-        m = _table(d["mismatch"], "plant.mismatch", ("mass", "inertia", "cog"))
+        m = _table(d["mismatch"], "plant.mismatch", ("mass", "inertia", "cog", "friction"))
         mismatch = ModelMismatch(**{k: _num(v, f"plant.mismatch.{k}") for k, v in m.items()})
     choice = PlantChoice(
         kind, physics_dt, _disturbance(d.get("wind"), "wind", _WIND_KEYS),
@@ -586,6 +590,8 @@ def _plant(value: Any) -> PlantChoice:
         _rotors(d["rotors"]) if "rotors" in d else None,
         _bool(d.get("joint_friction", True), "plant.joint_friction"),
         _bool(d.get("joint_stops", True), "plant.joint_stops"), integrator,
+        None if "servo_friction_ff" not in d
+        else _bool(d["servo_friction_ff"], "plant.servo_friction_ff"),
     )  # fmt: skip
     choice.wind_for(0), choice.noise_for(0)  # validate the presets and values now
     return choice
