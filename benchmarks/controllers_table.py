@@ -26,6 +26,7 @@ from typing import Any
 
 import pinuam
 from pinuam.cli import main as cli_main
+from pinuam.fileio import write_text_atomic
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "controllers.json"
@@ -107,9 +108,7 @@ def main() -> int:
             print(f"  pinuam {' '.join(argv)}: exit {rows[-1]['exit']}", flush=True)
         out[key] = rows
     out["runtime_s"] = time.perf_counter() - t0
-    with open(args.json, "w", encoding="utf-8") as f:
-        json.dump(out, f, indent=1, ensure_ascii=False)
-        f.write("\n")
+    write_text_atomic(args.json, json.dumps(out, indent=1, ensure_ascii=False) + "\n")
     print(f"wrote {args.json} in {out['runtime_s']:.0f} s")
     return 0
 

@@ -34,6 +34,7 @@ import numpy as np
 
 import pinuam
 from pinuam.actuation.rotors import RotorSet, for_robot
+from pinuam.fileio import write_text_atomic
 from pinuam.paper import CASES
 from pinuam.sim.disturbances import ModelMismatch, SensorNoise, Wind
 from pinuam.sim.full_plant import FullPlant
@@ -332,9 +333,7 @@ def main() -> int:
     out["convergence"] = convergence()
     out["timing"] = timing()
     out["runtime_s"] = time.perf_counter() - t0
-    with open(args.json, "w") as f:
-        json.dump(out, f, indent=1, ensure_ascii=False)
-        f.write("\n")
+    write_text_atomic(args.json, json.dumps(out, indent=1, ensure_ascii=False) + "\n")
     print(f"wrote {args.json} in {out['runtime_s']:.0f} s")
     return 0
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import pinuam
 from pinuam import workspace
+from pinuam.fileio import write_text_atomic
 from pinuam.posture import paper_posture
 
 HERE = Path(__file__).resolve().parent
@@ -87,9 +88,7 @@ def main() -> int:
         "variants": variants,
         "runtime_s": time.perf_counter() - t0,
     }
-    with open(args.json, "w", encoding="utf-8") as f:
-        json.dump(out, f, indent=1, ensure_ascii=False)
-        f.write("\n")
+    write_text_atomic(args.json, json.dumps(out, indent=1, ensure_ascii=False) + "\n")
     print(f"wrote {args.json} in {out['runtime_s']:.0f} s")
     return 0
 
