@@ -140,6 +140,21 @@ def test_friction_is_in_the_recorded_joint_torque_and_is_what_acted(hextilt):
 def test_the_paper_plant_has_no_joint_friction(hextilt):
     with pytest.raises(ParameterError, match="only apply to plant='full'"):
         pinuam.simulate(hextilt, STILL, "pseudoinverse", joint_friction=False)
+    for kw in ({"joint_stops": False}, {"servo_friction_ff": False}):
+        with pytest.raises(ParameterError, match=f"{next(iter(kw))} only apply"):
+            pinuam.simulate(hextilt, STILL, "pseudoinverse", **kw)
+
+
+def test_simulate_passes_its_full_plant_keywords_on(hextilt):
+    """simulate(plant="full", joint_stops=..., servo_friction_ff=...) is FullPlant(...)."""
+    r = pinuam.simulate(hextilt, STILL, "pseudoinverse", plant="full", t_max=0.05,
+                        joint_stops=False, servo_friction_ff=False)  # fmt: skip
+    spec = r.meta.plant_spec
+    assert spec["servo_friction_ff"]["enabled"] is False
+    assert np.all(r.extras["joint_stop_torque"] == 0.0)
+    on = pinuam.simulate(hextilt, STILL, "pseudoinverse", plant="full", t_max=0.05)
+    assert on.meta.plant_spec["servo_friction_ff"]["enabled"] is True
+    assert spec["joints"] != on.meta.plant_spec["joints"]  # the stops are recorded as off
 
 
 def test_rk4_is_refused_where_the_friction_is_too_stiff_for_it(hextilt):

@@ -179,6 +179,8 @@ def simulate(
     engine: str | Engine | None = None,
     joint_friction: bool | None = None,
     integrator: str | None = None,
+    joint_stops: bool | None = None,
+    servo_friction_ff: bool | None = None,
 ) -> Result:
     """Run the Section 3.2 loop for one trajectory and return the :class:`Result`.
 
@@ -218,12 +220,22 @@ def simulate(
         joint_friction: ``plant="full"`` only: model the URDF joint damping and friction
             (default ``True``; :class:`~pinuam.sim.full_plant.FullPlant`).
         integrator: ``plant="full"`` only: ``"euler"`` (default) or ``"rk4"``.
+        joint_stops: ``plant="full"`` only: the URDF position limits as physical stops
+            (default ``True``).
+        servo_friction_ff: ``plant="full"`` only: the servos' feed-forward of the joint
+            friction they know (default: on with the joint friction).
 
     Raises:
         ParameterError, ControllerError, TrajectoryError: a bad or unknown option, an
             option given twice or one that does not apply.
     """
-    plant = _full_plant_keywords(plant, joint_friction, integrator)
+    plant = _full_plant_keywords(
+        plant,
+        joint_friction=joint_friction,
+        integrator=integrator,
+        joint_stops=joint_stops,
+        servo_friction_ff=servo_friction_ff,
+    )
     given: dict[str, Any] = {"dt": dt, "t_max": t_max, "stop": stop, "eq17": eq17}
     given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim, engine=engine)
     opts = _options(options, given)
@@ -231,16 +243,13 @@ def simulate(
     return _execute([p])[0]
 
 
-def _full_plant_keywords(
-    plant: Plant | str | None, joint_friction: bool | None, integrator: str | None
-) -> Plant | str | None:
+def _full_plant_keywords(plant: Plant | str | None, **given: Any) -> Plant | str | None:
     """``plant="full"`` with :func:`simulate`'s full-plant keywords, which apply to it only.
 
     Raises:
         ParameterError: a keyword with another plant (give a configured ``FullPlant``).
     """
-    pairs = (("joint_friction", joint_friction), ("integrator", integrator))
-    kw: dict[str, Any] = {k: v for k, v in pairs if v is not None}
+    kw: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if not kw:
         return plant
     if not (isinstance(plant, str) and plant.strip().lower() == PlantKind.FULL.value):
