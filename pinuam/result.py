@@ -410,14 +410,19 @@ def _check_meta_types(kw: dict[str, Any]) -> None:
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
     """Rotation matrices (N, 3, 3) from quaternions (N, 4) in x, y, z, w order."""
     x, y, z, w = np.moveaxis(np.asarray(quat, float), -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
+    R = np.empty((*x.shape, 3, 3))  # each entry written once (no stacking of temporaries)
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, xw, yw, zw = x * y, x * z, y * z, x * w, y * w, z * w
+    R[..., 0, 0] = 1 - 2 * (yy + zz)
+    R[..., 0, 1] = 2 * (xy - zw)
+    R[..., 0, 2] = 2 * (xz + yw)
+    R[..., 1, 0] = 2 * (xy + zw)
+    R[..., 1, 1] = 1 - 2 * (xx + zz)
+    R[..., 1, 2] = 2 * (yz - xw)
+    R[..., 2, 0] = 2 * (xz - yw)
+    R[..., 2, 1] = 2 * (yz + xw)
+    R[..., 2, 2] = 1 - 2 * (xx + yy)
+    return R
 
 
 @dataclass(repr=False)
