@@ -14,6 +14,8 @@
 #include "model.hpp"
 #include "run.hpp"
 
+#include <cmath>
+
 // The full plant of one run (pinuam.sim.full_plant.FullPlant): rotors with first-order
 // lag and limits, computed-torque servos on the floating-base model, ABA with the rotor
 // (and wind) wrench on the base, semi-implicit Euler at the physics step h.
@@ -49,6 +51,14 @@ struct FullPlant {
   VecX h_m, tau_full;
   Vec6 h_b = Vec6::Zero();
   ForceVector fext;
+  // servo_model's mass matrix M and h = nonLinearEffects at (q, v) of the control step
+  // (work buffers, sized by their first step); when the plant's model is the
+  // controllers' (no mismatch), its first physics step solves M a = tau - h (+ the base
+  // wrench) with them instead of running ABA (FullPlantStep::forward)
+  bool same_model = false;  // P.dyn->model == the controllers' model
+  bool m_current = false;   // M_full, h_full are at this physics step's (q, v)
+  MatX M_full, G, M_aug;
+  VecX h_full, rhs;
 };
 
 struct FullPlantStep {
@@ -94,6 +104,8 @@ struct FullPlantStep {
     P.tau_fric = VecX::Zero(n_);
     P.fext.assign(P.dyn->model.njoints, pin::Force::Zero());
     P.data = std::make_unique<Data>(P.dyn->model);
+    P.same_model = P.dyn->model == model_;
+    P.m_current = false;
     P.touched = false;
     P.tau_full = VecX::Zero(nv_);
     P.tau = VecX::Zero(n_);
@@ -143,6 +155,7 @@ struct FullPlantStep {
       const VecX q_ref = P.q_ref + qd_cmd * (static_cast<double>(s) * P.h);
       const VecX a = physics(P, q, v, q_ref, qd_cmd, qdd_ref);
       if (s == 0) {
+        P.m_current = false;  // the next physics steps are at other states
         record_row(P, k - 1, q, v, a, demand, setpoint);
         a_first = a.head<6>();
       }
@@ -161,17 +174,20 @@ struct FullPlantStep {
   }
 
   // JointServos.floating_base_model at (q, v), on the controllers' model.
+  // Into P's buffers (no allocation after the first step); P.M_full, P.h_full kept.
   void servo_model(FullPlant& P, const VecX& q, const VecX& v) {
     pin::crba(model_, data_, q, pin::Convention::LOCAL);
-    const MatX M = data_.M.selfadjointView<Eigen::Upper>();
+    P.M_full = data_.M.selfadjointView<Eigen::Upper>();
     const Mat6 Hinv = data_.Ycrb[1].inverse();
-    const VecX& h = pin::nonLinearEffects(model_, data_, q, v);
-    const MatX H_bm = M.topRightCorner(6, n_);
-    const MatX G = Hinv * H_bm;  // H_b^-1 H_bm
-    P.M_eff = M.bottomRightCorner(n_, n_) - H_bm.transpose() * G;
-    P.G_T = G.transpose();
-    P.h_m = h.tail(n_);
-    P.h_b = h.head<6>();
+    P.h_full = pin::nonLinearEffects(model_, data_, q, v);
+    const auto H_bm = P.M_full.topRightCorner(6, n_);
+    P.G.noalias() = Hinv * H_bm;  // H_b^-1 H_bm
+    P.M_eff = P.M_full.bottomRightCorner(n_, n_);
+    P.M_eff.noalias() -= H_bm.transpose() * P.G;
+    P.G_T = P.G.transpose();
+    P.h_m = P.h_full.tail(n_);
+    P.h_b = P.h_full.head<6>();
+    P.m_current = P.same_model;
   }
 
   // FullPlant._physics: servo torques, rotor (and wind) wrench, ABA at (q, v).
@@ -203,9 +219,55 @@ struct FullPlantStep {
 
   // The stops' and friction's torques and ABA (joint_stops.hpp; FullPlant._physics).
   VecX passive_aba(FullPlant& P, const VecX& q, const VecX& v) {
-    return pinuam::passive_aba(P.passive, P.rk4, P.h, P.dyn->model, *P.model_aug, P.arm0, *P.data,
-                               q, v, P.tau_servo, P.tau_full, P.fext, P.pt, P.tau_fric, P.tau_stop,
-                               P.tau);
+    if (!P.m_current)
+      return pinuam::passive_aba(P.passive, P.rk4, P.h, P.dyn->model, *P.model_aug, P.arm0, *P.data,
+                                 q, v, P.tau_servo, P.tau_full, P.fext, P.pt, P.tau_fric,
+                                 P.tau_stop, P.tau);
+    auto fwd = [&](const Model&, const VecX& tau_full, const VecX& extra) {
+      return forward(P, tau_full, extra);
+    };
+    return pinuam::passive_forward(fwd, P.passive, P.rk4, P.h, P.dyn->model, *P.model_aug, P.arm0,
+                                   q, v, P.tau_servo, P.tau_full, P.pt, P.tau_fric, P.tau_stop,
+                                   P.tau);
+  }
+
+  // The forward dynamics at servo_model's (q, v), the same as ABA's there (the plant's
+  // model is the controllers'): (M + diag(0, extra)) a = tau_full - h + (B_f, 0), the
+  // base wrench on the free flyer's LOCAL coordinates, by Cholesky (M is SPD).
+  VecX forward(FullPlant& P, const VecX& tau_full, const VecX& extra) {
+    P.M_aug = P.M_full;
+    P.M_aug.diagonal().tail(n_) += extra;
+    P.rhs = tau_full - P.h_full;
+    P.rhs.head<6>() += P.fext[1].toVector();
+    cholesky_solve(P.M_aug, P.rhs);
+    return P.rhs;
+  }
+
+  // x <- A^-1 x for a small SPD A by Cholesky A = L L^T, L over A's lower triangle
+  // (plain loops: Eigen's LLT costs more than the factorisation itself at this size).
+  static void cholesky_solve(MatX& A, VecX& x) {
+    const Eigen::Index n = A.rows();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      double d = A(j, j);
+      for (Eigen::Index k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
+      const double l = std::sqrt(d);
+      A(j, j) = l;
+      for (Eigen::Index i = j + 1; i < n; ++i) {
+        double s = A(i, j);
+        for (Eigen::Index k = 0; k < j; ++k) s -= A(i, k) * A(j, k);
+        A(i, j) = s / l;
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {  // L y = x
+      double s = x[i];
+      for (Eigen::Index k = 0; k < i; ++k) s -= A(i, k) * x[k];
+      x[i] = s / A(i, i);
+    }
+    for (Eigen::Index i = n - 1; i >= 0; --i) {  // L^T a = y
+      double s = x[i];
+      for (Eigen::Index k = i + 1; k < n; ++k) s -= A(k, i) * x[k];
+      x[i] = s / A(i, i);
+    }
   }
 
   // FullPlant._held_accel: an RK4 stage, the step's servo torques and wrench held.

@@ -63,11 +63,15 @@ struct PassiveJoints {
 // rk4, explicit (the stages evaluate them again); else the semi-implicit Euler's implicit,
 // linearised form, an extra armature C h + K h^2 on model_aug, a step whose stop torque
 // would pull taken again without that stop. tau_fric, tau_stop, tau: what acted.
-template <class ModelT, class DataT, class ForceVec>
-VecX passive_aba(const PassiveJoints& pj, bool rk4, double h, const ModelT& model,
-                 ModelT& model_aug, const VecX& arm0, DataT& data, const VecX& q, const VecX& v,
-                 const VecX& tau_servo, VecX& tau_full, const ForceVec& fext,
-                 PassiveJoints::Torques& t, VecX& tau_fric, VecX& tau_stop, VecX& tau) {
+// forward(m, tau_full, extra) is the forward dynamics at (q, v) with the joint torques
+// tau_full (and the step's external wrench) on the model m, whose armature is model's plus extra on
+// the arm joints (n): pinocchio::aba on m (passive_aba), or a solve with the mass matrix
+// already at hand (FullPlantStep::forward).
+template <class ModelT, class Forward>
+VecX passive_forward(Forward&& forward, const PassiveJoints& pj, bool rk4, double h,
+                     const ModelT& model, ModelT& model_aug, const VecX& arm0, const VecX& q,
+                     const VecX& v, const VecX& tau_servo, VecX& tau_full,
+                     PassiveJoints::Torques& t, VecX& tau_fric, VecX& tau_stop, VecX& tau) {
   const Eigen::Index n = tau_servo.size();
   pj.torques(q.tail(n), v.tail(n), t);
   if (rk4) {
@@ -75,7 +79,7 @@ VecX passive_aba(const PassiveJoints& pj, bool rk4, double h, const ModelT& mode
     tau = tau_full.tail(n);
     tau_fric = t.tau_f;
     tau_stop = t.tau_s;
-    return pinocchio::aba(model, data, q, v, tau_full, fext);
+    return forward(model, tau_full, VecX::Zero(n));
   }
   const VecX arm_f = h * t.c_f;
   VecX arm_s = h * t.c_s + (h * h) * t.k_s;
@@ -83,7 +87,7 @@ VecX passive_aba(const PassiveJoints& pj, bool rk4, double h, const ModelT& mode
   VecX tau_s = t.tau_s - (h * t.k_s).cwiseProduct(v.tail(n));
   model_aug.armature.tail(n) = arm0.tail(n) + arm_f + arm_s;
   tau_full.tail(n) = tau_servo + t.tau_f + tau_s;
-  VecX a = pinocchio::aba(model_aug, data, q, v, tau_full, fext);
+  VecX a = forward(model_aug, tau_full, arm_f + arm_s);
   VecX acted = tau_s - arm_s.cwiseProduct(a.tail(n));
   bool release = false;  // a stop that would pull: the joint leaves it in this step
   for (Eigen::Index i = 0; i < n; ++i)
@@ -95,13 +99,26 @@ VecX passive_aba(const PassiveJoints& pj, bool rk4, double h, const ModelT& mode
   if (release) {  // this step without those stops (unilateral: they only push)
     model_aug.armature.tail(n) = arm0.tail(n) + arm_f + arm_s;
     tau_full.tail(n) = tau_servo + t.tau_f + tau_s;
-    a = pinocchio::aba(model_aug, data, q, v, tau_full, fext);
+    a = forward(model_aug, tau_full, arm_f + arm_s);
     acted = tau_s - arm_s.cwiseProduct(a.tail(n));
   }
   tau_fric = t.tau_f - arm_f.cwiseProduct(a.tail(n));
   tau_stop = acted;
   tau = tau_servo + tau_fric + tau_stop;
   return a;
+}
+
+// passive_forward with ABA on the model it is given.
+template <class ModelT, class DataT, class ForceVec>
+VecX passive_aba(const PassiveJoints& pj, bool rk4, double h, const ModelT& model,
+                 ModelT& model_aug, const VecX& arm0, DataT& data, const VecX& q, const VecX& v,
+                 const VecX& tau_servo, VecX& tau_full, const ForceVec& fext,
+                 PassiveJoints::Torques& t, VecX& tau_fric, VecX& tau_stop, VecX& tau) {
+  auto aba = [&](const ModelT& m, const VecX& tf, const VecX&) {
+    return VecX(pinocchio::aba(m, data, q, v, tf, fext));
+  };
+  return passive_forward(aba, pj, rk4, h, model, model_aug, arm0, q, v, tau_servo, tau_full, t,
+                         tau_fric, tau_stop, tau);
 }
 
 // ABA at (q, v) with the held servo torques and wrench and the passive torques there
