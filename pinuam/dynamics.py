@@ -163,6 +163,21 @@ def arm_wrench_on_base(
     return np.concatenate([w[:3], tau])
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of 3-vectors along the last axis (rows (N, 3) or one (3,)).
+
+    The same products and differences in the same order as numpy's (the same bits),
+    without its axis moves and temporaries.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
 def arm_wrench_series(
     uam: UAM,
     W_R_B: np.ndarray,
@@ -191,20 +206,23 @@ def arm_wrench_series(
     m, c, Ic = Y.mass, np.asarray(Y.lever), np.asarray(Y.inertia)
 
     def times_inertia(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # Y * motion
-        f = m * (x[:, :3] - np.cross(c, x[:, 3:]))
-        n = x[:, 3:] @ Ic.T + np.cross(c, f)
+        f = m * (x[:, :3] - _cross(c, x[:, 3:]))
+        n = x[:, 3:] @ Ic.T + _cross(c, f)
         return f, n
 
     fa, na = times_inertia(B_a_B)
     fv, nv_ = times_inertia(B_nu_B)
     w, v = B_nu_B[:, 3:], B_nu_B[:, :3]
-    f = fa + np.cross(w, fv)  # Y a + nu x* (Y nu)
-    n = na + np.cross(w, nv_) + np.cross(v, fv)
+    f = fa + _cross(w, fv)  # Y a + nu x* (Y nu)
+    n = na + _cross(w, nv_) + _cross(v, fv)
     fg = m * np.einsum("nji,j->ni", W_R_B, uam.model.gravity.linear)  # m R^T g per row
     f_arm = f - B_f_ctrl[:, :3] - fg
-    n_arm = n - np.cross(c, fg) - B_f_ctrl[:, 3:]
-    n_arm -= np.cross(c, f_arm)  # moment about the UAV CoG
-    return np.column_stack([f_arm, n_arm])
+    n_arm = n - _cross(c, fg) - B_f_ctrl[:, 3:]
+    n_arm -= _cross(c, f_arm)  # moment about the UAV CoG
+    out = np.empty((len(f_arm), 6))  # np.column_stack([f_arm, n_arm])
+    out[:, :3] = f_arm
+    out[:, 3:] = n_arm
+    return out
 
 
 def arm_cog(uam: UAM, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
