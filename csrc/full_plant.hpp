@@ -59,16 +59,24 @@ struct FullPlant {
   bool m_current = false;   // M_full, h_full are at this physics step's (q, v)
   MatX M_full, G, M_aug;
   VecX h_full, rhs;
+  VecX w_qd_cmd, w_qdd_ref, w_demand, w_setpoint, w_q_ref;  // full_plant's per-step vectors
 };
 
 struct FullPlantStep {
   const Model& model_;
-  Data& data_;      // the loop's Data of model_ (the servos' floating-base model)
-  const VecX& qd_;  // the IK's joint rates of this step (n) [rad/s]
+  Data& data_;       // the loop's Data of model_ (the servos' floating-base model)
+  const VecX& qd_;   // the IK's joint rates of this step (n) [rad/s]
+  CrbaStamp& crba_;  // data_'s CRBA of this step, if a controller ran one (CrbaStamp)
   int nq_, nv_, n_;
 
-  FullPlantStep(const Model& model, Data& data, const VecX& qd)
-      : model_(model), data_(data), qd_(qd), nq_(model.nq), nv_(model.nv), n_(model.nv - 6) {}
+  FullPlantStep(const Model& model, Data& data, const VecX& qd, CrbaStamp& crba)
+      : model_(model),
+        data_(data),
+        qd_(qd),
+        crba_(crba),
+        nq_(model.nq),
+        nv_(model.nv),
+        n_(model.nv - 6) {}
 
   void prepare_full(FullPlant& P, py::ssize_t rows) {
     if (!P.dyn || P.dyn->model.nq != nq_ || P.dyn->model.nv != nv_)
@@ -121,13 +129,16 @@ struct FullPlantStep {
   Vec6 full_plant(Run& r, int k) {
     FullPlant& P = *r.full;
     P.touched = true;
-    P.qd_raw = qd_;  // the IK's command, before the speed limits
-    VecX qd_cmd = qd_;
+    P.qd_raw = qd_;             // the IK's command, before the speed limits
+    VecX& qd_cmd = P.w_qd_cmd;  // the step's vectors in P's buffers (no allocation)
+    qd_cmd = qd_;
     if (qd_.cwiseAbs().maxCoeff() > P.v_min) qd_cmd = qd_.cwiseMax(-P.vel_lim).cwiseMin(P.vel_lim);
-    const VecX qdd_ref = (qd_cmd - P.qd_cmd_prev) / r.dt;
+    VecX& qdd_ref = P.w_qdd_ref;
+    qdd_ref = (qd_cmd - P.qd_cmd_prev) / r.dt;
     P.qd_cmd_prev = qd_cmd;
-    const VecX demand = P.demand_map * r.f_ctrl;  // the pseudoinverse thrusts, unsaturated
-    VecX setpoint;
+    VecX& demand = P.w_demand;
+    demand.noalias() = P.demand_map * r.f_ctrl;  // the pseudoinverse thrusts, unsaturated
+    VecX& setpoint = P.w_setpoint;
     if ((demand.array() < P.lb.array()).any() || (demand.array() > P.ub.array()).any()) {
       if (P.compiled_allocation) {  // attitude before altitude (allocation.hpp)
         Vec6 w = Vec6::Zero();
@@ -152,7 +163,8 @@ struct FullPlantStep {
         P.thrust[i] = P.thrust[i] + alpha * (setpoint[i] - P.thrust[i]);
       }
       if (s == 0) servo_model(P, q, v);  // at the control rate, from the state k-1
-      const VecX q_ref = P.q_ref + qd_cmd * (static_cast<double>(s) * P.h);
+      VecX& q_ref = P.w_q_ref;
+      q_ref = P.q_ref + qd_cmd * (static_cast<double>(s) * P.h);
       const VecX a = physics(P, q, v, q_ref, qd_cmd, qdd_ref);
       if (s == 0) {
         P.m_current = false;  // the next physics steps are at other states
@@ -176,7 +188,11 @@ struct FullPlantStep {
   // JointServos.floating_base_model at (q, v), on the controllers' model.
   // Into P's buffers (no allocation after the first step); P.M_full, P.h_full kept.
   void servo_model(FullPlant& P, const VecX& q, const VecX& v) {
-    pin::crba(model_, data_, q, pin::Convention::LOCAL);
+    // the generalized Jacobian's CRBA of this step, at the same arm angles (no sensor
+    // noise): the same M and Ycrb (CrbaStamp)
+    if (!(crba_.valid && crba_.arm == q.tail(n_)))
+      pin::crba(model_, data_, q, pin::Convention::LOCAL);
+    crba_.valid = false;
     P.M_full = data_.M.selfadjointView<Eigen::Upper>();
     const Mat6 Hinv = data_.Ycrb[1].inverse();
     P.h_full = pin::nonLinearEffects(model_, data_, q, v);

@@ -83,14 +83,17 @@ struct GeneralizedTask {
   Mat3X gj_Jstar_;            // J* (3 x n)
   VecX zero_nv_, q_fd_;
 
-  GeneralizedTask(const Model& model, Data& data, pin::FrameIndex fid)
+  CrbaStamp& crba_;  // the loop's: this task's CRBA, reused by the full plant's servos
+
+  GeneralizedTask(const Model& model, Data& data, pin::FrameIndex fid, CrbaStamp& crba)
       : model_(model),
         data_(data),
         data_fd_(model),
         fid_(fid),
         n_(model.nv - 6),
         zero_nv_(VecX::Zero(model.nv)),
-        q_fd_(pin::neutral(model)) {}
+        q_fd_(pin::neutral(model)),
+        crba_(crba) {}
 
   void configure(int drift, bool second_order, double dt) {
     if (drift < 0 || drift > 2) throw std::invalid_argument("drift: 0..2");
@@ -113,6 +116,8 @@ struct GeneralizedTask {
     MatX& Jt_ = out.Jt_;
     Vec3& b_ = out.b_;
     pin::crba(model_, data_, kin.q_body, pin::Convention::LOCAL);  // kinematics(q)
+    crba_.arm = kin.q_body.tail(n_);
+    crba_.valid = true;
     const Mat6 Hinv = data_.Ycrb[1].inverse();
     MatX& G = gj_G_;  // work arrays of the Loop: no allocation per step
     G.noalias() = Hinv * data_.M.topRightCorner(6, n_);

@@ -40,10 +40,10 @@ class Loop {
         kin_(model_, data_, fid_, arm_root, c_base),
         eq17_{eq17, ee_gain},
         ik_(static_cast<int>(task_rows.size()), model_.nv - 6, singular_tol),
-        gj_(model_, data_, fid_),
+        gj_(model_, data_, fid_, crba_),
         cog_(model_, arm_root, c_base, cog_axes, finite_difference, epsilon, k0),
         paper_(model_, data_),
-        full_(model_, data_, ik_.qd_),
+        full_(model_, data_, ik_.qd_, crba_),
         rows_(task_rows),
         nullspace_(controller == 1),
         k0_(k0) {
@@ -262,6 +262,7 @@ class Loop {
   // One step k of Section 3.2 (pinuam.sim.loop._loop).
   int step(Run& r, int k) {
     k_ = k;
+    crba_.valid = false;         // only this step's CRBA is reused (CrbaStamp)
     if (!r.observe.is_none()) {  // what the controllers see: the state with sensor noise
       py::gil_scoped_acquire gil;
       py::tuple obs = r.observe(r.q, r.v);
@@ -406,6 +407,7 @@ class Loop {
   Model model_;
   pin::FrameIndex fid_;  // set by ModelBuilder::build in the initializer of model_
   Data data_;            // the loop's Data of model_, shared by the parts in turn
+  CrbaStamp crba_;       // the arm angles of data_'s last CRBA (GeneralizedTask's)
   BodyKinematics kin_;
   Eq17Part eq17_;
   MinNorm ik_;

@@ -93,6 +93,15 @@ struct ModelBuilder {
   }
 };
 
+// What the loop's Data holds from its last CRBA: the arm angles it was run at (valid).
+// CRBA in LOCAL convention does not depend on the base's pose (it enters only the
+// universe's composite inertia), so a part needing M and Ycrb[1] at the same arm angles
+// in the same step reads them instead of running CRBA again.
+struct CrbaStamp {
+  VecX arm;
+  bool valid = false;
+};
+
 // ------------------------------------------------------------------------------ plant model
 // The model the full plant integrates (the controllers' model, or one with the bodies
 // of a ModelMismatch), with its own data.
