@@ -253,7 +253,8 @@ def _run(args: argparse.Namespace) -> int:
         sys.stderr.close()
         return 0
     except (PinuamError, OSError, ValueError) as exc:  # bad input, missing or bad files
-        print(f"pinuam {args.command}: error: {exc}", file=sys.stderr)
+        # one line, whatever the message quotes (a library's exception text may span lines)
+        print(f"pinuam {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"pinuam {args.command}: interrupted", file=sys.stderr)

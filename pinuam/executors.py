@@ -599,7 +599,8 @@ def _dask_wait(client: Any, finished: Any, address: str) -> list[Any]:
                 f"the Dask scheduler at {address} stopped answering (no reply in {half:g} s)"
             ) from None
         except OSError as exc:
-            raise SchedulerError(f"lost the Dask scheduler at {address}: {exc}") from None
+            why = " ".join(str(exc).split())
+            raise SchedulerError(f"lost the Dask scheduler at {address}: {why}") from None
         idle_since = time.monotonic()
 
 
@@ -625,7 +626,8 @@ def _dask_result(fut: Any, address: str) -> Any:
             f"the Dask scheduler at {address} stopped answering (no result in {DASK_TIMEOUT_S:g} s)"
         ) from None
     except (OSError, CancelledError) as exc:  # distributed's cancellation subclasses it
-        raise SchedulerError(f"lost the Dask scheduler at {address}: {exc}") from None
+        why = " ".join(str(exc).split())  # distributed's text spans lines
+        raise SchedulerError(f"lost the Dask scheduler at {address}: {why}") from None
 
 
 def _dask_release(client: Any, futures: list[Any], own: bool, healthy: bool) -> None:

@@ -43,3 +43,19 @@ def test_a_completed_run_with_violations_still_exits_0(capsys):
                    "--t-max", "8"])  # fmt: skip
     err = capsys.readouterr().err
     assert status == 0 and "joint position limits crossed" in err and "error:" not in err
+
+
+def test_a_multi_line_error_message_is_printed_on_one_line(capsys) -> None:
+    """A library's exception text (Dask's spans lines) reaches stderr as one line, exit 2."""
+    import argparse
+
+    from pinuam.cli import _run
+    from pinuam.errors import SchedulerError
+
+    def boom(_args: argparse.Namespace) -> int:
+        raise SchedulerError("lost the Dask scheduler: cancelled.\nClient lost the connection.")
+
+    rc = _run(argparse.Namespace(command="sweep", func=boom))
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and "cancelled. Client lost the connection." in err
