@@ -50,7 +50,7 @@ def test_a_multi_line_error_message_is_printed_on_one_line(capsys) -> None:
     import argparse
 
     from pinuam.cli import _run
-    from pinuam.errors import SchedulerError
+    from pinuam.executors import SchedulerError
 
     def boom(_args: argparse.Namespace) -> int:
         raise SchedulerError("lost the Dask scheduler: cancelled.\nClient lost the connection.")
