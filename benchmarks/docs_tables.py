@@ -890,6 +890,245 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
 }
 
+
+# ---------------------------------------------------------------------- inline values
+def _case(data: dict[str, Any], traj: str, dof: int, ctrl: str, plant: str = "paper") -> dict:
+    """The ``real_plant.json`` row of a paper case."""
+    return _case_rows(data["paper_cases"], plant)[(traj, dof, ctrl)]
+
+
+def _ee_ratios(data: dict[str, Any]) -> list[float]:
+    """The paper's Table 7 EE error over ours, per case (paper plant)."""
+    pm = paper_metrics()
+    rows = _case_rows(data["paper_cases"], "paper")
+    return [1e3 * pm[k]["max_ee_error_m"] / r["ee_error_mm"] for k, r in rows.items()]
+
+
+def _range(xs: list[float], fmt: str) -> str:
+    return f"{min(xs):{fmt}}-{max(xs):{fmt}}"
+
+
+def _ctl(data: dict[str, Any], section: str, case: str, ctrl: str) -> dict[str, Any]:
+    """The ``controllers.json`` row of ``case`` under ``ctrl``."""
+    (row,) = [r for r in data[section] if (r["case"], r["controller"]) == (case, ctrl)]
+    return row
+
+
+def _dt_row(data: dict[str, Any], ctrl: str, dt_ms: float) -> dict[str, Any]:
+    """The ``ee_error_dt.json`` row of ``ctrl`` at ``dt_ms``."""
+    (row,) = [r for r in data["rows"] if (r["controller"], r["dt_ms"]) == (ctrl, dt_ms)]
+    return row
+
+
+def _opt(rows: list[dict[str, Any]], traj: str, dof: int) -> dict[str, Any]:
+    """The ``optimal_table.json`` row of a case."""
+    (row,) = [r for r in rows if (r["trajectory"], r["dof"]) == (traj, dof)]
+    return row
+
+
+#: Every generated inline value: name → (JSON file in benchmarks/, renderer). A doc writes
+#: ``<!-- value:NAME -->TEXT<!-- /value -->`` and this script rewrites ``TEXT``.
+VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
+    # docs/reproduction.md (real_plant.json, the paper plant; the paper's from pinuam.paper)
+    "ee_ratio": ("real_plant", lambda d: _range(_ee_ratios(d), ".0f")),
+    "ee_range": (
+        "real_plant",
+        lambda d: _range(
+            [r["ee_error_mm"] for r in _case_rows(d["paper_cases"], "paper").values()], ".2f"
+        ),
+    ),
+    "paper_ee_range": (
+        "real_plant",
+        lambda d: _range([1e3 * m["max_ee_error_m"] for m in paper_metrics().values()], ".1f"),
+    ),
+    "ee_reduction": (
+        "real_plant",
+        lambda d: "{:.0f}".format(100 * mean_reductions({
+            k: _paper_metrics(r) for k, r in _case_rows(d["paper_cases"], "paper").items()
+        })["mean_reduction_ee_error"]),
+    ),
+    "paper_ee_reduction": (
+        "real_plant",
+        lambda d: f"{100 * mean_reductions(paper_metrics())['mean_reduction_ee_error']:.0f}",
+    ),
+    "tilted3_opt_torque": (
+        "real_plant", lambda d: sig(_case(d, "tilted-line", 3, "nullspace")["torque_Nm"])
+    ),
+    "lines4_rotation": (
+        "real_plant",
+        lambda d: " / ".join(
+            f"{_case(d, t, 4, 'pseudoinverse')['rotation_mrad']:.1f}"
+            for t in ("horizontal-line", "tilted-line")
+        ),
+    ),
+    "circle4_right_left": (
+        "real_plant",
+        lambda d: "{:.3f} / {:.3f}".format(
+            _case(d, "circle", 4, "pseudoinverse")["translation_right_m"],
+            _case(d, "circle", 4, "pseudoinverse")["translation_left_m"],
+        ),
+    ),
+    # docs/controllers.md and docs/generalized_jacobian.md (controllers.json, ee_error_dt.json)
+    "gj_ratio": (
+        "controllers",
+        lambda d: _range(
+            [
+                _ctl(d, "paper_cases", r["case"], base)["max_ee_error_m"] / r["max_ee_error_m"]
+                for base, gj in (
+                    ("pseudoinverse", "generalized-jacobian"),
+                    ("nullspace", "generalized-jacobian-nullspace"),
+                )
+                for r in d["paper_cases"]
+                if r["controller"] == gj
+            ],
+            ".1f",
+        ),
+    ),
+    "ik_ee_range": (
+        "controllers",
+        lambda d: _range([
+            1e3 * r["max_ee_error_m"] for r in d["paper_cases"]
+            if r["controller"] in ("pseudoinverse", "nullspace")
+        ], ".3f"),
+    ),
+    "gj_ee_range": (
+        "controllers",
+        lambda d: _range([
+            1e3 * r["max_ee_error_m"] for r in d["paper_cases"]
+            if r["controller"].startswith("generalized-jacobian")
+        ], ".3f"),
+    ),
+    "hextilt_gj_ratio": (
+        "controllers",
+        lambda d: "{:.1f}".format(
+            _ctl(d, "robots", "hextilt horizontal-line", "pseudoinverse")["max_ee_error_m"]
+            / _ctl(d, "robots", "hextilt horizontal-line", "generalized-jacobian")["max_ee_error_m"]
+        ),
+    ),
+    "hextilt_pinv_gj_ee": (
+        "controllers",
+        lambda d: " → ".join(
+            f"{1e3 * _ctl(d, 'robots', 'hextilt horizontal-line', c)['max_ee_error_m']:.3f}"
+            for c in ("pseudoinverse", "generalized-jacobian")
+        ),
+    ),
+    "dt_gj_ratio": (
+        "ee_error_dt",
+        lambda d: _range([
+            _dt_row(d, "pseudoinverse", r["dt_ms"])["max_ee_error_mm"] / r["max_ee_error_mm"]
+            for r in d["rows"] if r["controller"] == "generalized-jacobian"
+        ], ".1f"),
+    ),
+    "gj_ee_1_2ms": (
+        "ee_error_dt",
+        lambda d: " / ".join(
+            f"{_dt_row(d, 'generalized-jacobian', dt)['max_ee_error_mm']:.3f}" for dt in (1.0, 2.0)
+        ),
+    ),
+    "gjns_ee_05ms": (
+        "ee_error_dt",
+        lambda d: sig(_dt_row(d, "generalized-jacobian-nullspace", 0.5)["max_ee_error_mm"]),
+    ),
+    "gj_ee_05ms": (
+        "ee_error_dt",
+        lambda d: f"{_dt_row(d, 'generalized-jacobian', 0.5)['max_ee_error_mm']:.4f}",
+    ),
+    "pinv_ee_0125ms": (
+        "ee_error_dt",
+        lambda d: f"{_dt_row(d, 'pseudoinverse', 0.125)['max_ee_error_mm']:.4f}",
+    ),
+    "ns_ee_halvings": (
+        "ee_error_dt",
+        lambda d: " / ".join(
+            f"{_dt_row(d, 'nullspace', dt)['max_ee_error_mm']:.3f}" for dt in (0.5, 0.25, 0.125)
+        ),
+    ),
+    "gjns_ee_halvings": (
+        "ee_error_dt",
+        lambda d: " / ".join(
+            f"{_dt_row(d, 'generalized-jacobian-nullspace', dt)['max_ee_error_mm']:.4f}"
+            for dt in (0.5, 0.25, 0.125)
+        ),
+    ),
+    "dt_ratio_range": (
+        "ee_error_dt",
+        lambda d: _range([x for v in d["halving_ratios"].values() for x in v], ".2f"),
+    ),
+    # docs/workspace.md (workspace.json)
+    "ws_max_ee": (
+        "workspace",
+        lambda d: f"{1e3 * max(s['max_ee_error_m'] for s in d['scans'].values()):.2f}",
+    ),
+    "ws_ee_margin": (
+        "workspace",
+        lambda d: "{:.0f}".format(
+            min(s["settings"]["max_ee_error"] / s["max_ee_error_m"] for s in d["scans"].values())
+        ),
+    ),
+    # docs/optimal.md (optimal_table.json, whole_body_table.json, mpc.json)
+    "plan_ratio": (
+        "optimal_table",
+        lambda rows: f"{min(_plan_ratios(rows)):.0f}× to {max(_plan_ratios(rows)):.0f}×",
+    ),
+    "plan_max_ee": (
+        "optimal_table",
+        lambda rows: f"{max(_m(r, 'redundancy-plan', 'max_ee_error_m') for r in rows):.2f}",
+    ),
+    "plan_ee_range": (
+        "optimal_table",
+        lambda rows: _range([_m(r, "redundancy-plan", "max_ee_error_m") for r in rows], ".2f"),
+    ),
+    "nullspace_ee_range": (
+        "optimal_table",
+        lambda rows: _range([_m(r, "nullspace", "max_ee_error_m") for r in rows], ".2f"),
+    ),
+    "plan4_translation": (
+        "optimal_table",
+        lambda rows: _range(
+            [_m(r, "redundancy-plan", "max_translation_m") for r in rows if r["dof"] == 4], ".2f"
+        ),
+    ),
+    "plan3_lines_translation": (
+        "optimal_table",
+        lambda rows: " / ".join(
+            f"{_m(_opt(rows, t, 3), 'redundancy-plan', 'max_translation_m'):.1f}"
+            for t in ("horizontal-line", "tilted-line")
+        ),
+    ),
+    "wb_circle4_ee": (
+        "whole_body_table",
+        lambda rows: "{:.1f}".format(
+            1e3 * next(
+                r["max_ee_error_m"] for r in rows
+                if (r["robot"], r["trajectory"]) == ("planar 4 DOF", "circle")
+            )
+        ),
+    ),
+    "mpc_planar4_translation": (
+        "mpc",
+        lambda d: "{:.2f}".format(
+            1e3 * next(c["max_translation_m"] for c in d["cases"] if c["case"] == "planar4")
+        ),
+    ),
+}  # fmt: skip
+
+
+def _m(row: dict[str, Any], method: str, key: str) -> float:
+    """An ``optimal_table.json`` metric of ``method``, millimetres for the ``_m`` ones."""
+    x = row["metrics"][method][key]
+    return 1e3 * x if key.endswith("_m") else x
+
+
+def _plan_ratios(rows: list[dict[str, Any]]) -> list[float]:
+    """The null-space run's max base translation over the flown plan's, per case."""
+    return [
+        _m(r, "nullspace", "max_translation_m") / _m(r, "redundancy-plan", "max_translation_m")
+        for r in rows
+    ]
+
+
+_VALUE = re.compile(r"(<!-- value:(?P<name>[\w:.-]+) -->)(?P<body>.*?)(<!-- /value -->)")
+
 _BLOCK = re.compile(
     r"(<!-- table:(?P<name>[\w:.-]+):begin -->\n)(?P<body>.*?)(<!-- table:(?P=name):end -->)",
     re.S,
@@ -917,7 +1156,17 @@ def rewrite(text: str, cache: dict[str, Any], seen: set[str]) -> str:
         # blank lines around the content: the comments stay HTML blocks of their own
         return f"{m.group(1)}{note}\n{render(name, cache)}\n\n{m.group(4)}"
 
-    return _BLOCK.sub(sub, text)
+    def value(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in VALUES:
+            raise SystemExit(f"unknown value {name!r} (known: {', '.join(VALUES)})")
+        seen.add(f"value:{name}")
+        source, fn = VALUES[name]
+        if source not in cache:
+            cache[source] = load(source)
+        return f"{m.group(1)}{fn(cache[source])}{m.group(4)}"
+
+    return _VALUE.sub(value, _BLOCK.sub(sub, text))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -943,9 +1192,9 @@ def main(argv: list[str] | None = None) -> int:
         else:
             path.write_text(new, encoding="utf-8")
             print(f"rewrote {rel}")
-    missing = sorted(set(TABLES) - seen)
+    missing = sorted((set(TABLES) | {f"value:{v}" for v in VALUES}) - seen)
     if missing:
-        print(f"tables no doc places: {', '.join(missing)}", file=sys.stderr)
+        print(f"tables or values no doc places: {', '.join(missing)}", file=sys.stderr)
         return 1
     if stale:
         print(f"out of date: {', '.join(stale)}; run python benchmarks/docs_tables.py")
