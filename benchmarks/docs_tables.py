@@ -1065,6 +1065,36 @@ VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
             min(s["settings"]["max_ee_error"] / s["max_ee_error_m"] for s in d["scans"].values())
         ),
     ),
+    "ws_farther": ("workspace", lambda d: f"{100 * d['compare']['farther_fraction']:.0f}"),
+    "ws_area_ratio": ("workspace", lambda d: f"{d['compare']['area_ratio']:.2f}"),
+    "ws_gain_180": ("workspace", lambda d: _ws_gain(d, "180")),
+    "ws_gain_270": ("workspace", lambda d: _ws_gain(d, "270")),
+    "ws_gain_0": ("workspace", lambda d: _ws_gain(d, "0")),
+    "ws_x3": ("workspace", lambda d: _ws_x(d, "3")),
+    "ws_x4": ("workspace", lambda d: _ws_x(d, "4")),
+    "ws_x3_mirrored": ("workspace", lambda d: _ws_x(d, "3", "mirrored start posture")),
+    "ws_x4_mirrored": ("workspace", lambda d: _ws_x(d, "4", "mirrored start posture")),
+    "ws_x_min": (
+        "workspace",
+        lambda d: " → ".join(_minus(f"{d['scans'][n]['extent']['x_min_m']:.3f}") for n in "34"),
+    ),
+    "ws_x_max": (
+        "workspace",
+        lambda d: " → ".join(f"{d['scans'][n]['extent']['x_max_m']:.3f}" for n in "34"),
+    ),
+    "ws_x_max_mirrored": (
+        "workspace",
+        lambda d: " → ".join(
+            f"{d['variants']['mirrored start posture'][n]['extent']['x_max_m']:.3f}" for n in "34"
+        ),
+    ),
+    "ws_cap30_ratio": (
+        "workspace",
+        lambda d: "{:.1f}".format(
+            d["variants"]["time cap 30 s"]["4"]["area_m2"]
+            / d["variants"]["time cap 30 s"]["3"]["area_m2"]
+        ),
+    ),
     # docs/optimal.md (optimal_table.json, whole_body_table.json, mpc.json)
     "plan_ratio": (
         "optimal_table",
@@ -1111,6 +1141,31 @@ VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
         ),
     ),
 }  # fmt: skip
+
+
+for _n in "34":
+    VALUES[f"ws_cap30_up{_n}"] = (
+        "workspace",
+        lambda d, n=_n: f"{d['variants']['time cap 30 s'][n]['extent']['z_max_m']:.2f}",
+    )
+    VALUES[f"ws_pinv_share{_n}"] = (
+        "workspace",
+        lambda d, n=_n: "{:.0f}".format(
+            100 * d["variants"]["pseudoinverse (eq. 9)"][n]["area_m2"] / d["scans"][n]["area_m2"]
+        ),
+    )
+
+
+def _ws_gain(d: dict[str, Any], deg: str) -> str:
+    """How much farther the 4-DOF ray at ``deg`` reaches than the 3-DOF one, ``+36``."""
+    reach = [d["scans"][n]["reach_m"][deg] for n in "34"]
+    return f"+{100 * (reach[1] / reach[0] - 1):.0f}"
+
+
+def _ws_x(d: dict[str, Any], n: str, variant: str | None = None) -> str:
+    """A scan's x extent, ``−0.086 … +0.129``."""
+    e = (d["scans"][n] if variant is None else d["variants"][variant][n])["extent"]
+    return _minus(f"{e['x_min_m']:+.3f} … {e['x_max_m']:+.3f}")
 
 
 def _m(row: dict[str, Any], method: str, key: str) -> float:
