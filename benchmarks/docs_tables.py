@@ -968,6 +968,21 @@ VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
             _case(d, "circle", 4, "pseudoinverse")["translation_left_m"],
         ),
     ),
+    # README.md (real_plant.json, the paper plant)
+    "base_reduction": (
+        "real_plant",
+        lambda d: "{:.0f}".format(100 * mean_reductions({
+            k: _paper_metrics(r) for k, r in _case_rows(d["paper_cases"], "paper").items()
+        })["mean_reduction_base_displacement"]),
+    ),
+    "lines_pinv_translation": (
+        "real_plant",
+        lambda d: _range([
+            r[k] for (t, _, c), r in _case_rows(d["paper_cases"], "paper").items()
+            if t != "circle" and c == "pseudoinverse"
+            for k in ("translation_right_m", "translation_left_m")
+        ], ".2f"),
+    ),
     # docs/controllers.md and docs/generalized_jacobian.md (controllers.json, ee_error_dt.json)
     "gj_ratio": (
         "controllers",
@@ -1011,6 +1026,14 @@ VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
             f"{1e3 * _ctl(d, 'robots', 'hextilt horizontal-line', c)['max_ee_error_m']:.3f}"
             for c in ("pseudoinverse", "generalized-jacobian")
         ),
+    ),
+    "borinot_gj_ratio": (
+        "controllers",
+        lambda d: _range([
+            _ctl(d, "robots", f"borinot {t}", "pseudoinverse")["max_ee_error_m"]
+            / _ctl(d, "robots", f"borinot {t}", "generalized-jacobian")["max_ee_error_m"]
+            for t in ("horizontal-line", "tilted-line")
+        ], ".1f"),
     ),
     "dt_gj_ratio": (
         "ee_error_dt",
