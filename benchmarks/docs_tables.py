@@ -16,6 +16,10 @@ A generated table sits between two marker comments in the Markdown::
 table's Markdown. The prose around the markers stays hand-written. A doc that names a table
 this script does not know, or a table the docs never place, is an error.
 
+A number in the prose is an inline value, ``<!-- value:NAME -->TEXT<!-- /value -->``: ``NAME``
+is a key of :data:`VALUES` (JSON file, renderer) and ``TEXT`` its rendering, rewritten and
+checked like a table; a value the docs never place is an error too.
+
 A run is **chaotic** (:func:`chaotic_reasons`) when it saturates a rotor, a servo or a joint
 rate command, when it stops before the end it was asked for, or when a 1e-9 relative change
 of the plant's masses (``perturbed`` in ``real_plant.json``) changes its stop, its stop time
@@ -927,7 +931,8 @@ def _opt(rows: list[dict[str, Any]], traj: str, dof: int) -> dict[str, Any]:
 
 
 #: Every generated inline value: name → (JSON file in benchmarks/, renderer). A doc writes
-#: ``<!-- value:NAME -->TEXT<!-- /value -->`` and this script rewrites ``TEXT``.
+#: ``<!-- value:NAME -->TEXT<!-- /value -->`` and this script rewrites ``TEXT`` (one line, no
+#: ``<`` or backtick: a span quoted in code is left alone).
 VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
     # docs/reproduction.md (real_plant.json, the paper plant; the paper's from pinuam.paper)
     "ee_ratio": ("real_plant", lambda d: _range(_ee_ratios(d), ".0f")),
@@ -1205,7 +1210,7 @@ def _plan_ratios(rows: list[dict[str, Any]]) -> list[float]:
     ]
 
 
-_VALUE = re.compile(r"(<!-- value:(?P<name>[\w:.-]+) -->)(?P<body>.*?)(<!-- /value -->)")
+_VALUE = re.compile(r"(<!-- value:(?P<name>[\w:.-]+) -->)(?P<body>[^<`\n]*)(<!-- /value -->)")
 
 _BLOCK = re.compile(
     r"(<!-- table:(?P<name>[\w:.-]+):begin -->\n)(?P<body>.*?)(<!-- table:(?P=name):end -->)",

@@ -378,9 +378,14 @@ ALLOWED = {
 }
 
 
+def tables_value_span() -> re.Pattern[str]:
+    """docs_tables' inline-value pattern (the guard skips exactly what the generator fills)."""
+    return _load("docs_tables")._VALUE
+
+
 def _prose_numbers(text: str) -> list[str]:
     text = re.sub(r"<!-- table:([\w:.-]+):begin -->.*?<!-- table:\1:end -->", "", text, flags=re.S)
-    text = re.sub(r"<!-- value:[\w:.-]+ -->.*?<!-- /value -->", "V", text)
+    text = tables_value_span().sub("V", text)
     return [" ".join(m.group(0).split()) for m in _RUN_NUMBER.finditer(text)]
 
 
