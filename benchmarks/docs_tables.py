@@ -1196,6 +1196,65 @@ def _ws_x(d: dict[str, Any], n: str, variant: str | None = None) -> str:
     return _minus(f"{e['x_min_m']:+.3f} … {e['x_max_m']:+.3f}")
 
 
+def _fast_case(d: dict[str, Any], engine: str) -> dict[str, Any]:
+    """``results_fast.json``: the 4-DOF null-space circle under ``engine``."""
+    (row,) = [
+        r
+        for r in d["cases"]
+        if (r["trajectory"], r["dof"], r["controller"], r["engine"])
+        == ("circle", 4, "nullspace", engine)
+    ]
+    return row
+
+
+def _fast_full(d: dict[str, Any], engine: str) -> dict[str, Any]:
+    return d["full_plant_4dof_nullspace_circle"][engine]
+
+
+def _batch(d: dict[str, Any], runs: int) -> dict[str, Any]:
+    (row,) = [r for r in d["scaling_batch"] if r["batch"] == runs]
+    return row
+
+
+# benchmarks/README.md: the timing prose (results_fast.json, core_callbacks.json), not rerun
+VALUES.update(
+    {
+        "py_circle_us": ("results_fast", lambda d: f"{_fast_case(d, 'python')['us_per_step']:.2f}"),
+        "py_circle_rtf": ("results_fast", lambda d: f"{_fast_case(d, 'python')['rtf']:.0f}"),
+        "py_full_us": ("results_fast", lambda d: f"{_fast_full(d, 'python')['us_per_step']:.1f}"),
+        "py_full_rtf": ("results_fast", lambda d: f"{_fast_full(d, 'python')['rtf']:.0f}"),
+        "compiled_circle_us": (
+            "results_fast",
+            lambda d: f"{_fast_case(d, 'compiled')['us_per_step']:.2f}",
+        ),
+        "compiled_circle_speedup": (
+            "results_fast",
+            lambda d: "{:.0f}".format(
+                _fast_case(d, "python")["us_per_step"] / _fast_case(d, "compiled")["us_per_step"]
+            ),
+        ),
+        "compiled_full_speedup": (
+            "results_fast",
+            lambda d: "{:.0f}".format(
+                _fast_full(d, "python")["us_per_step"] / _fast_full(d, "compiled")["us_per_step"]
+            ),
+        ),
+        "batch_256_us": ("results_fast", lambda d: f"{_batch(d, 256)['loop_us_per_step']:.2f}"),
+        "batch_1_us": ("results_fast", lambda d: f"{_batch(d, 1)['loop_us_per_step']:.2f}"),
+        "batch_overhead_us": (
+            "results_fast",
+            lambda d: _range(
+                [r["call_us_per_step"] - r["loop_us_per_step"] for r in d["scaling_batch"]], ".1f"
+            ),
+        ),
+        "callback_zero_us": (
+            "core_callbacks",
+            lambda d: f"{d['user_ik']['user-zero']['compiled']['us_per_step']:.1f}",
+        ),
+    }
+)
+
+
 def _m(row: dict[str, Any], method: str, key: str) -> float:
     """An ``optimal_table.json`` metric of ``method``, millimetres for the ``_m`` ones."""
     x = row["metrics"][method][key]
