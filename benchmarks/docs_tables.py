@@ -1255,6 +1255,87 @@ VALUES.update(
 )
 
 
+def _translation(r: dict[str, Any]) -> float:
+    """A ``controllers.json`` row's largest base translation [m], either way."""
+    return max(r["max_translation_right_m"], r["max_translation_left_m"])
+
+
+def _gjns_changes(d: dict[str, Any], key: str) -> list[float]:
+    """Per paper case, the generalized null space's ``key`` against eq. 10-11's, in %."""
+    out = []
+    for r in d["paper_cases"]:
+        if r["controller"] != "generalized-jacobian-nullspace":
+            continue
+        ns = _ctl(d, "paper_cases", r["case"], "nullspace")
+        get = _translation if key == "translation" else (lambda x: x[key])
+        out.append(100 * (get(r) / get(ns) - 1))
+    return out
+
+
+def _hextilt_translation(d: dict[str, Any], traj: str, ctrl: str) -> float:
+    return _translation(_ctl(d, "robots", f"hextilt {traj}", ctrl))
+
+
+# docs/controllers.md: the bullets under the tables (controllers.json, ee_error_dt.json)
+VALUES.update(
+    {
+        "gjns_translation_cut": (
+            "controllers",
+            lambda d: _range([-x for x in _gjns_changes(d, "translation")], ".0f"),
+        ),
+        "gjns_speed_up": (
+            "controllers",
+            lambda d: _range(_gjns_changes(d, "max_joint_speed_radps"), ".0f"),
+        ),
+        "gjns_4dof_line": (
+            "controllers",
+            lambda d: " → ".join(
+                f"{_translation(_ctl(d, 'paper_cases', '4 DOF horizontal-line', c)):.3f}"
+                for c in ("nullspace", "generalized-jacobian-nullspace")
+            ),
+        ),
+        "hextilt_cog_line": (
+            "controllers",
+            lambda d: " → ".join(
+                f"{_hextilt_translation(d, 'horizontal-line', c):.3f}"
+                for c in ("pseudoinverse", "nullspace")
+            ),
+        ),
+        "hextilt_gjns_line": (
+            "controllers",
+            lambda d: "{:.3f}".format(
+                _hextilt_translation(d, "horizontal-line", "generalized-jacobian-nullspace")
+            ),
+        ),
+        "hextilt_cog_tilted_cut": (
+            "controllers",
+            lambda d: "{:.0f}".format(
+                100 * (1 - _hextilt_translation(d, "tilted-line", "nullspace")
+                       / _hextilt_translation(d, "tilted-line", "pseudoinverse"))
+            ),
+        ),
+        "limits_stops": (
+            "controllers",
+            lambda d: _range([
+                r["sim_time_s"] for r in d["robots_limits"]
+                if r["controller"] in ("pseudoinverse", "generalized-jacobian")
+            ], ".1f"),
+        ),
+        "dt_ns_gj_ratio": (
+            "ee_error_dt",
+            lambda d: _range([
+                _dt_row(d, "nullspace", r["dt_ms"])["max_ee_error_mm"] / r["max_ee_error_mm"]
+                for r in d["rows"] if r["controller"] == "generalized-jacobian"
+            ], ".0f"),
+        ),
+        "gj_halving_range": (
+            "ee_error_dt",
+            lambda d: _range(d["halving_ratios"]["generalized-jacobian"], ".2f"),
+        ),
+    }
+)  # fmt: skip
+
+
 def _m(row: dict[str, Any], method: str, key: str) -> float:
     """An ``optimal_table.json`` metric of ``method``, millimetres for the ``_m`` ones."""
     x = row["metrics"][method][key]
