@@ -1336,6 +1336,109 @@ VALUES.update(
 )  # fmt: skip
 
 
+def _solver_time(rows: list[dict[str, Any]], robot: str, case: str, solver: str) -> float:
+    """``ocp_solvers.json``: a solve's median wall time [s]."""
+    (row,) = [r for r in rows if (r["robot"], r["case"], r["solver"]) == (robot, case, solver)]
+    return row["wall_time_median_s"]
+
+
+def _mpc_case(d: dict[str, Any], case: str) -> dict[str, Any]:
+    (row,) = [c for c in d["cases"] if c["case"] == case]
+    return row
+
+
+def _redundancy_real_time(d: dict[str, Any]) -> str:
+    t = _mpc_case(d, "redundancy-planar4")["timing"]
+    if t["real_time_max"]:
+        return "the median and the worst case within it"
+    return "the median within it, the worst case not" if t["real_time_median"] else "neither"
+
+
+# docs/optimal.md (optimal_table.json, whole_body_table.json, mpc.json, ocp_solvers.json)
+VALUES.update(
+    {
+        "plan_iterations_3dof_lines": (
+            "optimal_table",
+            lambda rows: " and ".join(
+                str(_opt(rows, t, 3)["iterations"]) for t in ("horizontal-line", "tilted-line")
+            ),
+        ),
+        "plan_iterations_others": (
+            "optimal_table",
+            lambda rows: str(max(
+                r["iterations"] for r in rows
+                if r["dof"] == 4 or r["trajectory"] == "circle"
+            )),
+        ),
+        "plan4_nullspace_share": (
+            "optimal_table",
+            lambda rows: _range(
+                [100 * r["nullspace_share_of_plan_reduction"] for r in rows if r["dof"] == 4],
+                ".0f",
+            ),
+        ),
+        "wb_planar_solve": (
+            "whole_body_table",
+            lambda rows: _range(
+                [r["solve_time_s"] for r in rows if r["robot"].startswith("planar")], ".2g"
+            ),
+        ),
+        "solvers_offline_ratio": (
+            "ocp_solvers",
+            lambda rows: _range([
+                _solver_time(rows, robot, "offline", "csqp")
+                / _solver_time(rows, robot, "offline", "box-fddp")
+                for robot in ("planar4", "hextilt_flying_arm_5")
+            ], ".2g"),
+        ),
+        "solvers_mpc_hextilt_ratio": (
+            "ocp_solvers",
+            lambda rows: "{:.1f}".format(
+                _solver_time(rows, "hextilt_flying_arm_5", "mpc", "csqp")
+                / _solver_time(rows, "hextilt_flying_arm_5", "mpc", "box-fddp")
+            ),
+        ),
+        "redundancy_mpc_translation": (
+            "mpc",
+            lambda d: f"{1e3 * _mpc_case(d, 'redundancy-planar4')['max_translation_m']:.2f}",
+        ),
+        "redundancy_mpc_ee": (
+            "mpc",
+            lambda d: f"{1e3 * _mpc_case(d, 'redundancy-planar4')['max_ee_error_m']:.3f}",
+        ),
+        "redundancy_mpc_solves": (
+            "mpc",
+            lambda d: str(_mpc_case(d, "redundancy-planar4")["timing"]["solves"]),
+        ),
+        "redundancy_mpc_median": (
+            "mpc",
+            lambda d: "{:.1f}".format(
+                1e3 * _mpc_case(d, "redundancy-planar4")["timing"]["solve_time_median_s"]
+            ),
+        ),
+        "redundancy_mpc_max": (
+            "mpc",
+            lambda d: "{:.1f}".format(
+                1e3 * _mpc_case(d, "redundancy-planar4")["timing"]["solve_time_max_s"]
+            ),
+        ),
+        "redundancy_mpc_real_time": ("mpc", _redundancy_real_time),
+        "nullspace_4h_translation": (
+            "optimal_table",
+            lambda rows: "{:.2f}".format(
+                _m(_opt(rows, "horizontal-line", 4), "nullspace", "max_translation_m")
+            ),
+        ),
+        "nullspace_4h_ee": (
+            "optimal_table",
+            lambda rows: "{:.3f}".format(
+                _m(_opt(rows, "horizontal-line", 4), "nullspace", "max_ee_error_m")
+            ),
+        ),
+    }
+)  # fmt: skip
+
+
 def _m(row: dict[str, Any], method: str, key: str) -> float:
     """An ``optimal_table.json`` metric of ``method``, millimetres for the ``_m`` ones."""
     x = row["metrics"][method][key]
