@@ -1439,6 +1439,52 @@ VALUES.update(
 )  # fmt: skip
 
 
+def _pinv_lines(d: dict[str, Any], *keys: str) -> list[float]:
+    """``real_plant.json``: ``keys`` of the non-optimised lines, both arms (paper plant)."""
+    rows = _case_rows(d["paper_cases"], "paper")
+    return [
+        r[k]
+        for (t, _, c), r in rows.items()
+        if t != "circle" and c == "pseudoinverse"
+        for k in keys
+    ]
+
+
+# docs/reproduction.md: "What matches" (real_plant.json, the paper plant)
+VALUES.update(
+    {
+        "lines_pinv_translation3": (
+            "real_plant",
+            lambda d: _range(_pinv_lines(d, "translation_right_m", "translation_left_m"), ".3f"),
+        ),
+        "lines_pinv_torque": ("real_plant", lambda d: _range(_pinv_lines(d, "torque_Nm"), ".2f")),
+        "h3_opt_right_left": (
+            "real_plant",
+            lambda d: "{:.3f} / {:.3f}".format(
+                _case(d, "horizontal-line", 3, "nullspace")["translation_right_m"],
+                _case(d, "horizontal-line", 3, "nullspace")["translation_left_m"],
+            ),
+        ),
+        "h3_opt_torque": (
+            "real_plant",
+            lambda d: sig(_case(d, "horizontal-line", 3, "nullspace")["torque_Nm"]),
+        ),
+        "h4_opt_torque": (
+            "real_plant",
+            lambda d: f"{_case(d, 'horizontal-line', 4, 'nullspace')['torque_Nm']:.3f}",
+        ),
+        "c3_opt_rotation": (
+            "real_plant",
+            lambda d: f"{_case(d, 'circle', 3, 'nullspace')['rotation_mrad']:.2f}",
+        ),
+        "c3_opt_torque": (
+            "real_plant",
+            lambda d: f"{_case(d, 'circle', 3, 'nullspace')['torque_Nm']:.3f}",
+        ),
+    }
+)
+
+
 def _m(row: dict[str, Any], method: str, key: str) -> float:
     """An ``optimal_table.json`` metric of ``method``, millimetres for the ``_m`` ones."""
     x = row["metrics"][method][key]

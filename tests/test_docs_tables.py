@@ -342,9 +342,10 @@ SURVEYED = (
     "benchmarks/README.md",
 )
 
-#: A number with a run unit: ``0.08 mm``, ``6.0 / 5.8 mrad``, ``−4.3/+3.2 mm``.
+#: A number with a run unit: ``0.08 mm``, ``6.0 / 5.8 mrad``, ``−4.3/+3.2 mm``, ``0.79 (1.1) mrad``.
 _RUN_NUMBER = re.compile(
-    r"(?<![\w.])[-+−]?\d[\d.,]*(?:\s*[-–/…]\s*[-+−]?\d[\d.]*)*\s*(?:mm|mrad)\b"  # noqa: RUF001
+    r"(?<![\w.])[-+−]?\d[\d.,]*(?:\s*[-–/…]\s*[-+−]?\d[\d.]*)*"  # noqa: RUF001
+    r"(?:\s*\([^()]*\))?\s*(?:mm|mrad)\b"  # ``0.79 (1.1) mrad``: ours (the paper's)
 )
 
 #: Every such number the surveyed prose may hold outside a generated block or span, and why.
@@ -401,6 +402,7 @@ def test_no_unchecked_run_numbers():
             )
     assert not set(ALLOWED) - found, f"stale ALLOWED entries: {set(ALLOWED) - found}"
     assert _prose_numbers("a <!-- value:x -->0.08<!-- /value --> mm and 0.3 mrad") == ["0.3 mrad"]
+    assert _prose_numbers("rotation 0.79 (1.1) mrad, V (0.05) mm") == ["0.79 (1.1) mrad"]
 
 
 def test_allowed_numbers_hold(tables, data):
@@ -425,3 +427,31 @@ def test_allowed_numbers_hold(tables, data):
     cells = [f"{r['rotation_mrad']:.2f} / {r['torque_Nm']:.3f}" for r in opt]
     row = "| **0.6** | " + " | ".join(f"**{c}**" for c in cells) + " |"
     assert row in (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
+
+
+def test_reproduction_paper_values():
+    """The paper's numbers docs/reproduction.md quotes in parentheses, against pinuam.paper."""
+    from pinuam.paper import Case, paper_value
+
+    def p(traj, dof, ctrl, key, scale=1.0):
+        return f"{scale * paper_value(Case(traj, dof, ctrl), key):.3g}"
+
+    h3 = ("horizontal-line", 3, "nullspace")
+    expected = [
+        f"m ({float(p(*h3, 'max_translation_right_m')):.3f} / "
+        f"{float(p(*h3, 'max_translation_left_m')):.3f})",
+        f"({p(*h3, 'max_torque_Nm')}) N·m; 4 DOF",
+        f"({p('horizontal-line', 4, 'nullspace', 'max_torque_Nm')}) N·m; circle",
+        f"({p('circle', 3, 'nullspace', 'max_rotation_rad', 1e3)}) mrad",
+        f"({p('circle', 3, 'nullspace', 'max_torque_Nm')}) N·m.",
+    ]
+    torques = [
+        paper_value(Case(t, d, "pseudoinverse"), "max_torque_Nm")
+        for t in ("horizontal-line", "tilted-line")
+        for d in (3, 4)
+    ]
+    expected.append(f"(paper {min(torques):.2f}-{max(torques):.2f})")
+    text = " ".join((ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").split())
+    text = _load("docs_tables")._VALUE.sub("V", text)
+    for e in expected:
+        assert e in text, e
