@@ -455,3 +455,32 @@ def test_reproduction_paper_values():
     text = _load("docs_tables")._VALUE.sub("V", text)
     for e in expected:
         assert e in text, e
+
+
+def test_reproduction_paper_claims():
+    """What docs/reproduction.md's "What does not match" says of the paper's own tables."""
+    from pinuam.paper import paper_metrics
+
+    pm = paper_metrics()
+    text = " ".join((ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").split())
+    # 2: the tilted 3-DOF optimised case within 10 % of the horizontal one, bar its torque
+    tilted, horizontal = (
+        pm[("tilted-line", 3, "nullspace")],
+        pm[("horizontal-line", 3, "nullspace")],
+    )
+    for key in ("max_rotation_rad", "max_translation_right_m", "max_translation_left_m"):
+        assert abs(tilted[key] / horizontal[key] - 1) < 0.10, key
+    assert (tilted["max_torque_Nm"], horizontal["max_torque_Nm"]) == (0.012, 0.13)
+    assert "torque 0.012 N·m." in text and "is 0.13 N·m;" in text
+    # 3: the non-optimised 4-DOF lines 9.0 / 9.6 mrad, torques alike, ~50 % above 3 DOF
+    lines = [(t, d) for t in ("horizontal-line", "tilted-line") for d in (3, 4)]
+    rot = {k: 1e3 * pm[(*k, "pseudoinverse")]["max_rotation_rad"] for k in lines}
+    assert f"against {rot[('horizontal-line', 4)]:.1f} / {rot[('tilted-line', 4)]:.1f}." in text
+    torques = [pm[(*k, "pseudoinverse")]["max_torque_Nm"] for k in lines if k[1] == 4]
+    assert f"({min(torques):.2f}-{max(torques):.2f} N·m)" in text
+    for t in ("horizontal-line", "tilted-line"):
+        assert 1.4 < rot[(t, 4)] / rot[(t, 3)] < 1.65, t  # "50 % larger"
+    # 4: the paper's 4-DOF non-optimised circle, right and left
+    c4 = pm[("circle", 4, "pseudoinverse")]
+    right, left = c4["max_translation_right_m"], c4["max_translation_left_m"]
+    assert f"non-optimised: {right:.3f} right, {left:.2f} left)" in text
