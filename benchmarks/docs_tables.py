@@ -1093,6 +1093,8 @@ VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
             min(s["settings"]["max_ee_error"] / s["max_ee_error_m"] for s in d["scans"].values())
         ),
     ),
+    "ws_capped3": ("workspace", lambda d: str(d["scans"]["3"]["stop_counts"]["time_cap"])),
+    "ws_capped4": ("workspace", lambda d: str(d["scans"]["4"]["stop_counts"]["time_cap"])),
     "ws_farther": ("workspace", lambda d: f"{100 * d['compare']['farther_fraction']:.0f}"),
     "ws_area_ratio": ("workspace", lambda d: f"{d['compare']['area_ratio']:.2f}"),
     "ws_gain_180": ("workspace", lambda d: _ws_gain(d, "180")),

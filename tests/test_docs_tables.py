@@ -390,6 +390,23 @@ def _prose_numbers(text: str) -> list[str]:
     return [" ".join(m.group(0).split()) for m in _RUN_NUMBER.finditer(text)]
 
 
+def _table_run_cells(text: str) -> list[str]:
+    """Numbers in the cells of hand-written tables whose column header names mm or mrad."""
+    text = re.sub(r"<!-- table:([\w:.-]+):begin -->.*?<!-- table:\1:end -->", "", text, flags=re.S)
+    text = tables_value_span().sub("V", text)
+    out, units = [], None
+    for line in text.splitlines():
+        if not line.startswith("|"):
+            units = None
+            continue
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if units is None:  # a header row
+            units = [bool(re.search(r"\[(mm|mrad)\]", c)) for c in cells]
+        elif not set(line) <= set("|-: "):
+            out += [c for c, u in zip(cells, units, strict=False) if u and re.search(r"\d", c)]
+    return out
+
+
 def test_no_unchecked_run_numbers():
     """A doc quotes a number in mm or mrad only from the generator or from :data:`ALLOWED`."""
     found = set()
@@ -400,9 +417,16 @@ def test_no_unchecked_run_numbers():
                 f"{doc}: {number!r} quotes a run outside a generated span: make it a "
                 "<!-- value:NAME --> of benchmarks/docs_tables.py, or allow it in ALLOWED"
             )
+        cells = _table_run_cells((ROOT / doc).read_text(encoding="utf-8"))
+        assert not cells, f"{doc}: table cells in mm/mrad outside a generated span: {cells}"
     assert not set(ALLOWED) - found, f"stale ALLOWED entries: {set(ALLOWED) - found}"
     assert _prose_numbers("a <!-- value:x -->0.08<!-- /value --> mm and 0.3 mrad") == ["0.3 mrad"]
     assert _prose_numbers("rotation 0.79 (1.1) mrad, V (0.05) mm") == ["0.79 (1.1) mrad"]
+    table = (
+        "| run | EE [mm] | t [s] |\n|---|---|---|\n| a | 0.12 | 15 |\n"
+        "| b | <!-- value:x -->1<!-- /value --> | 3 |"
+    )
+    assert _table_run_cells(table) == ["0.12"]
 
 
 def test_allowed_numbers_hold(tables, data):
