@@ -417,7 +417,10 @@ def test_no_unchecked_run_numbers():
                 f"{doc}: {number!r} quotes a run outside a generated span: make it a "
                 "<!-- value:NAME --> of benchmarks/docs_tables.py, or allow it in ALLOWED"
             )
-        cells = _table_run_cells((ROOT / doc).read_text(encoding="utf-8"))
+        text = (ROOT / doc).read_text(encoding="utf-8")
+        # a comment that starts a line would end the paragraph in Python-Markdown
+        assert not re.search(r"^\s*<!-- value:", text, re.M), f"{doc}: a span starts a line"
+        cells = _table_run_cells(text)
         assert not cells, f"{doc}: table cells in mm/mrad outside a generated span: {cells}"
     assert not set(ALLOWED) - found, f"stale ALLOWED entries: {set(ALLOWED) - found}"
     assert _prose_numbers("a <!-- value:x -->0.08<!-- /value --> mm and 0.3 mrad") == ["0.3 mrad"]
