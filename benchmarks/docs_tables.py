@@ -1249,6 +1249,32 @@ VALUES.update(
                 [r["call_us_per_step"] - r["loop_us_per_step"] for r in d["scaling_batch"]], ".1f"
             ),
         ),
+        "hextilt_loop_rtf": (
+            "core_callbacks",
+            lambda d: _range(
+                [v["compiled"]["realtime_factor"] for v in d["hextilt_full_plant"].values()], ".0f"
+            ),
+        ),
+        "hextilt_call_rtf": (
+            "core_callbacks",
+            lambda d: _range(
+                [
+                    v["compiled"]["whole_call_realtime_factor"]
+                    for v in d["hextilt_full_plant"].values()
+                ],
+                ".0f",
+            ),
+        ),
+        "hextilt_setup_share": (
+            "core_callbacks",
+            lambda d: _range(
+                [
+                    100 * (1 - v["compiled"]["loop_s"] / v["compiled"]["whole_call_s"])
+                    for v in d["hextilt_full_plant"].values()
+                ],
+                ".0f",
+            ),
+        ),
         "callback_zero_us": (
             "core_callbacks",
             lambda d: f"{d['user_ik']['user-zero']['compiled']['us_per_step']:.1f}",
