@@ -855,6 +855,83 @@ def callbacks_hextilt_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def issue6_cases_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: the 12 paper cases (``results.json``, the Python loop)."""
+    out = [
+        "| trajectory | DOF | controller | wall [ms] | real-time factor | us/step |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in data["cases"]:
+        out.append(
+            f"| {r['trajectory']} | {r['dof']} | {r['controller']} | {1e3 * r['wall_s']:.1f} "
+            f"| {r['rtf']:.0f} | {r['us_per_step']:.2f} |"
+        )
+    return "\n".join(out)
+
+
+def issue6_scaling_dof_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: the scaling with the number of arm joints."""
+    out = [
+        "| n | controller | us/step | floor [us] | step / floor |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in data["scaling_dof"]:
+        out.append(
+            f"| {r['n_dof']} | {r['controller']} | {r['us_per_step']:.2f} | {r['floor_us']:.2f} "
+            f"| {r['step_over_floor']:.1f} |"
+        )
+    return "\n".join(out)
+
+
+def issue6_scaling_steps_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: the scaling with the number of steps."""
+    out = ["| simulated [s] | steps | wall [ms] |", "| --- | --- | --- |"]
+    for r in data["scaling_steps"]["rows"]:
+        out.append(f"| {r['t_max_s']:.0f} | {r['steps']} | {1e3 * r['wall_s']:.1f} |")
+    return "\n".join(out)
+
+
+def issue6_targets_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: its four targets (``results.json``)."""
+    (circle,) = [
+        r
+        for r in data["cases"]
+        if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
+    ]
+    t, fit, ws = data["targets"], data["scaling_steps"], data["workspace"]
+    floor = data["floor_us"]["4"]["floor"]
+
+    def met(ok: bool, note: str = "") -> str:
+        return "met" if ok else f"**not met**{note}"
+
+    rows = [
+        (
+            "4-DOF null-space circle >= 100x real time (<= 150 ms for 15 s)",
+            f"{t['rtf_4dof_nullspace_circle']:.0f}x ({1e3 * circle['wall_s']:.0f} ms)",
+            met(t["rtf_met"]),
+        ),
+        (
+            "a step <= 6x the bare-Pinocchio floor",
+            f"{t['step_over_floor']:.1f}x ({circle['us_per_step']:.1f} us against {floor:.2f} us)",
+            met(t["step_over_floor_met"], ", see below"),
+        ),
+        (
+            "cost linear in the number of steps",
+            f"{fit['us_per_step_fit']:.2f} us/step slope, intercept {fit['intercept_ms']:.2f} ms, "
+            f"R² = {fit['r2']:.5f}",
+            met(fit["r2"] > 0.999),
+        ),
+        (
+            "720-ray workspace, 3 + 4 DOF, <= 60 s on 2 cores",
+            f"{ws['all_cores_3_and_4dof_s']:.1f} s (1 core: {ws['1_core_3_and_4dof_s']:.1f} s)",
+            met(t["workspace_met"]),
+        ),
+    ]
+    out = ["| target | measured | |", "| --- | --- | --- |"]
+    out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    return "\n".join(out)
+
+
 #: Every generated table: name → (JSON file in benchmarks/, renderer).
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "real_plant:cases": ("real_plant", plant_comparison),
@@ -878,6 +955,10 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "realtime:targets": ("results_fast", fast_targets_table),
     "realtime:scaling_dof": ("results_fast", fast_scaling_dof_table),
     "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
+    "realtime_issue6:targets": ("results", issue6_targets_table),
+    "realtime_issue6:cases": ("results", issue6_cases_table),
+    "realtime_issue6:scaling_dof": ("results", issue6_scaling_dof_table),
+    "realtime_issue6:scaling_steps": ("results", issue6_scaling_steps_table),
     "core_callbacks:user_ik": ("core_callbacks", callbacks_user_table),
     "core_callbacks:hextilt": ("core_callbacks", callbacks_hextilt_table),
     "core_callbacks:cost": ("core_callbacks", callbacks_cost_text),
@@ -1273,6 +1354,20 @@ VALUES.update(
                     for v in d["hextilt_full_plant"].values()
                 ],
                 ".0f",
+            ),
+        ),
+        "issue6_ws_1core_3": ("results", lambda d: f"{d['workspace']['1_core_3dof_s']:.1f}"),
+        "issue6_ws_1core_4": ("results", lambda d: f"{d['workspace']['1_core_4dof_s']:.1f}"),
+        "issue6_ws_2core_3": ("results", lambda d: f"{d['workspace']['all_cores_3dof_s']:.1f}"),
+        "issue6_ws_2core_4": ("results", lambda d: f"{d['workspace']['all_cores_4dof_s']:.1f}"),
+        "issue6_circle_s": (
+            "results",
+            lambda d: "{:.2f}".format(
+                next(
+                    r["wall_s"]
+                    for r in d["cases"]
+                    if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
+                )
             ),
         ),
         "callback_zero_us": (
