@@ -932,6 +932,35 @@ def issue6_targets_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def issue10_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 10: before and after the refactor (``results_refactor.json``)."""
+
+    def circle(cases: list[dict[str, Any]]) -> dict[str, Any]:
+        (r,) = [
+            c
+            for c in cases
+            if (c["trajectory"], c["dof"], c["controller"]) == ("circle", 4, "nullspace")
+        ]
+        return r
+
+    b, a = circle(data["before_f34ab9c"]["cases"]), circle(data["after"]["cases"])
+    full = data["after"]["full_plant_4dof_nullspace_circle"]
+    change = 100 * (a["wall_s"] / b["wall_s"] - 1)
+    return "\n".join(
+        [
+            "| run | before | after |",
+            "| --- | --- | --- |",
+            f"| 4-DOF null-space circle, paper plant, 15 s | {1e3 * b['wall_s']:.1f} ms "
+            f"({b['rtf']:.0f}x real time, {b['us_per_step']:.2f} us/step) | "
+            f"{1e3 * a['wall_s']:.1f} ms ({a['rtf']:.0f}x, {a['us_per_step']:.2f} us/step): "
+            f"{change:+.1f} % |",
+            "| 4-DOF null-space circle, full plant (1 kHz physics, 500 Hz control) | — | "
+            f"{1e3 * full['wall_s']:.0f} ms ({full['rtf']:.0f}x real time, "
+            f"{full['us_per_step']:.0f} us per control step) |",
+        ]
+    )
+
+
 #: Every generated table: name → (JSON file in benchmarks/, renderer).
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "real_plant:cases": ("real_plant", plant_comparison),
@@ -955,6 +984,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "realtime:targets": ("results_fast", fast_targets_table),
     "realtime:scaling_dof": ("results_fast", fast_scaling_dof_table),
     "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
+    "realtime_issue10": ("results_refactor", issue10_table),
     "realtime_issue6:targets": ("results", issue6_targets_table),
     "realtime_issue6:cases": ("results", issue6_cases_table),
     "realtime_issue6:scaling_dof": ("results", issue6_scaling_dof_table),
@@ -1369,6 +1399,10 @@ VALUES.update(
                     if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
                 )
             ),
+        ),
+        "issue10_full_us": (
+            "results_refactor",
+            lambda d: f"{d['after']['full_plant_4dof_nullspace_circle']['us_per_step']:.0f}",
         ),
         "callback_zero_us": (
             "core_callbacks",
