@@ -1404,6 +1404,32 @@ VALUES.update(
             "results_refactor",
             lambda d: f"{d['after']['full_plant_4dof_nullspace_circle']['us_per_step']:.0f}",
         ),
+        "issue6_floor_us": ("results", lambda d: f"{d['floor_us']['4']['floor']:.2f}"),
+        "issue6_jac_us": ("results", lambda d: f"{d['floor_us']['4']['computeFrameJacobian']:.2f}"),
+        "issue6_com_us": (
+            "results",
+            lambda d: f"{d['floor_us']['4']['jacobianSubtreeCenterOfMass']:.2f}",
+        ),
+        "issue6_crba_us": ("results", lambda d: f"{d['floor_us']['4']['crba']:.2f}"),
+        "issue6_rnea_us": ("results", lambda d: f"{d['floor_us']['4']['rnea']:.2f}"),
+        "issue6_integrate_us": ("results", lambda d: f"{d['floor_us']['4']['integrate']:.2f}"),
+        "issue6_quat_us": ("results", lambda d: f"{d['floor_us']['4']['XYZQUATToSE3']:.2f}"),
+        "issue6_ycrb_us": ("results", lambda d: f"{d['floor_us']['4']['Ycrb.inverse']:.2f}"),
+        "issue6_all_us": ("results", lambda d: f"{d['floor_us']['4']['all_pinocchio']:.2f}"),
+        "issue6_rest_us": (
+            "results",
+            lambda d: f"{d['floor_us']['4']['all_pinocchio'] - d['floor_us']['4']['floor']:.2f}",
+        ),
+        "issue6_step_us": (
+            "results",
+            lambda d: "{:.1f}".format(
+                next(
+                    r["us_per_step"]
+                    for r in d["cases"]
+                    if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
+                )
+            ),
+        ),
         "callback_zero_us": (
             "core_callbacks",
             lambda d: f"{d['user_ik']['user-zero']['compiled']['us_per_step']:.1f}",
