@@ -16,6 +16,10 @@ A generated table sits between two marker comments in the Markdown::
 table's Markdown. The prose around the markers stays hand-written. A doc that names a table
 this script does not know, or a table the docs never place, is an error.
 
+A number in the prose is an inline value, ``<!-- value:NAME -->TEXT<!-- /value -->``: ``NAME``
+is a key of :data:`VALUES` (JSON file, renderer) and ``TEXT`` its rendering, rewritten and
+checked like a table; a value the docs never place is an error too.
+
 A run is **chaotic** (:func:`chaotic_reasons`) when it saturates a rotor, a servo or a joint
 rate command, when it stops before the end it was asked for, or when a 1e-9 relative change
 of the plant's masses (``perturbed`` in ``real_plant.json``) changes its stop, its stop time
@@ -851,6 +855,112 @@ def callbacks_hextilt_table(data: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def issue6_cases_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: the 12 paper cases (``results.json``, the Python loop)."""
+    out = [
+        "| trajectory | DOF | controller | wall [ms] | real-time factor | us/step |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in data["cases"]:
+        out.append(
+            f"| {r['trajectory']} | {r['dof']} | {r['controller']} | {1e3 * r['wall_s']:.1f} "
+            f"| {r['rtf']:.0f} | {r['us_per_step']:.2f} |"
+        )
+    return "\n".join(out)
+
+
+def issue6_scaling_dof_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: the scaling with the number of arm joints."""
+    out = [
+        "| n | controller | us/step | floor [us] | step / floor |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in data["scaling_dof"]:
+        out.append(
+            f"| {r['n_dof']} | {r['controller']} | {r['us_per_step']:.2f} | {r['floor_us']:.2f} "
+            f"| {r['step_over_floor']:.1f} |"
+        )
+    return "\n".join(out)
+
+
+def issue6_scaling_steps_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: the scaling with the number of steps."""
+    out = ["| simulated [s] | steps | wall [ms] |", "| --- | --- | --- |"]
+    for r in data["scaling_steps"]["rows"]:
+        out.append(f"| {r['t_max_s']:.0f} | {r['steps']} | {1e3 * r['wall_s']:.1f} |")
+    return "\n".join(out)
+
+
+def issue6_targets_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 6: its four targets (``results.json``)."""
+    (circle,) = [
+        r
+        for r in data["cases"]
+        if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
+    ]
+    t, fit, ws = data["targets"], data["scaling_steps"], data["workspace"]
+    floor = data["floor_us"]["4"]["floor"]
+
+    def met(ok: bool, note: str = "") -> str:
+        return "met" if ok else f"**not met**{note}"
+
+    rows = [
+        (
+            "4-DOF null-space circle >= 100x real time (<= 150 ms for 15 s)",
+            f"{t['rtf_4dof_nullspace_circle']:.0f}x ({1e3 * circle['wall_s']:.0f} ms)",
+            met(t["rtf_met"]),
+        ),
+        (
+            "a step <= 6x the bare-Pinocchio floor",
+            f"{t['step_over_floor']:.1f}x ({circle['us_per_step']:.1f} us against {floor:.2f} us)",
+            met(t["step_over_floor_met"], ", see below"),
+        ),
+        (
+            "cost linear in the number of steps",
+            f"{fit['us_per_step_fit']:.2f} us/step slope, intercept {fit['intercept_ms']:.2f} ms, "
+            f"R² = {fit['r2']:.5f}",
+            met(fit["r2"] > 0.999),
+        ),
+        (
+            "720-ray workspace, 3 + 4 DOF, <= 60 s on 2 cores",
+            f"{ws['all_cores_3_and_4dof_s']:.1f} s (1 core: {ws['1_core_3_and_4dof_s']:.1f} s)",
+            met(t["workspace_met"]),
+        ),
+    ]
+    out = ["| target | measured | |", "| --- | --- | --- |"]
+    out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    return "\n".join(out)
+
+
+def issue10_table(data: dict[str, Any]) -> str:
+    """benchmarks/README.md, issue 10: before and after the refactor (``results_refactor.json``)."""
+
+    def circle(cases: list[dict[str, Any]]) -> dict[str, Any]:
+        (r,) = [
+            c
+            for c in cases
+            if (c["trajectory"], c["dof"], c["controller"]) == ("circle", 4, "nullspace")
+        ]
+        return r
+
+    b, a = circle(data["before_f34ab9c"]["cases"]), circle(data["after"]["cases"])
+    full = data["after"]["full_plant_4dof_nullspace_circle"]
+    change = 100 * (a["wall_s"] / b["wall_s"] - 1)
+    return "\n".join(
+        [
+            "| run | before | after |",
+            "| --- | --- | --- |",
+            f"| 4-DOF null-space circle, paper plant, 15 s | {1e3 * b['wall_s']:.1f} ms "
+            f"({b['rtf']:.0f}x real time, {b['us_per_step']:.2f} us/step) | "
+            f"{1e3 * a['wall_s']:.1f} ms ({a['rtf']:.0f}x, {a['us_per_step']:.2f} us/step): "
+            f"{change:+.1f} % |",
+            "| 4-DOF null-space circle, full plant (1 kHz physics, 500 Hz control) | — | "
+            f"{1e3 * full['wall_s']:.0f} ms ({full['rtf']:.0f}x real time, "
+            f"{full['us_per_step']:.0f} us per control step) |",
+        ]
+    )
+
+
 #: Every generated table: name → (JSON file in benchmarks/, renderer).
 TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "real_plant:cases": ("real_plant", plant_comparison),
@@ -874,6 +984,11 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "realtime:targets": ("results_fast", fast_targets_table),
     "realtime:scaling_dof": ("results_fast", fast_scaling_dof_table),
     "realtime:scaling_batch": ("results_fast", fast_scaling_batch_table),
+    "realtime_issue10": ("results_refactor", issue10_table),
+    "realtime_issue6:targets": ("results", issue6_targets_table),
+    "realtime_issue6:cases": ("results", issue6_cases_table),
+    "realtime_issue6:scaling_dof": ("results", issue6_scaling_dof_table),
+    "realtime_issue6:scaling_steps": ("results", issue6_scaling_steps_table),
     "core_callbacks:user_ik": ("core_callbacks", callbacks_user_table),
     "core_callbacks:hextilt": ("core_callbacks", callbacks_hextilt_table),
     "core_callbacks:cost": ("core_callbacks", callbacks_cost_text),
@@ -889,6 +1004,685 @@ TABLES: dict[str, tuple[str, Callable[[Any], str]]] = {
     "controllers:robots": ("controllers", lambda d: controllers_table(d["robots"])),
     "controllers:robots_limits": ("controllers", lambda d: controllers_table(d["robots_limits"])),
 }
+
+
+# ---------------------------------------------------------------------- inline values
+def _case(data: dict[str, Any], traj: str, dof: int, ctrl: str, plant: str = "paper") -> dict:
+    """The ``real_plant.json`` row of a paper case."""
+    return _case_rows(data["paper_cases"], plant)[(traj, dof, ctrl)]
+
+
+def _ee_ratios(data: dict[str, Any]) -> list[float]:
+    """The paper's Table 7 EE error over ours, per case (paper plant)."""
+    pm = paper_metrics()
+    rows = _case_rows(data["paper_cases"], "paper")
+    return [1e3 * pm[k]["max_ee_error_m"] / r["ee_error_mm"] for k, r in rows.items()]
+
+
+def _range(xs: list[float], fmt: str) -> str:
+    return f"{min(xs):{fmt}}-{max(xs):{fmt}}"
+
+
+def _ctl(data: dict[str, Any], section: str, case: str, ctrl: str) -> dict[str, Any]:
+    """The ``controllers.json`` row of ``case`` under ``ctrl``."""
+    (row,) = [r for r in data[section] if (r["case"], r["controller"]) == (case, ctrl)]
+    return row
+
+
+def _dt_row(data: dict[str, Any], ctrl: str, dt_ms: float) -> dict[str, Any]:
+    """The ``ee_error_dt.json`` row of ``ctrl`` at ``dt_ms``."""
+    (row,) = [r for r in data["rows"] if (r["controller"], r["dt_ms"]) == (ctrl, dt_ms)]
+    return row
+
+
+def _opt(rows: list[dict[str, Any]], traj: str, dof: int) -> dict[str, Any]:
+    """The ``optimal_table.json`` row of a case."""
+    (row,) = [r for r in rows if (r["trajectory"], r["dof"]) == (traj, dof)]
+    return row
+
+
+#: Every generated inline value: name → (JSON file in benchmarks/, renderer). A doc writes
+#: ``<!-- value:NAME -->TEXT<!-- /value -->`` and this script rewrites ``TEXT`` (one line, no
+#: ``<`` or backtick: a span quoted in code is left alone).
+VALUES: dict[str, tuple[str, Callable[[Any], str]]] = {
+    # docs/reproduction.md (real_plant.json, the paper plant; the paper's from pinuam.paper)
+    "ee_ratio": ("real_plant", lambda d: _range(_ee_ratios(d), ".0f")),
+    "ee_range": (
+        "real_plant",
+        lambda d: _range(
+            [r["ee_error_mm"] for r in _case_rows(d["paper_cases"], "paper").values()], ".2f"
+        ),
+    ),
+    "paper_ee_range": (
+        "real_plant",
+        lambda d: _range([1e3 * m["max_ee_error_m"] for m in paper_metrics().values()], ".1f"),
+    ),
+    "ee_reduction": (
+        "real_plant",
+        lambda d: "{:.0f}".format(100 * mean_reductions({
+            k: _paper_metrics(r) for k, r in _case_rows(d["paper_cases"], "paper").items()
+        })["mean_reduction_ee_error"]),
+    ),
+    "paper_ee_reduction": (
+        "real_plant",
+        lambda d: f"{100 * mean_reductions(paper_metrics())['mean_reduction_ee_error']:.0f}",
+    ),
+    "tilted3_opt_torque": (
+        "real_plant", lambda d: sig(_case(d, "tilted-line", 3, "nullspace")["torque_Nm"])
+    ),
+    "lines4_rotation": (
+        "real_plant",
+        lambda d: " / ".join(
+            f"{_case(d, t, 4, 'pseudoinverse')['rotation_mrad']:.1f}"
+            for t in ("horizontal-line", "tilted-line")
+        ),
+    ),
+    "circle4_right_left": (
+        "real_plant",
+        lambda d: "{:.3f} / {:.3f}".format(
+            _case(d, "circle", 4, "pseudoinverse")["translation_right_m"],
+            _case(d, "circle", 4, "pseudoinverse")["translation_left_m"],
+        ),
+    ),
+    # README.md (real_plant.json, the paper plant)
+    "base_reduction": (
+        "real_plant",
+        lambda d: "{:.0f}".format(100 * mean_reductions({
+            k: _paper_metrics(r) for k, r in _case_rows(d["paper_cases"], "paper").items()
+        })["mean_reduction_base_displacement"]),
+    ),
+    "lines_pinv_translation": (
+        "real_plant",
+        lambda d: _range([
+            r[k] for (t, _, c), r in _case_rows(d["paper_cases"], "paper").items()
+            if t != "circle" and c == "pseudoinverse"
+            for k in ("translation_right_m", "translation_left_m")
+        ], ".2f"),
+    ),
+    # docs/controllers.md and docs/generalized_jacobian.md (controllers.json, ee_error_dt.json)
+    "gj_ratio": (
+        "controllers",
+        lambda d: _range(
+            [
+                _ctl(d, "paper_cases", r["case"], base)["max_ee_error_m"] / r["max_ee_error_m"]
+                for base, gj in (
+                    ("pseudoinverse", "generalized-jacobian"),
+                    ("nullspace", "generalized-jacobian-nullspace"),
+                )
+                for r in d["paper_cases"]
+                if r["controller"] == gj
+            ],
+            ".1f",
+        ),
+    ),
+    "ik_ee_range": (
+        "controllers",
+        lambda d: _range([
+            1e3 * r["max_ee_error_m"] for r in d["paper_cases"]
+            if r["controller"] in ("pseudoinverse", "nullspace")
+        ], ".3f"),
+    ),
+    "gj_ee_range": (
+        "controllers",
+        lambda d: _range([
+            1e3 * r["max_ee_error_m"] for r in d["paper_cases"]
+            if r["controller"].startswith("generalized-jacobian")
+        ], ".3f"),
+    ),
+    "hextilt_gj_ratio": (
+        "controllers",
+        lambda d: "{:.1f}".format(
+            _ctl(d, "robots", "hextilt horizontal-line", "pseudoinverse")["max_ee_error_m"]
+            / _ctl(d, "robots", "hextilt horizontal-line", "generalized-jacobian")["max_ee_error_m"]
+        ),
+    ),
+    "hextilt_pinv_gj_ee": (
+        "controllers",
+        lambda d: " → ".join(
+            f"{1e3 * _ctl(d, 'robots', 'hextilt horizontal-line', c)['max_ee_error_m']:.3f}"
+            for c in ("pseudoinverse", "generalized-jacobian")
+        ),
+    ),
+    "borinot_gj_ratio": (
+        "controllers",
+        lambda d: _range([
+            _ctl(d, "robots", f"borinot {t}", "pseudoinverse")["max_ee_error_m"]
+            / _ctl(d, "robots", f"borinot {t}", "generalized-jacobian")["max_ee_error_m"]
+            for t in ("horizontal-line", "tilted-line")
+        ], ".1f"),
+    ),
+    "dt_gj_ratio": (
+        "ee_error_dt",
+        lambda d: _range([
+            _dt_row(d, "pseudoinverse", r["dt_ms"])["max_ee_error_mm"] / r["max_ee_error_mm"]
+            for r in d["rows"] if r["controller"] == "generalized-jacobian"
+        ], ".1f"),
+    ),
+    "gj_ee_1_2ms": (
+        "ee_error_dt",
+        lambda d: " / ".join(
+            f"{_dt_row(d, 'generalized-jacobian', dt)['max_ee_error_mm']:.3f}" for dt in (1.0, 2.0)
+        ),
+    ),
+    "gjns_ee_05ms": (
+        "ee_error_dt",
+        lambda d: sig(_dt_row(d, "generalized-jacobian-nullspace", 0.5)["max_ee_error_mm"]),
+    ),
+    "gj_ee_05ms": (
+        "ee_error_dt",
+        lambda d: f"{_dt_row(d, 'generalized-jacobian', 0.5)['max_ee_error_mm']:.4f}",
+    ),
+    "pinv_ee_0125ms": (
+        "ee_error_dt",
+        lambda d: f"{_dt_row(d, 'pseudoinverse', 0.125)['max_ee_error_mm']:.4f}",
+    ),
+    "ns_ee_halvings": (
+        "ee_error_dt",
+        lambda d: " / ".join(
+            f"{_dt_row(d, 'nullspace', dt)['max_ee_error_mm']:.3f}" for dt in (0.5, 0.25, 0.125)
+        ),
+    ),
+    "gjns_ee_halvings": (
+        "ee_error_dt",
+        lambda d: " / ".join(
+            f"{_dt_row(d, 'generalized-jacobian-nullspace', dt)['max_ee_error_mm']:.4f}"
+            for dt in (0.5, 0.25, 0.125)
+        ),
+    ),
+    "dt_ratio_range": (
+        "ee_error_dt",
+        lambda d: _range([x for v in d["halving_ratios"].values() for x in v], ".2f"),
+    ),
+    # docs/workspace.md (workspace.json)
+    "ws_max_ee": (
+        "workspace",
+        lambda d: f"{1e3 * max(s['max_ee_error_m'] for s in d['scans'].values()):.2f}",
+    ),
+    "ws_ee_margin": (
+        "workspace",
+        lambda d: "{:.0f}".format(
+            min(s["settings"]["max_ee_error"] / s["max_ee_error_m"] for s in d["scans"].values())
+        ),
+    ),
+    "ws_capped3": ("workspace", lambda d: str(d["scans"]["3"]["stop_counts"]["time_cap"])),
+    "ws_capped4": ("workspace", lambda d: str(d["scans"]["4"]["stop_counts"]["time_cap"])),
+    "ws_farther": ("workspace", lambda d: f"{100 * d['compare']['farther_fraction']:.0f}"),
+    "ws_area_ratio": ("workspace", lambda d: f"{d['compare']['area_ratio']:.2f}"),
+    "ws_gain_180": ("workspace", lambda d: _ws_gain(d, "180")),
+    "ws_gain_270": ("workspace", lambda d: _ws_gain(d, "270")),
+    "ws_gain_0": ("workspace", lambda d: _ws_gain(d, "0")),
+    "ws_x3": ("workspace", lambda d: _ws_x(d, "3")),
+    "ws_x4": ("workspace", lambda d: _ws_x(d, "4")),
+    "ws_x3_mirrored": ("workspace", lambda d: _ws_x(d, "3", "mirrored start posture")),
+    "ws_x4_mirrored": ("workspace", lambda d: _ws_x(d, "4", "mirrored start posture")),
+    "ws_x_min": (
+        "workspace",
+        lambda d: " → ".join(_minus(f"{d['scans'][n]['extent']['x_min_m']:.3f}") for n in "34"),
+    ),
+    "ws_x_max": (
+        "workspace",
+        lambda d: " → ".join(f"{d['scans'][n]['extent']['x_max_m']:.3f}" for n in "34"),
+    ),
+    "ws_x_max_mirrored": (
+        "workspace",
+        lambda d: " → ".join(
+            f"{d['variants']['mirrored start posture'][n]['extent']['x_max_m']:.3f}" for n in "34"
+        ),
+    ),
+    "ws_cap30_ratio": (
+        "workspace",
+        lambda d: "{:.1f}".format(
+            d["variants"]["time cap 30 s"]["4"]["area_m2"]
+            / d["variants"]["time cap 30 s"]["3"]["area_m2"]
+        ),
+    ),
+    # docs/optimal.md (optimal_table.json, whole_body_table.json, mpc.json)
+    "plan_ratio": (
+        "optimal_table",
+        lambda rows: f"{min(_plan_ratios(rows)):.0f}× to {max(_plan_ratios(rows)):.0f}×",
+    ),
+    "plan_max_ee": (
+        "optimal_table",
+        lambda rows: f"{max(_m(r, 'redundancy-plan', 'max_ee_error_m') for r in rows):.2f}",
+    ),
+    "plan_ee_range": (
+        "optimal_table",
+        lambda rows: _range([_m(r, "redundancy-plan", "max_ee_error_m") for r in rows], ".2f"),
+    ),
+    "nullspace_ee_range": (
+        "optimal_table",
+        lambda rows: _range([_m(r, "nullspace", "max_ee_error_m") for r in rows], ".2f"),
+    ),
+    "plan4_translation": (
+        "optimal_table",
+        lambda rows: _range(
+            [_m(r, "redundancy-plan", "max_translation_m") for r in rows if r["dof"] == 4], ".2f"
+        ),
+    ),
+    "plan3_lines_translation": (
+        "optimal_table",
+        lambda rows: " / ".join(
+            f"{_m(_opt(rows, t, 3), 'redundancy-plan', 'max_translation_m'):.1f}"
+            for t in ("horizontal-line", "tilted-line")
+        ),
+    ),
+    "wb_circle4_ee": (
+        "whole_body_table",
+        lambda rows: "{:.1f}".format(
+            1e3 * next(
+                r["max_ee_error_m"] for r in rows
+                if (r["robot"], r["trajectory"]) == ("planar 4 DOF", "circle")
+            )
+        ),
+    ),
+    "mpc_planar4_translation": (
+        "mpc",
+        lambda d: "{:.2f}".format(
+            1e3 * next(c["max_translation_m"] for c in d["cases"] if c["case"] == "planar4")
+        ),
+    ),
+}  # fmt: skip
+
+
+for _n in "34":
+    VALUES[f"ws_cap30_up{_n}"] = (
+        "workspace",
+        lambda d, n=_n: f"{d['variants']['time cap 30 s'][n]['extent']['z_max_m']:.2f}",
+    )
+    VALUES[f"ws_pinv_share{_n}"] = (
+        "workspace",
+        lambda d, n=_n: "{:.0f}".format(
+            100 * d["variants"]["pseudoinverse (eq. 9)"][n]["area_m2"] / d["scans"][n]["area_m2"]
+        ),
+    )
+
+
+def _ws_gain(d: dict[str, Any], deg: str) -> str:
+    """How much farther the 4-DOF ray at ``deg`` reaches than the 3-DOF one, ``+36``."""
+    reach = [d["scans"][n]["reach_m"][deg] for n in "34"]
+    return f"+{100 * (reach[1] / reach[0] - 1):.0f}"
+
+
+def _ws_x(d: dict[str, Any], n: str, variant: str | None = None) -> str:
+    """A scan's x extent, ``−0.086 … +0.129``."""
+    e = (d["scans"][n] if variant is None else d["variants"][variant][n])["extent"]
+    return _minus(f"{e['x_min_m']:+.3f} … {e['x_max_m']:+.3f}")
+
+
+def _fast_case(d: dict[str, Any], engine: str) -> dict[str, Any]:
+    """``results_fast.json``: the 4-DOF null-space circle under ``engine``."""
+    (row,) = [
+        r
+        for r in d["cases"]
+        if (r["trajectory"], r["dof"], r["controller"], r["engine"])
+        == ("circle", 4, "nullspace", engine)
+    ]
+    return row
+
+
+def _fast_full(d: dict[str, Any], engine: str) -> dict[str, Any]:
+    return d["full_plant_4dof_nullspace_circle"][engine]
+
+
+def _batch(d: dict[str, Any], runs: int) -> dict[str, Any]:
+    (row,) = [r for r in d["scaling_batch"] if r["batch"] == runs]
+    return row
+
+
+# benchmarks/README.md: the timing prose (results_fast.json, core_callbacks.json), not rerun
+VALUES.update(
+    {
+        "py_circle_us": ("results_fast", lambda d: f"{_fast_case(d, 'python')['us_per_step']:.2f}"),
+        "py_circle_rtf": ("results_fast", lambda d: f"{_fast_case(d, 'python')['rtf']:.0f}"),
+        "py_full_us": ("results_fast", lambda d: f"{_fast_full(d, 'python')['us_per_step']:.1f}"),
+        "py_full_rtf": ("results_fast", lambda d: f"{_fast_full(d, 'python')['rtf']:.0f}"),
+        "compiled_circle_us": (
+            "results_fast",
+            lambda d: f"{_fast_case(d, 'compiled')['us_per_step']:.2f}",
+        ),
+        "compiled_circle_speedup": (
+            "results_fast",
+            lambda d: "{:.0f}".format(
+                _fast_case(d, "python")["us_per_step"] / _fast_case(d, "compiled")["us_per_step"]
+            ),
+        ),
+        "compiled_full_speedup": (
+            "results_fast",
+            lambda d: "{:.0f}".format(
+                _fast_full(d, "python")["us_per_step"] / _fast_full(d, "compiled")["us_per_step"]
+            ),
+        ),
+        "batch_256_us": ("results_fast", lambda d: f"{_batch(d, 256)['loop_us_per_step']:.2f}"),
+        "batch_1_us": ("results_fast", lambda d: f"{_batch(d, 1)['loop_us_per_step']:.2f}"),
+        "batch_overhead_us": (
+            "results_fast",
+            lambda d: _range(
+                [r["call_us_per_step"] - r["loop_us_per_step"] for r in d["scaling_batch"]], ".1f"
+            ),
+        ),
+        "hextilt_loop_rtf": (
+            "core_callbacks",
+            lambda d: _range(
+                [v["compiled"]["realtime_factor"] for v in d["hextilt_full_plant"].values()], ".0f"
+            ),
+        ),
+        "hextilt_call_rtf": (
+            "core_callbacks",
+            lambda d: _range(
+                [
+                    v["compiled"]["whole_call_realtime_factor"]
+                    for v in d["hextilt_full_plant"].values()
+                ],
+                ".0f",
+            ),
+        ),
+        "hextilt_setup_share": (
+            "core_callbacks",
+            lambda d: _range(
+                [
+                    100 * (1 - v["compiled"]["loop_s"] / v["compiled"]["whole_call_s"])
+                    for v in d["hextilt_full_plant"].values()
+                ],
+                ".0f",
+            ),
+        ),
+        "issue6_ws_1core_3": ("results", lambda d: f"{d['workspace']['1_core_3dof_s']:.1f}"),
+        "issue6_ws_1core_4": ("results", lambda d: f"{d['workspace']['1_core_4dof_s']:.1f}"),
+        "issue6_ws_2core_3": ("results", lambda d: f"{d['workspace']['all_cores_3dof_s']:.1f}"),
+        "issue6_ws_2core_4": ("results", lambda d: f"{d['workspace']['all_cores_4dof_s']:.1f}"),
+        "issue6_circle_s": (
+            "results",
+            lambda d: "{:.2f}".format(
+                next(
+                    r["wall_s"]
+                    for r in d["cases"]
+                    if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
+                )
+            ),
+        ),
+        "issue10_full_us": (
+            "results_refactor",
+            lambda d: f"{d['after']['full_plant_4dof_nullspace_circle']['us_per_step']:.0f}",
+        ),
+        "issue6_floor_us": ("results", lambda d: f"{d['floor_us']['4']['floor']:.2f}"),
+        "issue6_jac_us": ("results", lambda d: f"{d['floor_us']['4']['computeFrameJacobian']:.2f}"),
+        "issue6_com_us": (
+            "results",
+            lambda d: f"{d['floor_us']['4']['jacobianSubtreeCenterOfMass']:.2f}",
+        ),
+        "issue6_crba_us": ("results", lambda d: f"{d['floor_us']['4']['crba']:.2f}"),
+        "issue6_rnea_us": ("results", lambda d: f"{d['floor_us']['4']['rnea']:.2f}"),
+        "issue6_integrate_us": ("results", lambda d: f"{d['floor_us']['4']['integrate']:.2f}"),
+        "issue6_quat_us": ("results", lambda d: f"{d['floor_us']['4']['XYZQUATToSE3']:.2f}"),
+        "issue6_ycrb_us": ("results", lambda d: f"{d['floor_us']['4']['Ycrb.inverse']:.2f}"),
+        "issue6_all_us": ("results", lambda d: f"{d['floor_us']['4']['all_pinocchio']:.2f}"),
+        "issue6_rest_us": (
+            "results",
+            lambda d: f"{d['floor_us']['4']['all_pinocchio'] - d['floor_us']['4']['floor']:.2f}",
+        ),
+        "issue6_step_us": (
+            "results",
+            lambda d: "{:.1f}".format(
+                next(
+                    r["us_per_step"]
+                    for r in d["cases"]
+                    if (r["trajectory"], r["dof"], r["controller"]) == ("circle", 4, "nullspace")
+                )
+            ),
+        ),
+        "callback_zero_us": (
+            "core_callbacks",
+            lambda d: f"{d['user_ik']['user-zero']['compiled']['us_per_step']:.1f}",
+        ),
+    }
+)
+
+
+def _translation(r: dict[str, Any]) -> float:
+    """A ``controllers.json`` row's largest base translation [m], either way."""
+    return max(r["max_translation_right_m"], r["max_translation_left_m"])
+
+
+def _gjns_changes(d: dict[str, Any], key: str) -> list[float]:
+    """Per paper case, the generalized null space's ``key`` against eq. 10-11's, in %."""
+    out = []
+    for r in d["paper_cases"]:
+        if r["controller"] != "generalized-jacobian-nullspace":
+            continue
+        ns = _ctl(d, "paper_cases", r["case"], "nullspace")
+        get = _translation if key == "translation" else (lambda x: x[key])
+        out.append(100 * (get(r) / get(ns) - 1))
+    return out
+
+
+def _hextilt_translation(d: dict[str, Any], traj: str, ctrl: str) -> float:
+    return _translation(_ctl(d, "robots", f"hextilt {traj}", ctrl))
+
+
+# docs/controllers.md: the bullets under the tables (controllers.json, ee_error_dt.json)
+VALUES.update(
+    {
+        "gjns_translation_cut": (
+            "controllers",
+            lambda d: _range([-x for x in _gjns_changes(d, "translation")], ".0f"),
+        ),
+        "gjns_speed_up": (
+            "controllers",
+            lambda d: _range(_gjns_changes(d, "max_joint_speed_radps"), ".0f"),
+        ),
+        "gjns_4dof_line": (
+            "controllers",
+            lambda d: " → ".join(
+                f"{_translation(_ctl(d, 'paper_cases', '4 DOF horizontal-line', c)):.3f}"
+                for c in ("nullspace", "generalized-jacobian-nullspace")
+            ),
+        ),
+        "hextilt_cog_line": (
+            "controllers",
+            lambda d: " → ".join(
+                f"{_hextilt_translation(d, 'horizontal-line', c):.3f}"
+                for c in ("pseudoinverse", "nullspace")
+            ),
+        ),
+        "hextilt_gjns_line": (
+            "controllers",
+            lambda d: "{:.3f}".format(
+                _hextilt_translation(d, "horizontal-line", "generalized-jacobian-nullspace")
+            ),
+        ),
+        "hextilt_cog_tilted_cut": (
+            "controllers",
+            lambda d: "{:.0f}".format(
+                100 * (1 - _hextilt_translation(d, "tilted-line", "nullspace")
+                       / _hextilt_translation(d, "tilted-line", "pseudoinverse"))
+            ),
+        ),
+        "limits_stops": (
+            "controllers",
+            lambda d: _range([
+                r["sim_time_s"] for r in d["robots_limits"]
+                if r["controller"] in ("pseudoinverse", "generalized-jacobian")
+            ], ".1f"),
+        ),
+        "dt_ns_gj_ratio": (
+            "ee_error_dt",
+            lambda d: _range([
+                _dt_row(d, "nullspace", r["dt_ms"])["max_ee_error_mm"] / r["max_ee_error_mm"]
+                for r in d["rows"] if r["controller"] == "generalized-jacobian"
+            ], ".0f"),
+        ),
+        "gj_halving_range": (
+            "ee_error_dt",
+            lambda d: _range(d["halving_ratios"]["generalized-jacobian"], ".2f"),
+        ),
+    }
+)  # fmt: skip
+
+
+def _solver_time(rows: list[dict[str, Any]], robot: str, case: str, solver: str) -> float:
+    """``ocp_solvers.json``: a solve's median wall time [s]."""
+    (row,) = [r for r in rows if (r["robot"], r["case"], r["solver"]) == (robot, case, solver)]
+    return row["wall_time_median_s"]
+
+
+def _mpc_case(d: dict[str, Any], case: str) -> dict[str, Any]:
+    (row,) = [c for c in d["cases"] if c["case"] == case]
+    return row
+
+
+def _redundancy_real_time(d: dict[str, Any]) -> str:
+    t = _mpc_case(d, "redundancy-planar4")["timing"]
+    if t["real_time_max"]:
+        return "the median and the worst case within it"
+    return "the median within it, the worst case not" if t["real_time_median"] else "neither"
+
+
+# docs/optimal.md (optimal_table.json, whole_body_table.json, mpc.json, ocp_solvers.json)
+VALUES.update(
+    {
+        "plan_iterations_3dof_lines": (
+            "optimal_table",
+            lambda rows: " and ".join(
+                str(_opt(rows, t, 3)["iterations"]) for t in ("horizontal-line", "tilted-line")
+            ),
+        ),
+        "plan_iterations_others": (
+            "optimal_table",
+            lambda rows: str(max(
+                r["iterations"] for r in rows
+                if r["dof"] == 4 or r["trajectory"] == "circle"
+            )),
+        ),
+        "plan4_nullspace_share": (
+            "optimal_table",
+            lambda rows: _range(
+                [100 * r["nullspace_share_of_plan_reduction"] for r in rows if r["dof"] == 4],
+                ".0f",
+            ),
+        ),
+        "wb_planar_solve": (
+            "whole_body_table",
+            lambda rows: _range(
+                [r["solve_time_s"] for r in rows if r["robot"].startswith("planar")], ".2g"
+            ),
+        ),
+        "solvers_offline_ratio": (
+            "ocp_solvers",
+            lambda rows: _range([
+                _solver_time(rows, robot, "offline", "csqp")
+                / _solver_time(rows, robot, "offline", "box-fddp")
+                for robot in ("planar4", "hextilt_flying_arm_5")
+            ], ".2g"),
+        ),
+        "solvers_mpc_hextilt_ratio": (
+            "ocp_solvers",
+            lambda rows: "{:.1f}".format(
+                _solver_time(rows, "hextilt_flying_arm_5", "mpc", "csqp")
+                / _solver_time(rows, "hextilt_flying_arm_5", "mpc", "box-fddp")
+            ),
+        ),
+        "redundancy_mpc_translation": (
+            "mpc",
+            lambda d: f"{1e3 * _mpc_case(d, 'redundancy-planar4')['max_translation_m']:.2f}",
+        ),
+        "redundancy_mpc_ee": (
+            "mpc",
+            lambda d: f"{1e3 * _mpc_case(d, 'redundancy-planar4')['max_ee_error_m']:.3f}",
+        ),
+        "redundancy_mpc_solves": (
+            "mpc",
+            lambda d: str(_mpc_case(d, "redundancy-planar4")["timing"]["solves"]),
+        ),
+        "redundancy_mpc_median": (
+            "mpc",
+            lambda d: "{:.1f}".format(
+                1e3 * _mpc_case(d, "redundancy-planar4")["timing"]["solve_time_median_s"]
+            ),
+        ),
+        "redundancy_mpc_max": (
+            "mpc",
+            lambda d: "{:.1f}".format(
+                1e3 * _mpc_case(d, "redundancy-planar4")["timing"]["solve_time_max_s"]
+            ),
+        ),
+        "redundancy_mpc_real_time": ("mpc", _redundancy_real_time),
+        "nullspace_4h_translation": (
+            "optimal_table",
+            lambda rows: "{:.2f}".format(
+                _m(_opt(rows, "horizontal-line", 4), "nullspace", "max_translation_m")
+            ),
+        ),
+        "nullspace_4h_ee": (
+            "optimal_table",
+            lambda rows: "{:.3f}".format(
+                _m(_opt(rows, "horizontal-line", 4), "nullspace", "max_ee_error_m")
+            ),
+        ),
+    }
+)  # fmt: skip
+
+
+def _pinv_lines(d: dict[str, Any], *keys: str) -> list[float]:
+    """``real_plant.json``: ``keys`` of the non-optimised lines, both arms (paper plant)."""
+    rows = _case_rows(d["paper_cases"], "paper")
+    return [
+        r[k]
+        for (t, _, c), r in rows.items()
+        if t != "circle" and c == "pseudoinverse"
+        for k in keys
+    ]
+
+
+# docs/reproduction.md: "What matches" (real_plant.json, the paper plant)
+VALUES.update(
+    {
+        "lines_pinv_translation3": (
+            "real_plant",
+            lambda d: _range(_pinv_lines(d, "translation_right_m", "translation_left_m"), ".3f"),
+        ),
+        "lines_pinv_torque": ("real_plant", lambda d: _range(_pinv_lines(d, "torque_Nm"), ".2f")),
+        "h3_opt_right_left": (
+            "real_plant",
+            lambda d: "{:.3f} / {:.3f}".format(
+                _case(d, "horizontal-line", 3, "nullspace")["translation_right_m"],
+                _case(d, "horizontal-line", 3, "nullspace")["translation_left_m"],
+            ),
+        ),
+        "h3_opt_torque": (
+            "real_plant",
+            lambda d: sig(_case(d, "horizontal-line", 3, "nullspace")["torque_Nm"]),
+        ),
+        "h4_opt_torque": (
+            "real_plant",
+            lambda d: f"{_case(d, 'horizontal-line', 4, 'nullspace')['torque_Nm']:.3f}",
+        ),
+        "c3_opt_rotation": (
+            "real_plant",
+            lambda d: f"{_case(d, 'circle', 3, 'nullspace')['rotation_mrad']:.2f}",
+        ),
+        "c3_opt_torque": (
+            "real_plant",
+            lambda d: f"{_case(d, 'circle', 3, 'nullspace')['torque_Nm']:.3f}",
+        ),
+    }
+)
+
+
+def _m(row: dict[str, Any], method: str, key: str) -> float:
+    """An ``optimal_table.json`` metric of ``method``, millimetres for the ``_m`` ones."""
+    x = row["metrics"][method][key]
+    return 1e3 * x if key.endswith("_m") else x
+
+
+def _plan_ratios(rows: list[dict[str, Any]]) -> list[float]:
+    """The null-space run's max base translation over the flown plan's, per case."""
+    return [
+        _m(r, "nullspace", "max_translation_m") / _m(r, "redundancy-plan", "max_translation_m")
+        for r in rows
+    ]
+
+
+_VALUE = re.compile(r"(<!-- value:(?P<name>[\w:.-]+) -->)(?P<body>[^<`\n]*)(<!-- /value -->)")
 
 _BLOCK = re.compile(
     r"(<!-- table:(?P<name>[\w:.-]+):begin -->\n)(?P<body>.*?)(<!-- table:(?P=name):end -->)",
@@ -917,7 +1711,17 @@ def rewrite(text: str, cache: dict[str, Any], seen: set[str]) -> str:
         # blank lines around the content: the comments stay HTML blocks of their own
         return f"{m.group(1)}{note}\n{render(name, cache)}\n\n{m.group(4)}"
 
-    return _BLOCK.sub(sub, text)
+    def value(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in VALUES:
+            raise SystemExit(f"unknown value {name!r} (known: {', '.join(VALUES)})")
+        seen.add(f"value:{name}")
+        source, fn = VALUES[name]
+        if source not in cache:
+            cache[source] = load(source)
+        return f"{m.group(1)}{fn(cache[source])}{m.group(4)}"
+
+    return _VALUE.sub(value, _BLOCK.sub(sub, text))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -943,9 +1747,9 @@ def main(argv: list[str] | None = None) -> int:
         else:
             path.write_text(new, encoding="utf-8")
             print(f"rewrote {rel}")
-    missing = sorted(set(TABLES) - seen)
+    missing = sorted((set(TABLES) | {f"value:{v}" for v in VALUES}) - seen)
     if missing:
-        print(f"tables no doc places: {', '.join(missing)}", file=sys.stderr)
+        print(f"tables or values no doc places: {', '.join(missing)}", file=sys.stderr)
         return 1
     if stale:
         print(f"out of date: {', '.join(stale)}; run python benchmarks/docs_tables.py")
