@@ -80,7 +80,7 @@ SAMPLE = (
     "borinot_flying_arm_2 · generalized-jacobian · full",
     "hextilt · generalized-jacobian · mass +10 %",
     "tau_up 5.0 ms, tau_down 5.0 ms · generalized-jacobian",
-    "hextilt_flying_arm_5 · nullspace · full",  # chaotic: stop, time, orders of magnitude
+    "hextilt_flying_arm_5 · nullspace · full",  # chaotic: that it still is
 )
 
 
@@ -90,16 +90,15 @@ def test_documented_row_reruns(tables, real_plant, data, label):
     new = real_plant.measure(label, old["spec"], perturb=True)  # and the 1e-9 mass rerun
     if new["engine"] != old["engine"] and tables.chaotic_reasons(old):
         pytest.skip(f"chaotic row of the {old['engine']} engine, rerun by {new['engine']}")
+    assert bool(tables.chaotic_reasons(new)) == bool(tables.chaotic_reasons(old))
+    if tables.chaotic_reasons(old):
+        # A chaotic run's stop, its time and its maxima hang on the last bits of the
+        # arithmetic (a 1e-9 mass change moves them; so do another CPU's kernels and any
+        # change of the order of a sum): what reproduces is that it is chaotic.
+        return
     assert new["stop"] == old["stop"]
     assert new["violation_kinds"] == old["violation_kinds"]
-    assert bool(tables.chaotic_reasons(new)) == bool(tables.chaotic_reasons(old))
     keys = ("translation_mm", "rotation_mrad", "ee_error_mm")
-    if tables.chaotic_reasons(old):
-        # quoted as the stop reason, its time to 0.1 s and orders of magnitude
-        assert abs(new["t_end_s"] - old["t_end_s"]) <= 0.05
-        for key in keys:
-            assert tables.magnitude(new[key]) == tables.magnitude(old[key]), key
-        return
     assert new["t_end_s"] == pytest.approx(old["t_end_s"])
     for key in (*keys, "translation_right_m", "translation_left_m", "torque_Nm"):
         printed = tables.sig(old[key])

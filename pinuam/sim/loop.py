@@ -197,10 +197,8 @@ def simulate(
             ``"full"`` (:class:`~pinuam.sim.full_plant.FullPlant`) or a :class:`Plant`.
         q0: Initial joint angles [rad]; default the paper's posture or a balanced one.
         k0: Null-space weight of eq. 11 for a controller given by name (paper: 2e3).
-        objective: Secondary objective for a controller given by name (default the CoG
-            objective of eq. 13).
-        gradient: ``"analytic"`` or ``"finite-difference"`` (eq. 15) for the default
-            CoG objective.
+        objective: Secondary objective for a named controller (default eq. 13's CoG).
+        gradient: ``"analytic"`` or ``"finite-difference"`` (eq. 15), default objective.
         gains: Hover PID gains; default :func:`~pinuam.sim.setup.default_gains` (Table 3,
             re-derived for a robot it cannot hold). Refused where the SE(3)
             controller flies (a 3D robot on the full plant) unless ``uav="hover-pid"``.
@@ -217,25 +215,18 @@ def simulate(
         task_axes: Axes of the EE task.
         trim: Trimmed hover start.
         engine: ``"auto"``, ``"python"`` or ``"compiled"`` (:class:`SimOptions`).
-        joint_friction: ``plant="full"`` only: model the URDF joint damping and friction
-            (default ``True``; :class:`~pinuam.sim.full_plant.FullPlant`).
-        integrator: ``plant="full"`` only: ``"euler"`` (default) or ``"rk4"``.
-        joint_stops: ``plant="full"`` only: the URDF position limits as physical stops
-            (default ``True``).
-        servo_friction_ff: ``plant="full"`` only: the servos' feed-forward of the joint
-            friction they know (default: on with the joint friction).
+        joint_friction: Full plant: the URDF damping and friction (default on).
+        integrator: Full plant: ``"euler"`` (default) or ``"rk4"``.
+        joint_stops: Full plant: the URDF limits as stops (default on).
+        servo_friction_ff: Full plant: the servos' friction feed-forward (default on).
 
     Raises:
         ParameterError, ControllerError, TrajectoryError: a bad or unknown option, an
             option given twice or one that does not apply.
     """
-    plant = _full_plant_keywords(
-        plant,
-        joint_friction=joint_friction,
-        integrator=integrator,
-        joint_stops=joint_stops,
-        servo_friction_ff=servo_friction_ff,
-    )
+    full: dict[str, Any] = {"joint_friction": joint_friction, "joint_stops": joint_stops}
+    full.update(servo_friction_ff=servo_friction_ff, integrator=integrator)
+    plant = _full_plant_keywords(plant, **full)
     given: dict[str, Any] = {"dt": dt, "t_max": t_max, "stop": stop, "eq17": eq17}
     given.update(ee_gain=ee_gain, planar=planar, task_axes=task_axes, trim=trim, engine=engine)
     opts = _options(options, given)
