@@ -1,4 +1,4 @@
-"""Build of pinuam's compiled core, ``pinuam._fastloop`` (``csrc/fastloop.cpp``).
+"""Build of pinuam's compiled core, ``pinuam._fastloop`` (``csrc/*.cpp``).
 
 Everything else about the package is in ``pyproject.toml``. The extension is compiled
 against the headers of the pip Pinocchio (``libpinocchio``), Boost (``cmeel-boost``) and
@@ -16,13 +16,24 @@ import os
 import re
 import shutil
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import NoReturn
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-SOURCE = "csrc/fastloop.cpp"
+# the translation units, heaviest first (they compile in parallel: RequiredBuildExt):
+# fastloop.cpp holds the loop and its bindings, bind_parts.cpp the other bindings, the
+# other two the Pinocchio algorithms the parts call (csrc/pin_instances.hpp)
+SOURCES = [
+    "csrc/fastloop.cpp",
+    "csrc/bind_parts.cpp",
+    "csrc/pin_dynamics.cpp",
+    "csrc/pin_kinematics.cpp",
+]
+# compiler processes at once unless --parallel/-j N says otherwise (docs/speed.md)
+DEFAULT_JOBS = 2
 
 
 def _cmeel_includes() -> list[str]:
@@ -77,10 +88,33 @@ class RequiredBuildExt(build_ext):
             shutil.copy2(cached, out)
             print(f"pinuam: the compiled loop is current ({cached.name}), not rebuilt")
             return
+        self._compile_in_parallel()
         super().build_extension(ext)
         # an editable or in-place build puts the binary in the source tree: stamp it there
         if out.is_file() and (self.inplace or getattr(self, "editable_mode", False)):
             stamp_file.write_text(stamp)
+
+    def _compile_in_parallel(self) -> None:
+        """Let the compiler's ``compile`` run one process per source, ``jobs`` at once.
+
+        setuptools' ``--parallel`` builds extensions in parallel, not one extension's
+        sources: this spreads the sources over ``--parallel N`` threads (default
+        :data:`DEFAULT_JOBS`; ``-j 1`` compiles one at a time, for a machine short of
+        memory), each running its own compiler process.
+        """
+        jobs = self.parallel if isinstance(self.parallel, int) and self.parallel > 0 else 0
+        jobs = jobs or DEFAULT_JOBS
+        compile_one = self.compiler.compile
+        if jobs < 2 or getattr(compile_one, "pinuam_parallel", False):
+            return
+
+        def compile_all(sources: list[str], *args: object, **kwargs: object) -> list[str]:
+            with ThreadPoolExecutor(max_workers=jobs) as pool:
+                parts = list(pool.map(lambda src: compile_one([src], *args, **kwargs), sources))
+            return [obj for objs in parts for obj in objs]
+
+        compile_all.pinuam_parallel = True  # type: ignore[attr-defined]
+        self.compiler.compile = compile_all  # type: ignore[method-assign]
 
 
 def _stamp(ext: Extension) -> str:
@@ -117,8 +151,8 @@ def _fail(why: str) -> NoReturn:
     raise SystemExit(
         f"pinuam: the compiled core pinuam._fastloop did not build ({why}); building it "
         "needs a C++17 compiler (g++ or clang++: e.g. apt-get install g++, or xcode-select "
-        "--install) and about 4 GB of memory; or install a prebuilt pinuam wheel, which "
-        "needs no compiler (README.md, Install)"
+        "--install) and about 4 GB of memory (2 GB with -j 1); or install a prebuilt pinuam "
+        "wheel, which needs no compiler (README.md, Install)"
     )
 
 
@@ -130,10 +164,10 @@ def _extensions() -> list[Extension]:
     return [
         Extension(
             "pinuam._fastloop",
-            sources=[SOURCE],
+            sources=SOURCES,
             # every other file of csrc/ (the parts' headers): an edited one is a new stamp
             depends=sorted(
-                str(p) for p in Path("csrc").iterdir() if p.is_file() and str(p) != SOURCE
+                str(p) for p in Path("csrc").iterdir() if p.is_file() and str(p) not in SOURCES
             ),
             # third-party headers as system headers: -Wall -Wextra judge pinuam's code only
             include_dirs=[],

@@ -19,31 +19,11 @@
 #include <string>
 #include <vector>
 
-#include <pinocchio/multibody.hpp>
-
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/center-of-mass.hpp>
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/algorithm/kinematics.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
+#include "pin_types.hpp"
 
 namespace py = pybind11;
-namespace pin = pinocchio;
 
-using VecX = Eigen::VectorXd;
-using MatX = Eigen::MatrixXd;
-using Mat3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
-using Mat6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
-using Vec3 = Eigen::Vector3d;
-using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat3 = Eigen::Matrix3d;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
 using CArray = py::array_t<double, py::array::c_style>;
-// the external forces of ABA, one per joint (Pinocchio 4 takes a plain std::vector)
-using ForceVector = std::vector<pin::Force>;
 
 // Stop codes, in the order of pinuam.sim.fast.REASONS.
 enum Reason : int {

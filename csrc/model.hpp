@@ -6,41 +6,6 @@
 #include "common.hpp"
 #include "integrators.hpp"
 
-// The joint types pinuam's arms use (the compiled model refuses any other), plus the
-// mimic joint Pinocchio 4's model code requires: 10 types instead of Pinocchio's 25, so
-// every algorithm is instantiated for fewer types. Measured on the 2-core machine: 73 s
-// and 2.8 GB peak for the compile, against about 180 s and 7-9 GB with the default.
-template <typename Scalar, int Options>
-struct UamJointCollectionTpl {
-  typedef pin::JointModelFreeFlyerTpl<Scalar, Options> JointModelFreeFlyer;
-  typedef pin::JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
-  typedef pin::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
-  typedef pin::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
-  typedef pin::JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
-  typedef pin::JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
-  typedef pin::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
-  typedef pin::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
-  typedef pin::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
-  typedef boost::variant<
-      JointModelRX, JointModelRY, JointModelRZ, JointModelFreeFlyer, JointModelRevoluteUnaligned,
-      JointModelPX, JointModelPY, JointModelPZ, JointModelPrismaticUnaligned,
-      boost::recursive_wrapper<pin::JointModelMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
-      JointModelVariant;
-  typedef boost::variant<
-      pin::JointDataRevoluteTpl<Scalar, Options, 0>, pin::JointDataRevoluteTpl<Scalar, Options, 1>,
-      pin::JointDataRevoluteTpl<Scalar, Options, 2>, pin::JointDataFreeFlyerTpl<Scalar, Options>,
-      pin::JointDataRevoluteUnalignedTpl<Scalar, Options>,
-      pin::JointDataPrismaticTpl<Scalar, Options, 0>,
-      pin::JointDataPrismaticTpl<Scalar, Options, 1>,
-      pin::JointDataPrismaticTpl<Scalar, Options, 2>,
-      pin::JointDataPrismaticUnalignedTpl<Scalar, Options>,
-      boost::recursive_wrapper<pin::JointDataMimicTpl<Scalar, Options, UamJointCollectionTpl>>>
-      JointDataVariant;
-};
-
-using Model = pin::ModelTpl<double, 0, UamJointCollectionTpl>;
-using Data = pin::DataTpl<double, 0, UamJointCollectionTpl>;
-
 // ------------------------------------------------------------------------------ model
 // Rebuild a Pinocchio model from its joints (1..njoints-1), their inertias and the EE
 // frame. kinds: Pinocchio's shortname() of each joint.
