@@ -151,8 +151,8 @@ def _fail(why: str) -> NoReturn:
     raise SystemExit(
         f"pinuam: the compiled core pinuam._fastloop did not build ({why}); building it "
         "needs a C++17 compiler (g++ or clang++: e.g. apt-get install g++, or xcode-select "
-        "--install) and about 4 GB of memory (2 GB with -j 1); or install a prebuilt pinuam "
-        "wheel, which needs no compiler (README.md, Install)"
+        "--install) and about 5 GB of memory (3 GB with build_ext -j 1); or install a prebuilt "
+        "pinuam wheel, which needs no compiler (README.md, Install)"
     )
 
 
