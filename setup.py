@@ -23,7 +23,8 @@ from typing import NoReturn
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-# the translation units, heaviest first (they compile in parallel: RequiredBuildExt):
+# the translation units (setuptools compiles them in sorted order, two at a time:
+# RequiredBuildExt; the two binding units, the heaviest, come first):
 # fastloop.cpp holds the loop and its bindings, bind_parts.cpp the other bindings, the
 # other two the Pinocchio algorithms the parts call (csrc/pin_instances.hpp)
 SOURCES = [
