@@ -115,7 +115,7 @@ class RequiredBuildExt(build_ext):
             return [obj for objs in parts for obj in objs]
 
         compile_all.pinuam_parallel = True  # type: ignore[attr-defined]
-        self.compiler.compile = compile_all  # type: ignore[method-assign]
+        self.compiler.compile = compile_all
 
 
 def _stamp(ext: Extension) -> str:
