@@ -244,3 +244,23 @@ def test_the_engines_agree_on_a_run_pressed_into_its_stops(hextilt):
     for key in ("joint_stop_torque", "joint_friction_torque", "joint_torque"):
         np.testing.assert_allclose(c.extras[key], py.extras[key], rtol=0, atol=1e-10)
     np.testing.assert_allclose(c.q, py.q, rtol=0, atol=1e-12)
+
+
+def test_the_hextilt_null_space_run_stays_within_its_stops(hextilt):
+    """Issue 19's case: the CoG gradient presses joints 2-3 into their stops; the achieved q
+    never leaves [lower, upper] by more than bound (1) of pinuam.actuation.joint_stops, with
+    the run's fastest joint rate as the entry speed and the servo's effort limit as the push."""
+    r = pinuam.simulate(hextilt, "horizontal-line", "nullspace", plant="full")
+    spec = r.meta.plant_spec
+    stops = spec["joints"]["stops"]
+    lower, upper = np.array(stops["lower"]), np.array(stops["upper"])
+    pen = np.maximum(np.maximum(r.q - upper, 0.0), np.maximum(lower - r.q, 0.0)).max(axis=0)
+    assert pen.max() > 0  # it does reach its stops
+    qd_in = np.abs(r.qd).max(axis=0)
+    for j in range(hextilt.n_dof):
+        bound = stop_bound(qd_in[j], spec["effort_limit_Nm"][j], stops["k_Nm_per_rad"][j],
+                           stops["d_Nms_per_rad"][j], stops["m_max_kgm2"][j])  # fmt: skip
+        assert pen[j] <= bound, (j, pen[j], bound)
+    assert ("joint_position" in {v.kind for v in r.violations}) and r.ok == (
+        str(r.stop_reason) == "completed"
+    )
