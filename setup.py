@@ -33,7 +33,8 @@ SOURCES = [
     "csrc/pin_dynamics.cpp",
     "csrc/pin_kinematics.cpp",
 ]
-# compiler processes at once unless --parallel/-j N says otherwise (docs/speed.md)
+# compiler processes at once unless --parallel/-j N or PINUAM_BUILD_JOBS says otherwise
+# (docs/speed.md): `PINUAM_BUILD_JOBS=1 pip install .` on a machine with 3 GB to spare
 DEFAULT_JOBS = 2
 
 
@@ -104,7 +105,7 @@ class RequiredBuildExt(build_ext):
         memory), each running its own compiler process.
         """
         jobs = self.parallel if isinstance(self.parallel, int) and self.parallel > 0 else 0
-        jobs = jobs or DEFAULT_JOBS
+        jobs = jobs or _env_jobs() or DEFAULT_JOBS
         compile_one = self.compiler.compile
         if jobs < 2 or getattr(compile_one, "pinuam_parallel", False):
             return
@@ -147,13 +148,23 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[:200]}"
 
 
+def _env_jobs() -> int:
+    """``PINUAM_BUILD_JOBS`` (pip passes no ``-j`` to ``build_ext``): 0 when unset."""
+    raw = os.environ.get("PINUAM_BUILD_JOBS", "").strip()
+    if not raw:
+        return 0
+    if not raw.isdigit() or int(raw) < 1:
+        raise SystemExit(f"pinuam: PINUAM_BUILD_JOBS must be a whole number >= 1, got {raw!r}")
+    return int(raw)
+
+
 def _fail(why: str) -> NoReturn:
     """Stop the build: the compiled core is required (there is no fallback without it)."""
     raise SystemExit(
         f"pinuam: the compiled core pinuam._fastloop did not build ({why}); building it "
         "needs a C++17 compiler (g++ or clang++: e.g. apt-get install g++, or xcode-select "
-        "--install) and about 5 GB of memory (3 GB with build_ext -j 1); or install a prebuilt "
-        "pinuam wheel, which needs no compiler (README.md, Install)"
+        "--install) and about 5 GB of memory (3 GB with PINUAM_BUILD_JOBS=1); or install a "
+        "prebuilt pinuam wheel, which needs no compiler (README.md, Install)"
     )
 
 
