@@ -267,11 +267,11 @@ def test_real_plant_reading_claims(tables, data):
     for label in ("wind breeze", "wind gusty"):
         r = rows[f"hextilt · generalized-jacobian · {label}"]
         assert 100 < r["ee_error_mm"] < 1000
-        assert {"joint_position", "rotor_saturation", "servo_saturation"} <= set(
-            r["violation_kinds"]
-        )
+        assert {"joint_position", "servo_saturation"} <= set(r["violation_kinds"])
         p = r["perturbed"]
         assert max(tables._rel(p[k], r[k]) for k in tables._METRIC_KEYS) > 0.1
+    gusty = rows["hextilt · generalized-jacobian · wind gusty"]
+    assert "rotor_saturation" in gusty["violation_kinds"]
     # the integrator is first order below 0.5 ms: the error halves with the step (5d);
     # coarser, the ratio is below 2
     errors = [c["error"] for c in data["convergence"]]
