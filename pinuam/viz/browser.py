@@ -124,7 +124,8 @@ def screenshot(
     """Screenshot a page (an ``http://`` URL or an HTML file) with headless Chromium.
 
     Chromium runs in its own session with a fresh profile folder; when it returns (or
-    after ``timeout`` s) its whole process group is killed, so nothing stays behind.
+    after ``timeout`` s) its whole process group is killed, so nothing stays behind. A
+    browser that timed out is tried once more.
     WebGL is rendered by SwiftShader (``--enable-unsafe-swiftshader``).
 
     Args:
@@ -152,7 +153,13 @@ def screenshot(
     if png.exists():
         png.unlink()
     flags = [f"--virtual-time-budget={int(budget_ms)}", f"--window-size={size[0]},{size[1]}"]
-    err = _run_chromium([exe, *_CHROMIUM_FLAGS, *flags, f"--screenshot={png}", target], timeout)
+    cmd = [exe, *_CHROMIUM_FLAGS, *flags, f"--screenshot={png}", target]
+    err = _run_chromium(cmd, timeout)
+    if err == b"timed out" and not png.is_file():
+        # headless Chromium now and then never ends a page's virtual-time budget (a page
+        # animating with requestAnimationFrame; seen in CI on an otherwise idle machine): the
+        # process group is gone, a second, fresh browser normally renders it at once
+        err = _run_chromium(cmd, timeout)
     if not png.is_file() or png.stat().st_size == 0:
         tail = (err or b"").decode("utf-8", "replace").strip().splitlines()[-1:] or [""]
         raise RuntimeError(f"chromium wrote no screenshot of {target}: {tail[0]}")
