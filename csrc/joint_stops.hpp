@@ -28,7 +28,7 @@ struct PassiveJoints {
     VecX tau_f, tau_s, c_f, c_s, k_s;
   };
 
-  // The same operations, in the same order, as PassiveJoints.torques.
+  // The formulas of PassiveJoints.torques (its oracle in the tests).
   void torques(const VecX& q, const VecX& qd, Torques& out) const {
     const Eigen::Index n = q.size();
     out.tau_f.resize(n);

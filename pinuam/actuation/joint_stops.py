@@ -1,6 +1,7 @@
 r"""The arm joints' passive torques in the full plant: URDF stops, damping and friction.
 
-The compiled twin is ``csrc/joint_stops.hpp`` (the same formulas, in the same order).
+The compiled twin is ``csrc/joint_stops.hpp`` (the same formulas; the tests compare the two
+within tolerances).
 
 **Stops** (the URDF ``<limit lower upper>``): a unilateral penalty spring-damper acting
 in the joint, the compliant-contact model of MuJoCo's soft constraints with its default
